@@ -1,0 +1,517 @@
+//! The whole CPG as dense arrays: one ODE over every phase `θ`, motoneuron
+//! output `y` and velocity state `z`, integrated with classical RK4.
+//!
+//! State layout: `x = [θ_0 … θ_{n−1} | y_0 … y_{m−1} | z_0 … z_{m−1}]` for `n`
+//! interneurons (RGL and PGL alike) and `m` motoneurons. Couplings are
+//! directed edges grouped by receiving neuron (CSR). Each right-hand side
+//! evaluation:
+//!
+//! 1. moves the parameters under transition to the stage time (exact `p`, `ṗ`, `p̈`);
+//! 2. evaluates `sin`/`cos` of every coupling argument `θ_j − θ_i − ϕ_ij` — once
+//!    per antisymmetric pair (`ϕ_ji = −ϕ_ij` ⇒ `arg_ji = −arg_ij`, bit for bit);
+//! 3. sums `θ̇_i = ω_i + Σ w_ij sin(·)` and then the analytic `θ̈_i`
+//!    ([`crate::kuramoto`]), in each neuron's coupling order;
+//! 4. evaluates each motoneuron's desired motion and DMP ([`crate::dmp`]).
+//!
+//! The ECS plugin and [`crate::flat::FlatCpg`] both drive this kernel, so both
+//! give the same numbers.
+
+use std::f64::consts::TAU;
+use std::fmt;
+
+use crate::dmp::{DesiredFunction, DmpGains, Harmonic, Moving, desired_motion, transformation_rhs};
+use crate::kuramoto::{coupling_acceleration, coupling_argument, coupling_rate};
+use crate::network::{CouplingEdge, NetworkGraph, ParameterRef, RK4_STABILITY_LIMIT};
+use crate::rk4::{OdeSystem, Rk4};
+use crate::transition::TransitionCurve;
+
+const NO_EDGE: u32 = u32::MAX;
+
+/// An interneuron as the kernel is built from it.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelNeuron<'a> {
+    /// Intrinsic frequency (Hz).
+    pub frequency: f64,
+    /// Current phase (rad).
+    pub phase: f64,
+    /// Incoming couplings (`source` is a kernel neuron index).
+    pub couplings: &'a [CouplingEdge],
+}
+
+/// A motoneuron as the kernel is built from it.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelMotoneuron<'a> {
+    /// Kernel index of the driving PGL neuron.
+    pub driver: usize,
+    /// Current output `y`.
+    pub y: f64,
+    /// Current velocity state `z = τ·ẏ`.
+    pub z: f64,
+    /// Desired function.
+    pub desired: &'a DesiredFunction,
+    /// Gains.
+    pub gains: DmpGains,
+}
+
+/// One scalar parameter of the kernel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ParameterSlot {
+    /// Frequency of a neuron.
+    Frequency(usize),
+    /// Weight of an edge.
+    Weight(usize),
+    /// Phase bias of an edge.
+    PhaseBias(usize),
+    /// `A` of a motoneuron.
+    Amplitude(usize),
+    /// `γ` of a motoneuron.
+    Offset(usize),
+    /// `τ` of a motoneuron.
+    TimeConstant(usize),
+    /// `α` of a motoneuron.
+    Gain(usize),
+}
+
+/// Which state variable a fault concerns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateRef {
+    /// Phase of neuron `i`.
+    Phase(usize),
+    /// Output `y` of motoneuron `j`.
+    Output(usize),
+    /// Velocity state `z` of motoneuron `j`.
+    Velocity(usize),
+}
+
+/// Why a step was not taken or not kept.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum KernelFault {
+    /// `dt` exceeds RK4's stability limit for the current couplings and gains.
+    StepTooLarge {
+        /// The step asked for (s).
+        dt: f64,
+        /// The largest stable step (s).
+        max_dt: f64,
+        /// The stiffest state variable.
+        stiffest: StateRef,
+    },
+    /// A state variable became NaN or infinite.
+    Diverged {
+        /// The first non-finite variable.
+        at: StateRef,
+    },
+}
+
+impl fmt::Display for KernelFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            KernelFault::StepTooLarge { dt, max_dt, stiffest } => write!(
+                f,
+                "dt = {dt} s is too large for the couplings and gains (RK4 is stable up to {max_dt:.6} s here; stiffest: {stiffest:?})"
+            ),
+            KernelFault::Diverged { at } => write!(f, "the CPG diverged ({at:?} is not finite)"),
+        }
+    }
+}
+
+impl std::error::Error for KernelFault {}
+
+/// Topology, parameters and scratch space: the right-hand side of the ODE.
+#[derive(Clone, Debug, Default)]
+pub struct CpgSystem {
+    /// `ω_i = 2π f_i` per neuron.
+    pub omega: Vec<f64>,
+    omega_rate: Vec<f64>,
+    /// Neuron `i`'s incoming edges are `edge_offsets[i]..edge_offsets[i+1]`.
+    pub edge_offsets: Vec<u32>,
+    /// Receiving neuron of each edge.
+    pub edge_target: Vec<u32>,
+    /// Source neuron of each edge.
+    pub edge_source: Vec<u32>,
+    edge_reverse: Vec<u32>,
+    /// `w` per edge.
+    pub weight: Vec<f64>,
+    weight_rate: Vec<f64>,
+    /// `ϕ` per edge.
+    pub phase_bias: Vec<f64>,
+    phase_bias_rate: Vec<f64>,
+    /// Driving neuron of each motoneuron.
+    pub driver: Vec<u32>,
+    /// `A` (with rates under transition) per motoneuron.
+    pub amplitude: Vec<Moving>,
+    /// `γ` (with rates under transition) per motoneuron.
+    pub offset: Vec<Moving>,
+    /// Gains per motoneuron.
+    pub gains: Vec<DmpGains>,
+    /// Extra harmonics per motoneuron.
+    pub harmonics: Vec<Vec<Harmonic>>,
+    drivers: Vec<(ParameterSlot, TransitionCurve)>,
+    theta_rate: Vec<f64>,
+    theta_acceleration: Vec<f64>,
+    edge_sin: Vec<f64>,
+    edge_cos: Vec<f64>,
+}
+
+/// A CPG ready to integrate: [`CpgSystem`] plus its state and RK4 buffers.
+#[derive(Clone, Debug, Default)]
+pub struct DenseCpg {
+    /// Right-hand side.
+    pub system: CpgSystem,
+    /// `[θ | y | z]`.
+    pub state: Vec<f64>,
+    rk4: Rk4,
+    previous: Vec<f64>,
+}
+
+impl DenseCpg {
+    /// Compile neurons (with their incoming couplings) and motoneurons.
+    pub fn new<'a>(
+        neurons: impl IntoIterator<Item = KernelNeuron<'a>>,
+        motoneurons: impl IntoIterator<Item = KernelMotoneuron<'a>>,
+    ) -> Self {
+        let mut s = CpgSystem::default();
+        let mut phases = Vec::new();
+        s.edge_offsets.push(0);
+        for (i, n) in neurons.into_iter().enumerate() {
+            s.omega.push(TAU * n.frequency);
+            phases.push(n.phase);
+            for c in n.couplings {
+                s.edge_target.push(i as u32);
+                s.edge_source.push(c.source as u32);
+                s.weight.push(c.weight);
+                s.phase_bias.push(c.phase_bias);
+            }
+            s.edge_offsets.push(s.edge_target.len() as u32);
+        }
+        let (mut ys, mut zs) = (Vec::new(), Vec::new());
+        for m in motoneurons {
+            s.driver.push(m.driver as u32);
+            s.amplitude.push(Moving::at_rest(m.desired.amplitude));
+            s.offset.push(Moving::at_rest(m.desired.offset));
+            s.gains.push(m.gains);
+            s.harmonics.push(m.desired.harmonics.clone());
+            ys.push(m.y);
+            zs.push(m.z);
+        }
+        let (n, e) = (s.omega.len(), s.edge_target.len());
+        s.edge_reverse = (0..e)
+            .map(|k| s.edge_index(s.edge_source[k] as usize, s.edge_target[k] as usize).map_or(NO_EDGE, |r| r as u32))
+            .collect();
+        s.omega_rate = vec![0.0; n];
+        s.weight_rate = vec![0.0; e];
+        s.phase_bias_rate = vec![0.0; e];
+        s.theta_rate = vec![0.0; n];
+        s.theta_acceleration = vec![0.0; n];
+        s.edge_sin = vec![0.0; e];
+        s.edge_cos = vec![0.0; e];
+        phases.extend(ys);
+        phases.extend(zs);
+        DenseCpg { system: s, state: phases, rk4: Rk4::default(), previous: Vec::new() }
+    }
+
+    /// Compile an expanded [`NetworkGraph`] at its initial state.
+    pub fn from_graph(graph: &NetworkGraph) -> Self {
+        Self::new(
+            graph.neurons.iter().map(|n| KernelNeuron {
+                frequency: n.frequency,
+                phase: n.initial_phase,
+                couplings: &n.couplings,
+            }),
+            graph.motoneurons.iter().map(|m| KernelMotoneuron {
+                driver: m.driver,
+                y: 0.0,
+                z: 0.0,
+                desired: &m.desired,
+                gains: m.gains,
+            }),
+        )
+    }
+
+    /// Number of interneurons.
+    pub fn neuron_count(&self) -> usize {
+        self.system.omega.len()
+    }
+
+    /// Number of motoneurons.
+    pub fn motoneuron_count(&self) -> usize {
+        self.system.driver.len()
+    }
+
+    /// Phases `θ`.
+    pub fn phases(&self) -> &[f64] {
+        &self.state[..self.neuron_count()]
+    }
+
+    /// Mutable phases `θ`.
+    pub fn phases_mut(&mut self) -> &mut [f64] {
+        let n = self.neuron_count();
+        &mut self.state[..n]
+    }
+
+    /// Motoneuron outputs `y`.
+    pub fn outputs(&self) -> &[f64] {
+        let n = self.neuron_count();
+        &self.state[n..n + self.motoneuron_count()]
+    }
+
+    /// Motoneuron velocity states `z`.
+    pub fn velocities(&self) -> &[f64] {
+        &self.state[self.neuron_count() + self.motoneuron_count()..]
+    }
+
+    /// `(y, z)` of motoneuron `j`.
+    pub fn motoneuron_state(&self, j: usize) -> (f64, f64) {
+        let (n, m) = (self.neuron_count(), self.motoneuron_count());
+        (self.state[n + j], self.state[n + m + j])
+    }
+
+    /// Set `(y, z)` of motoneuron `j`.
+    pub fn set_motoneuron_state(&mut self, j: usize, y: f64, z: f64) {
+        let (n, m) = (self.neuron_count(), self.motoneuron_count());
+        self.state[n + j] = y;
+        self.state[n + m + j] = z;
+    }
+
+    /// Joint velocity `ẏ = z/τ` of motoneuron `j`.
+    pub fn output_rate(&self, j: usize) -> f64 {
+        self.motoneuron_state(j).1 / self.system.gains[j].tau
+    }
+
+    /// One RK4 step from `t` to `t + dt`. Refuses a `dt` beyond RK4's
+    /// stability limit and reports a state that is no longer finite (the
+    /// state is then left as it was before the step).
+    pub fn step(&mut self, t: f64, dt: f64) -> Result<(), KernelFault> {
+        let (stiffness, stiffest) = self.system.stiffness();
+        if dt * stiffness > RK4_STABILITY_LIMIT {
+            return Err(KernelFault::StepTooLarge { dt, max_dt: RK4_STABILITY_LIMIT / stiffness, stiffest });
+        }
+        self.previous.clone_from(&self.state);
+        self.rk4.step(&mut self.system, t, dt, &mut self.state);
+        if let Some(i) = self.state.iter().position(|v| !v.is_finite()) {
+            let at = self.state_ref(i);
+            self.state.clone_from(&self.previous);
+            return Err(KernelFault::Diverged { at });
+        }
+        Ok(())
+    }
+
+    fn state_ref(&self, i: usize) -> StateRef {
+        let (n, m) = (self.neuron_count(), self.motoneuron_count());
+        if i < n {
+            StateRef::Phase(i)
+        } else if i < n + m {
+            StateRef::Output(i - n)
+        } else {
+            StateRef::Velocity(i - n - m)
+        }
+    }
+}
+
+impl CpgSystem {
+    /// Index of the edge into `target` from `source`.
+    pub fn edge_index(&self, target: usize, source: usize) -> Option<usize> {
+        let range = self.edge_offsets[target] as usize..self.edge_offsets[target + 1] as usize;
+        range.into_iter().find(|&e| self.edge_source[e] as usize == source)
+    }
+
+    /// The kernel slot of a graph parameter (graph and kernel indices agree
+    /// when the kernel was built with [`DenseCpg::from_graph`]).
+    pub fn slot(&self, parameter: ParameterRef) -> Option<ParameterSlot> {
+        Some(match parameter {
+            ParameterRef::Frequency { neuron } => ParameterSlot::Frequency(neuron),
+            ParameterRef::CouplingWeight { neuron, source } => ParameterSlot::Weight(self.edge_index(neuron, source)?),
+            ParameterRef::CouplingPhaseBias { neuron, source } => {
+                ParameterSlot::PhaseBias(self.edge_index(neuron, source)?)
+            }
+            ParameterRef::Amplitude { motoneuron } => ParameterSlot::Amplitude(motoneuron),
+            ParameterRef::Offset { motoneuron } => ParameterSlot::Offset(motoneuron),
+            ParameterRef::TimeConstant { motoneuron } => ParameterSlot::TimeConstant(motoneuron),
+            ParameterRef::Gain { motoneuron } => ParameterSlot::Gain(motoneuron),
+        })
+    }
+
+    /// Current value of a parameter (frequencies in Hz).
+    pub fn read(&self, slot: ParameterSlot) -> f64 {
+        match slot {
+            ParameterSlot::Frequency(i) => self.omega[i] / TAU,
+            ParameterSlot::Weight(e) => self.weight[e],
+            ParameterSlot::PhaseBias(e) => self.phase_bias[e],
+            ParameterSlot::Amplitude(j) => self.amplitude[j].value,
+            ParameterSlot::Offset(j) => self.offset[j].value,
+            ParameterSlot::TimeConstant(j) => self.gains[j].tau,
+            ParameterSlot::Gain(j) => self.gains[j].alpha,
+        }
+    }
+
+    /// Set a parameter and its rates (frequencies in Hz).
+    pub fn write(&mut self, slot: ParameterSlot, p: Moving) {
+        match slot {
+            ParameterSlot::Frequency(i) => {
+                self.omega[i] = TAU * p.value;
+                self.omega_rate[i] = TAU * p.rate;
+            }
+            ParameterSlot::Weight(e) => {
+                self.weight[e] = p.value;
+                self.weight_rate[e] = p.rate;
+            }
+            ParameterSlot::PhaseBias(e) => {
+                self.phase_bias[e] = p.value;
+                self.phase_bias_rate[e] = p.rate;
+            }
+            ParameterSlot::Amplitude(j) => self.amplitude[j] = p,
+            ParameterSlot::Offset(j) => self.offset[j] = p,
+            ParameterSlot::TimeConstant(j) => self.gains[j].tau = p.value,
+            ParameterSlot::Gain(j) => self.gains[j].alpha = p.value,
+        }
+    }
+
+    /// Replace the parameters under transition for the next step. Each is
+    /// re-evaluated at every RK4 stage time; parameters that stop being driven
+    /// keep their value and come to rest.
+    pub fn set_drivers(&mut self, drivers: impl IntoIterator<Item = (ParameterSlot, TransitionCurve)>) {
+        let old = std::mem::take(&mut self.drivers);
+        for (slot, _) in old {
+            let value = self.read(slot);
+            self.write(slot, Moving::at_rest(value));
+        }
+        self.drivers.extend(drivers);
+    }
+
+    /// Upper bound on `|λ|` of the Jacobian (Gershgorin: `2·Σ_j |w_ij|` per
+    /// neuron, `α/(2τ)` per motoneuron), counting transitions at their
+    /// larger end, and the state variable that attains it.
+    pub fn stiffness(&self) -> (f64, StateRef) {
+        let driven = |slot: ParameterSlot, value: f64| {
+            self.drivers
+                .iter()
+                .filter(|(s, _)| *s == slot)
+                .fold(value, |v, (_, c)| v.max(c.from.abs()).max(c.transition.to.abs()))
+        };
+        let mut best = (0.0, StateRef::Phase(0));
+        for i in 0..self.omega.len() {
+            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
+            let sum: f64 = range.map(|e| driven(ParameterSlot::Weight(e), self.weight[e].abs())).sum();
+            if 2.0 * sum > best.0 {
+                best = (2.0 * sum, StateRef::Phase(i));
+            }
+        }
+        for (j, g) in self.gains.iter().enumerate() {
+            let alpha = driven(ParameterSlot::Gain(j), g.alpha);
+            let tau = self
+                .drivers
+                .iter()
+                .filter(|(s, _)| *s == ParameterSlot::TimeConstant(j))
+                .fold(g.tau, |v, (_, c)| v.min(c.from).min(c.transition.to));
+            let lambda = alpha / (2.0 * tau);
+            if lambda > best.0 {
+                best = (lambda, StateRef::Output(j));
+            }
+        }
+        best
+    }
+}
+
+impl OdeSystem for CpgSystem {
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
+        for k in 0..self.drivers.len() {
+            let (slot, curve) = self.drivers[k];
+            self.write(slot, curve.at(t));
+        }
+        let n = self.omega.len();
+        let m = self.driver.len();
+        let (theta, motor) = x.split_at(n);
+        let (y, z) = motor.split_at(m);
+
+        // sin/cos of every coupling argument, once per antisymmetric pair.
+        for e in 0..self.edge_target.len() {
+            let r = self.edge_reverse[e];
+            if r < e as u32 && self.phase_bias[r as usize] == -self.phase_bias[e] {
+                self.edge_sin[e] = -self.edge_sin[r as usize];
+                self.edge_cos[e] = self.edge_cos[r as usize];
+            } else {
+                let arg = coupling_argument(
+                    theta[self.edge_target[e] as usize],
+                    theta[self.edge_source[e] as usize],
+                    self.phase_bias[e],
+                );
+                (self.edge_sin[e], self.edge_cos[e]) = arg.sin_cos();
+            }
+        }
+        // θ̇, then θ̈ (which needs every θ̇).
+        for i in 0..n {
+            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
+            let mut rate = self.omega[i];
+            for e in range {
+                rate += coupling_rate(self.weight[e], self.edge_sin[e]);
+            }
+            self.theta_rate[i] = rate;
+        }
+        for i in 0..n {
+            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
+            let own = self.theta_rate[i];
+            let mut acceleration = self.omega_rate[i];
+            for e in range {
+                acceleration += coupling_acceleration(
+                    self.weight[e],
+                    self.weight_rate[e],
+                    self.edge_sin[e],
+                    self.edge_cos[e],
+                    own,
+                    self.theta_rate[self.edge_source[e] as usize],
+                    self.phase_bias_rate[e],
+                );
+            }
+            self.theta_acceleration[i] = acceleration;
+        }
+        let (dtheta, dmotor) = dx.split_at_mut(n);
+        let (dy, dz) = dmotor.split_at_mut(m);
+        dtheta.copy_from_slice(&self.theta_rate);
+        for j in 0..m {
+            let d = self.driver[j] as usize;
+            let th = theta[d];
+            let desired = desired_motion(
+                th,
+                th.sin_cos(),
+                self.theta_rate[d],
+                self.theta_acceleration[d],
+                self.amplitude[j],
+                self.offset[j],
+                &self.harmonics[j],
+            );
+            (dy[j], dz[j]) = transformation_rhs(&self.gains[j], y[j], z[j], &desired);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::figure8;
+
+    #[test]
+    fn pair_sharing_matches_direct_evaluation() {
+        let mut cpg = DenseCpg::from_graph(&figure8().graph());
+        for (i, th) in cpg.phases_mut().iter_mut().enumerate() {
+            *th = 0.37 * i as f64 + 0.1;
+        }
+        let x = cpg.state.clone();
+        let mut dx = vec![0.0; x.len()];
+        cpg.system.rhs(0.0, &x, &mut dx);
+        for e in 0..cpg.system.edge_target.len() {
+            let arg = x[cpg.system.edge_source[e] as usize]
+                - x[cpg.system.edge_target[e] as usize]
+                - cpg.system.phase_bias[e];
+            assert_eq!(cpg.system.edge_sin[e], arg.sin(), "edge {e}");
+            assert_eq!(cpg.system.edge_cos[e], arg.cos(), "edge {e}");
+        }
+    }
+
+    #[test]
+    fn refuses_an_unstable_step() {
+        let mut cpg = DenseCpg::from_graph(&figure8().graph());
+        let err = cpg.step(0.0, 0.05).unwrap_err();
+        assert!(matches!(err, KernelFault::StepTooLarge { .. }), "{err}");
+        assert!(err.to_string().contains("too large"));
+        assert!(cpg.step(0.0, 1.0 / 240.0).is_ok());
+    }
+}

@@ -1,0 +1,149 @@
+//! Kuramoto phase interneurons of the rhythm (RGL) and pattern (PGL) layers.
+//!
+//! Neuron `i` with intrinsic frequency `f_i` and incoming couplings
+//! `(w_ij, ϕ_ij)` from neurons `j`:
+//!
+//! `θ̇_i = 2π·f_i + Σ_j w_ij·sin(θ_j − θ_i − ϕ_ij)`, output `ψ_i = sin θ_i`.
+//!
+//! At phase lock `θ_j − θ_i = ϕ_ij`: `ϕ_ij` is how far `j` leads `i`.
+//! RGL neurons couple to each other both ways (`w_ij = w_ji`, `ϕ_ij = −ϕ_ji`);
+//! the first PGL neuron of a unit receives a one-way coupling from its unit's
+//! RGL neuron, and PGL neighbours in a unit couple both ways. The same
+//! equation serves both layers: which couplings exist is the topology.
+//!
+//! Differentiating in time (with the parameters themselves moving during a
+//! transition) gives the analytic phase acceleration
+//!
+//! `θ̈_i = 2π·ḟ_i + Σ_j [ẇ_ij·sin(·) + w_ij·cos(·)·(θ̇_j − θ̇_i − ϕ̇_ij)]`.
+
+use std::f64::consts::TAU;
+
+/// One incoming coupling as seen by the receiving neuron, with the rates of
+/// its parameters (zero unless a transition moves them).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplingInput {
+    /// Weight `w_ij`.
+    pub weight: f64,
+    /// Rate `ẇ_ij`.
+    pub weight_rate: f64,
+    /// Phase bias `ϕ_ij` (rad): at lock the source leads the receiver by it.
+    pub phase_bias: f64,
+    /// Rate `ϕ̇_ij`.
+    pub phase_bias_rate: f64,
+    /// Source phase `θ_j`.
+    pub source_phase: f64,
+    /// Source phase velocity `θ̇_j` (only needed for [`phase_acceleration`]).
+    pub source_rate: f64,
+}
+
+/// Argument of the coupling sine: `θ_j − θ_i − ϕ_ij`.
+#[inline]
+pub fn coupling_argument(receiver_phase: f64, source_phase: f64, phase_bias: f64) -> f64 {
+    source_phase - receiver_phase - phase_bias
+}
+
+/// Contribution of one coupling to `θ̇_i`: `w·sin(θ_j − θ_i − ϕ)`, given `sin(·)`.
+#[inline]
+pub fn coupling_rate(weight: f64, sin_argument: f64) -> f64 {
+    weight * sin_argument
+}
+
+/// Contribution of one coupling to `θ̈_i`:
+/// `ẇ·sin(·) + w·cos(·)·(θ̇_j − θ̇_i − ϕ̇)`, given `sin(·)` and `cos(·)`.
+#[inline]
+pub fn coupling_acceleration(
+    weight: f64,
+    weight_rate: f64,
+    sin_argument: f64,
+    cos_argument: f64,
+    receiver_rate: f64,
+    source_rate: f64,
+    phase_bias_rate: f64,
+) -> f64 {
+    weight_rate * sin_argument
+        + weight * cos_argument * (source_rate - receiver_rate - phase_bias_rate)
+}
+
+/// `θ̇_i = 2π·f_i + Σ_j w_ij·sin(θ_j − θ_i − ϕ_ij)`.
+pub fn phase_rate(frequency_hz: f64, phase: f64, inputs: &[CouplingInput]) -> f64 {
+    inputs.iter().fold(TAU * frequency_hz, |acc, c| {
+        acc + coupling_rate(c.weight, coupling_argument(phase, c.source_phase, c.phase_bias).sin())
+    })
+}
+
+/// `θ̈_i = 2π·ḟ_i + Σ_j [ẇ_ij·sin(·) + w_ij·cos(·)·(θ̇_j − θ̇_i − ϕ̇_ij)]`,
+/// where `rate` is this neuron's `θ̇_i`.
+pub fn phase_acceleration(
+    frequency_rate: f64,
+    phase: f64,
+    rate: f64,
+    inputs: &[CouplingInput],
+) -> f64 {
+    inputs.iter().fold(TAU * frequency_rate, |acc, c| {
+        let (s, co) = coupling_argument(phase, c.source_phase, c.phase_bias).sin_cos();
+        acc + coupling_acceleration(
+            c.weight,
+            c.weight_rate,
+            s,
+            co,
+            rate,
+            c.source_rate,
+            c.phase_bias_rate,
+        )
+    })
+}
+
+/// Interneuron output `ψ = sin θ`.
+#[inline]
+pub fn output(phase: f64) -> f64 {
+    phase.sin()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn free_neuron_runs_at_its_frequency() {
+        assert!((phase_rate(0.3, 1.0, &[]) - TAU * 0.3).abs() < 1e-15);
+        assert_eq!(phase_acceleration(0.0, 1.0, 2.0, &[]), 0.0);
+    }
+
+    #[test]
+    fn locked_pair_feels_no_coupling() {
+        // Source leads by exactly the bias: the coupling term vanishes.
+        let input = CouplingInput {
+            weight: 80.0,
+            phase_bias: 0.4,
+            source_phase: 1.4,
+            ..Default::default()
+        };
+        assert!((phase_rate(0.3, 1.0, &[input]) - TAU * 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn acceleration_is_the_time_derivative_of_the_rate() {
+        // Move everything linearly in time and compare with a central difference.
+        let at = |t: f64| {
+            let input = CouplingInput {
+                weight: 5.0 + 2.0 * t,
+                weight_rate: 2.0,
+                phase_bias: 0.3 - 0.5 * t,
+                phase_bias_rate: -0.5,
+                source_phase: 0.2 + 1.7 * t,
+                source_rate: 1.7,
+            };
+            (input, 0.9 + 0.4 * t)
+        };
+        let rate = |t: f64| {
+            let (input, phase) = at(t);
+            phase_rate(0.3 + 0.1 * t, phase, &[input])
+        };
+        let h = 1e-5;
+        let numeric = (rate(0.5 + h) - rate(0.5 - h)) / (2.0 * h);
+        let (input, phase) = at(0.5);
+        // The receiver's own θ̇ in this made-up motion is 0.4.
+        let analytic = phase_acceleration(0.1, phase, 0.4, &[input]);
+        assert!((numeric - analytic).abs() < 1e-6, "{numeric} vs {analytic}");
+    }
+}

@@ -1,0 +1,172 @@
+//! Components of the CPG: small, single-purpose, plain data.
+//!
+//! | entity | components |
+//! |---|---|
+//! | network root | [`CpgNetwork`], [`NetworkMask`], [`NetworkLayout`], [`NetworkMembers`] |
+//! | RGL interneuron | [`RhythmNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
+//! | PGL interneuron | [`PatternNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
+//! | MNL motoneuron | [`Motoneuron`], [`DrivenBy`], [`DesiredOutput`], [`MotoneuronGains`], [`MotoneuronState`], [`MotorCommand`], [`InNetwork`] |
+//! | transition | [`crate::ParameterTransition`], [`InNetwork`] |
+//!
+//! Any entity with [`Phase`], [`IntrinsicFrequency`] and [`Couplings`] is
+//! integrated as an interneuron; any entity with [`DrivenBy`],
+//! [`DesiredOutput`], [`MotoneuronGains`] and [`MotoneuronState`] as a
+//! motoneuron. The layer markers only say which layer it belongs to.
+
+use bevy_ecs::prelude::*;
+use serpens_model::dmp::{DesiredFunction, DmpGains};
+use serpens_model::mask::StartupMask;
+
+/// Root entity of one CPG network (one snake's controller).
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct CpgNetwork {
+    /// Name (e.g. the scene's).
+    pub name: String,
+    /// Simulation time at which the network was spawned; its start-up mask
+    /// counts from here.
+    pub spawned_at: f64,
+}
+
+/// The network's start-up mask `u = y·σ(κ(t − t_spawn − μ))`.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct NetworkMask(pub StartupMask);
+
+/// Names and entities of a network's units, for reading it out.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct NetworkLayout {
+    /// One entry per functional unit, in order.
+    pub units: Vec<UnitLayout>,
+}
+
+/// The entities of one functional unit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnitLayout {
+    /// Unit name.
+    pub name: String,
+    /// Its RGL neuron.
+    pub rhythm: Entity,
+    /// Its PGL neurons, in body order within the unit.
+    pub pattern: Vec<Entity>,
+    /// Its motoneurons, one per PGL neuron, same order.
+    pub motoneurons: Vec<Entity>,
+}
+
+/// Membership of a neuron, motoneuron or transition in a network. Despawning
+/// the network root despawns its members.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+#[relationship(relationship_target = NetworkMembers)]
+pub struct InNetwork(pub Entity);
+
+/// Every entity that belongs to a network root.
+#[derive(Component, Debug, Default)]
+#[relationship_target(relationship = InNetwork, linked_spawn)]
+pub struct NetworkMembers(Vec<Entity>);
+
+impl NetworkMembers {
+    /// The member entities.
+    pub fn entities(&self) -> &[Entity] {
+        &self.0
+    }
+}
+
+/// Marks the RGL interneuron of unit `unit` (index in its network).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RhythmNeuron {
+    /// Unit index.
+    pub unit: usize,
+}
+
+/// Marks the PGL interneuron of joint `joint` of unit `unit`.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PatternNeuron {
+    /// Unit index.
+    pub unit: usize,
+    /// Joint index within the unit.
+    pub joint: usize,
+}
+
+/// Marks the MNL motoneuron of joint `joint` of unit `unit`.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Motoneuron {
+    /// Unit index.
+    pub unit: usize,
+    /// Joint index within the unit.
+    pub joint: usize,
+}
+
+/// Phase `θ` (rad, unwrapped) of an interneuron; its output is `sin θ`.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Phase(pub f64);
+
+/// Intrinsic frequency `f` (Hz) of an interneuron: `θ̇ = 2πf + …`.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct IntrinsicFrequency(pub f64);
+
+/// One incoming coupling: adds `weight·sin(θ_source − θ − phase_bias)` to `θ̇`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coupling {
+    /// The interneuron this one listens to.
+    pub source: Entity,
+    /// `w`.
+    pub weight: f64,
+    /// `ϕ` (rad): at lock the source leads this neuron by `ϕ`.
+    pub phase_bias: f64,
+}
+
+/// The incoming couplings of an interneuron, in evaluation order.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+#[require(NeuronSlot)]
+pub struct Couplings(pub Vec<Coupling>);
+
+impl Couplings {
+    /// The coupling from `source`, if any.
+    pub fn from_source(&self, source: Entity) -> Option<&Coupling> {
+        self.0.iter().find(|c| c.source == source)
+    }
+
+    /// The coupling from `source`, mutably.
+    pub fn from_source_mut(&mut self, source: Entity) -> Option<&mut Coupling> {
+        self.0.iter_mut().find(|c| c.source == source)
+    }
+}
+
+/// The PGL interneuron whose phase drives this motoneuron.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+#[require(MotoneuronSlot, MotorCommand)]
+pub struct DrivenBy(pub Entity);
+
+/// The motoneuron's desired function `y_des(θ)`.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct DesiredOutput(pub DesiredFunction);
+
+/// The motoneuron's `τ`, `α` and mode.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct MotoneuronGains(pub DmpGains);
+
+/// The motoneuron's state: output `y` (rad) and `z = τ·ẏ`.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotoneuronState {
+    /// `y`.
+    pub y: f64,
+    /// `z`.
+    pub z: f64,
+}
+
+/// The masked joint command `u = y·σ(κ(t − μ))` and its rate `u̇`, ready for
+/// a joint motor (position target and velocity feed-forward).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorCommand {
+    /// `u` (rad).
+    pub position: f64,
+    /// `u̇` (rad/s).
+    pub velocity: f64,
+}
+
+/// Index of an interneuron in the dense kernel, maintained by the plugin
+/// (reassigned on every topology change).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NeuronSlot(pub(crate) u32);
+
+/// Index of a motoneuron in the dense kernel, maintained by the plugin.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MotoneuronSlot(pub(crate) u32);

@@ -1,0 +1,54 @@
+//! Reading a network's state out of the world, unit by unit.
+
+use bevy_ecs::prelude::*;
+
+use crate::components::*;
+
+/// The state of one unit at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnitSnapshot {
+    /// Unit name.
+    pub name: String,
+    /// Phase of the RGL neuron (rad, unwrapped).
+    pub rhythm_phase: f64,
+    /// Phases of the PGL neurons (rad, unwrapped), body order.
+    pub pattern_phases: Vec<f64>,
+    /// Motoneuron outputs `y` (rad).
+    pub outputs: Vec<f64>,
+    /// Masked joint commands `u` (rad).
+    pub commands: Vec<f64>,
+}
+
+/// The state of a whole network at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NetworkSnapshot {
+    /// Network name.
+    pub name: String,
+    /// Units, in order.
+    pub units: Vec<UnitSnapshot>,
+}
+
+impl NetworkSnapshot {
+    /// Read the network rooted at `root`; `None` if it is not a network.
+    pub fn read(world: &mut World, root: Entity) -> Option<Self> {
+        let name = world.get::<CpgNetwork>(root)?.name.clone();
+        let layout = world.get::<NetworkLayout>(root)?.clone();
+        let phase = |e: Entity| world.get::<Phase>(e).map_or(f64::NAN, |p| p.0);
+        let units = layout
+            .units
+            .iter()
+            .map(|u| UnitSnapshot {
+                name: u.name.clone(),
+                rhythm_phase: phase(u.rhythm),
+                pattern_phases: u.pattern.iter().map(|&e| phase(e)).collect(),
+                outputs: u.motoneurons.iter().map(|&e| world.get::<MotoneuronState>(e).map_or(f64::NAN, |s| s.y)).collect(),
+                commands: u
+                    .motoneurons
+                    .iter()
+                    .map(|&e| world.get::<MotorCommand>(e).map_or(f64::NAN, |c| c.position))
+                    .collect(),
+            })
+            .collect();
+        Some(Self { name, units })
+    }
+}

@@ -1,0 +1,123 @@
+//! Spawning a network described by a [`NetworkSpec`] as entities.
+//!
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use serpens_cpg::prelude::*;
+//! use serpens_model::network::figure8;
+//!
+//! let mut world = World::new();
+//! let mut schedule = Schedule::default();
+//! CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+//! let root = spawn_network(&mut world, &figure8()).unwrap();
+//! for _ in 0..240 {
+//!     schedule.run(&mut world);
+//! }
+//! let snapshot = NetworkSnapshot::read(&mut world, root).unwrap();
+//! assert_eq!(snapshot.units.len(), 2);
+//! ```
+
+use bevy_ecs::prelude::*;
+use serpens_model::network::{NetworkSpec, NeuronRole, ParameterRef, SpecErrors};
+
+use crate::clock::SimClock;
+use crate::components::*;
+use crate::transitions::{NeuronParameter, ParameterTransition};
+
+/// Spawn every neuron, motoneuron and transition of `spec` under a new
+/// network root, and return the root. The network's start-up mask and its
+/// transition times count from the current [`SimClock`] time.
+pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, SpecErrors> {
+    spec.validate()?;
+    let now = world.get_resource::<SimClock>().map_or(0.0, SimClock::time);
+    let graph = spec.graph();
+    let root = world
+        .spawn((CpgNetwork { name: spec.name.clone(), spawned_at: now }, NetworkMask(spec.mask)))
+        .id();
+    let neurons: Vec<Entity> = graph
+        .neurons
+        .iter()
+        .map(|n| {
+            let mut e = world.spawn((Phase(n.initial_phase), IntrinsicFrequency(n.frequency), InNetwork(root)));
+            match n.role {
+                NeuronRole::Rhythm { unit } => e.insert(RhythmNeuron { unit }),
+                NeuronRole::Pattern { unit, joint } => e.insert(PatternNeuron { unit, joint }),
+            };
+            e.id()
+        })
+        .collect();
+    for (node, &entity) in graph.neurons.iter().zip(&neurons) {
+        let couplings = node
+            .couplings
+            .iter()
+            .map(|c| Coupling { source: neurons[c.source], weight: c.weight, phase_bias: c.phase_bias })
+            .collect();
+        world.entity_mut(entity).insert(Couplings(couplings));
+    }
+    let motoneurons: Vec<Entity> = graph
+        .motoneurons
+        .iter()
+        .map(|m| {
+            world
+                .spawn((
+                    Motoneuron { unit: m.unit, joint: m.joint },
+                    DrivenBy(neurons[m.driver]),
+                    DesiredOutput(m.desired.clone()),
+                    MotoneuronGains(m.gains),
+                    MotoneuronState::default(),
+                    InNetwork(root),
+                ))
+                .id()
+        })
+        .collect();
+    for scheduled in &spec.transitions {
+        for (parameter, mut transition) in spec.expand_transition(scheduled) {
+            transition.start += now;
+            let (target, parameter) = match parameter {
+                ParameterRef::Frequency { neuron } => (neurons[neuron], NeuronParameter::Frequency),
+                ParameterRef::CouplingWeight { neuron, source } => {
+                    (neurons[neuron], NeuronParameter::CouplingWeight { source: neurons[source] })
+                }
+                ParameterRef::CouplingPhaseBias { neuron, source } => {
+                    (neurons[neuron], NeuronParameter::CouplingPhaseBias { source: neurons[source] })
+                }
+                ParameterRef::Amplitude { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Amplitude),
+                ParameterRef::Offset { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Offset),
+                ParameterRef::TimeConstant { motoneuron } => {
+                    (motoneurons[motoneuron], NeuronParameter::TimeConstant)
+                }
+                ParameterRef::Gain { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Gain),
+            };
+            world.spawn((ParameterTransition::new(target, parameter, transition), InNetwork(root)));
+        }
+    }
+    let units = spec
+        .units
+        .iter()
+        .enumerate()
+        .map(|(u, unit)| UnitLayout {
+            name: unit.name.clone(),
+            rhythm: neurons[spec.rhythm_index(u)],
+            pattern: (0..unit.joints.len()).map(|k| neurons[spec.pattern_index(u, k)]).collect(),
+            motoneurons: (0..unit.joints.len()).map(|k| motoneurons[spec.motoneuron_index(u, k)]).collect(),
+        })
+        .collect();
+    world.entity_mut(root).insert(NetworkLayout { units });
+    Ok(root)
+}
+
+/// A [`Command`] that spawns a network; an invalid spec spawns nothing and
+/// goes to the world's error handler.
+pub struct SpawnNetwork(pub NetworkSpec);
+
+impl Command for SpawnNetwork {
+    type Out = Result<(), SpecErrors>;
+
+    fn apply(self, world: &mut World) -> Self::Out {
+        spawn_network(world, &self.0).map(|_| ())
+    }
+}
+
+/// Despawn a network root and every entity that belongs to it.
+pub fn despawn_network(world: &mut World, root: Entity) -> bool {
+    world.get_entity_mut(root).map(EntityWorldMut::despawn).is_ok()
+}
