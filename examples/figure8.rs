@@ -51,7 +51,11 @@ fn main() {
     };
     row("θ_R2 − θ_R1", s.units[1].rhythm_phase - s.units[0].rhythm_phase, FRAC_PI_4);
     for (u, lead) in s.units.iter().zip([FRAC_PI_4, FRAC_PI_3]) {
-        row(&format!("θ_P,{}[1] − θ_P,{}[0]", u.name, u.name), u.pattern_phases[1] - u.pattern_phases[0], lead);
+        row(
+            &format!("θ_P,{}[1] − θ_P,{}[0]", u.name, u.name),
+            u.pattern_phases[1] - u.pattern_phases[0],
+            lead,
+        );
         row(&format!("θ_P,{}[0] − θ_R,{}", u.name, u.name), u.pattern_phases[0] - u.rhythm_phase, 0.0);
     }
     println!();

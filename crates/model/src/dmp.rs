@@ -180,8 +180,7 @@ pub fn transformation_rhs(gains: &DmpGains, y: f64, z: f64, desired: &DesiredMot
     let spring = beta * (desired.position - y);
     let z_rate = match gains.mode {
         DmpMode::Tracking => {
-            (gains.alpha * (spring - (z - tau * desired.velocity)) + tau * tau * desired.acceleration)
-                / tau
+            (gains.alpha * (spring - (z - tau * desired.velocity)) + tau * tau * desired.acceleration) / tau
         }
         DmpMode::Filter => gains.alpha * (spring - z) / tau,
     };

@@ -7,11 +7,13 @@
 //! evaluation:
 //!
 //! 1. moves the parameters under transition to the stage time (exact `p`, `ṗ`, `p̈`);
-//! 2. evaluates `sin`/`cos` of every coupling argument `θ_j − θ_i − ϕ_ij` — once
-//!    per antisymmetric pair (`ϕ_ji = −ϕ_ij` ⇒ `arg_ji = −arg_ij`, bit for bit);
-//! 3. sums `θ̇_i = ω_i + Σ w_ij sin(·)` and then the analytic `θ̈_i`
-//!    ([`crate::kuramoto`]), in each neuron's coupling order;
-//! 4. evaluates each motoneuron's desired motion and DMP ([`crate::dmp`]).
+//! 2. takes one `sin_cos` per neuron and forms every coupling's
+//!    `sin/cos(θ_j − θ_i − ϕ_ij)` from those and the cached `sin/cos ϕ_ij`
+//!    ([`crate::kuramoto::coupling_sin_cos`]) — the sine of each PGL phase is
+//!    reused by its motoneuron;
+//! 3. sums `θ̇_i = ω_i + Σ w_ij sin(·)` in each neuron's coupling order;
+//! 4. for each motoneuron, the analytic `θ̈` of its driving neuron
+//!    ([`crate::kuramoto`]), its desired motion and its DMP ([`crate::dmp`]).
 //!
 //! The ECS plugin and [`crate::flat::FlatCpg`] both drive this kernel, so both
 //! give the same numbers.
@@ -20,12 +22,10 @@ use std::f64::consts::TAU;
 use std::fmt;
 
 use crate::dmp::{DesiredFunction, DmpGains, Harmonic, Moving, desired_motion, transformation_rhs};
-use crate::kuramoto::{coupling_acceleration, coupling_argument, coupling_rate};
+use crate::kuramoto::{coupling_acceleration, coupling_rate, coupling_sin_cos};
 use crate::network::{CouplingEdge, NetworkGraph, ParameterRef, RK4_STABILITY_LIMIT};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::transition::TransitionCurve;
-
-const NO_EDGE: u32 = u32::MAX;
 
 /// An interneuron as the kernel is built from it.
 #[derive(Clone, Copy, Debug)]
@@ -128,12 +128,12 @@ pub struct CpgSystem {
     pub edge_target: Vec<u32>,
     /// Source neuron of each edge.
     pub edge_source: Vec<u32>,
-    edge_reverse: Vec<u32>,
     /// `w` per edge.
     pub weight: Vec<f64>,
     weight_rate: Vec<f64>,
-    /// `ϕ` per edge.
-    pub phase_bias: Vec<f64>,
+    phase_bias: Vec<f64>,
+    /// `(sin ϕ, cos ϕ)` per edge, kept with `phase_bias`.
+    bias_sin_cos: Vec<(f64, f64)>,
     phase_bias_rate: Vec<f64>,
     /// Driving neuron of each motoneuron.
     pub driver: Vec<u32>,
@@ -146,10 +146,8 @@ pub struct CpgSystem {
     /// Extra harmonics per motoneuron.
     pub harmonics: Vec<Vec<Harmonic>>,
     drivers: Vec<(ParameterSlot, TransitionCurve)>,
-    theta_rate: Vec<f64>,
-    theta_acceleration: Vec<f64>,
-    edge_sin: Vec<f64>,
-    edge_cos: Vec<f64>,
+    phase_sin_cos: Vec<(f64, f64)>,
+    edge_sin_cos: Vec<(f64, f64)>,
 }
 
 /// A CPG ready to integrate: [`CpgSystem`] plus its state and RK4 buffers.
@@ -180,6 +178,7 @@ impl DenseCpg {
                 s.edge_source.push(c.source as u32);
                 s.weight.push(c.weight);
                 s.phase_bias.push(c.phase_bias);
+                s.bias_sin_cos.push(c.phase_bias.sin_cos());
             }
             s.edge_offsets.push(s.edge_target.len() as u32);
         }
@@ -194,16 +193,11 @@ impl DenseCpg {
             zs.push(m.z);
         }
         let (n, e) = (s.omega.len(), s.edge_target.len());
-        s.edge_reverse = (0..e)
-            .map(|k| s.edge_index(s.edge_source[k] as usize, s.edge_target[k] as usize).map_or(NO_EDGE, |r| r as u32))
-            .collect();
         s.omega_rate = vec![0.0; n];
         s.weight_rate = vec![0.0; e];
         s.phase_bias_rate = vec![0.0; e];
-        s.theta_rate = vec![0.0; n];
-        s.theta_acceleration = vec![0.0; n];
-        s.edge_sin = vec![0.0; e];
-        s.edge_cos = vec![0.0; e];
+        s.phase_sin_cos = vec![(0.0, 1.0); n];
+        s.edge_sin_cos = vec![(0.0, 1.0); e];
         phases.extend(ys);
         phases.extend(zs);
         DenseCpg { system: s, state: phases, rk4: Rk4::default(), previous: Vec::new() }
@@ -319,7 +313,9 @@ impl CpgSystem {
     pub fn slot(&self, parameter: ParameterRef) -> Option<ParameterSlot> {
         Some(match parameter {
             ParameterRef::Frequency { neuron } => ParameterSlot::Frequency(neuron),
-            ParameterRef::CouplingWeight { neuron, source } => ParameterSlot::Weight(self.edge_index(neuron, source)?),
+            ParameterRef::CouplingWeight { neuron, source } => {
+                ParameterSlot::Weight(self.edge_index(neuron, source)?)
+            }
             ParameterRef::CouplingPhaseBias { neuron, source } => {
                 ParameterSlot::PhaseBias(self.edge_index(neuron, source)?)
             }
@@ -328,6 +324,19 @@ impl CpgSystem {
             ParameterRef::TimeConstant { motoneuron } => ParameterSlot::TimeConstant(motoneuron),
             ParameterRef::Gain { motoneuron } => ParameterSlot::Gain(motoneuron),
         })
+    }
+
+    /// `ϕ` of edge `e`.
+    pub fn phase_bias(&self, e: usize) -> f64 {
+        self.phase_bias[e]
+    }
+
+    /// Set `ϕ` of edge `e` (and its cached sine and cosine, if it changed).
+    pub fn set_phase_bias(&mut self, e: usize, phase_bias: f64) {
+        if self.phase_bias[e] != phase_bias {
+            self.phase_bias[e] = phase_bias;
+            self.bias_sin_cos[e] = phase_bias.sin_cos();
+        }
     }
 
     /// Current value of a parameter (frequencies in Hz).
@@ -355,7 +364,7 @@ impl CpgSystem {
                 self.weight_rate[e] = p.rate;
             }
             ParameterSlot::PhaseBias(e) => {
-                self.phase_bias[e] = p.value;
+                self.set_phase_bias(e, p.value);
                 self.phase_bias_rate[e] = p.rate;
             }
             ParameterSlot::Amplitude(j) => self.amplitude[j] = p,
@@ -421,64 +430,68 @@ impl OdeSystem for CpgSystem {
         let m = self.driver.len();
         let (theta, motor) = x.split_at(n);
         let (y, z) = motor.split_at(m);
-
-        // sin/cos of every coupling argument, once per antisymmetric pair.
-        for e in 0..self.edge_target.len() {
-            let r = self.edge_reverse[e];
-            if r < e as u32 && self.phase_bias[r as usize] == -self.phase_bias[e] {
-                self.edge_sin[e] = -self.edge_sin[r as usize];
-                self.edge_cos[e] = self.edge_cos[r as usize];
-            } else {
-                let arg = coupling_argument(
-                    theta[self.edge_target[e] as usize],
-                    theta[self.edge_source[e] as usize],
-                    self.phase_bias[e],
-                );
-                (self.edge_sin[e], self.edge_cos[e]) = arg.sin_cos();
-            }
-        }
-        // θ̇, then θ̈ (which needs every θ̇).
-        for i in 0..n {
-            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
-            let mut rate = self.omega[i];
-            for e in range {
-                rate += coupling_rate(self.weight[e], self.edge_sin[e]);
-            }
-            self.theta_rate[i] = rate;
-        }
-        for i in 0..n {
-            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
-            let own = self.theta_rate[i];
-            let mut acceleration = self.omega_rate[i];
-            for e in range {
-                acceleration += coupling_acceleration(
-                    self.weight[e],
-                    self.weight_rate[e],
-                    self.edge_sin[e],
-                    self.edge_cos[e],
-                    own,
-                    self.theta_rate[self.edge_source[e] as usize],
-                    self.phase_bias_rate[e],
-                );
-            }
-            self.theta_acceleration[i] = acceleration;
-        }
         let (dtheta, dmotor) = dx.split_at_mut(n);
         let (dy, dz) = dmotor.split_at_mut(m);
-        dtheta.copy_from_slice(&self.theta_rate);
+
+        // One sin_cos per neuron; every coupling's sin/cos from the identities,
+        // summed into θ̇ in each neuron's coupling order. (Zipped slices keep
+        // the loops free of bounds checks but for the source look-ups.)
+        for (sc, th) in self.phase_sin_cos.iter_mut().zip(theta) {
+            *sc = th.sin_cos();
+        }
+        let phase_sc = &self.phase_sin_cos[..];
+        for (((rate_out, &omega), &own), bounds) in
+            dtheta.iter_mut().zip(&self.omega).zip(phase_sc).zip(self.edge_offsets.windows(2))
+        {
+            let edges = bounds[0] as usize..bounds[1] as usize;
+            let mut rate = omega;
+            for (((sc_out, &source), &bias), &w) in self.edge_sin_cos[edges.clone()]
+                .iter_mut()
+                .zip(&self.edge_source[edges.clone()])
+                .zip(&self.bias_sin_cos[edges.clone()])
+                .zip(&self.weight[edges])
+            {
+                let sc = coupling_sin_cos(own, phase_sc[source as usize], bias);
+                *sc_out = sc;
+                rate += coupling_rate(w, sc.0);
+            }
+            *rate_out = rate;
+        }
+        let theta_rate: &[f64] = dtheta;
+
+        // Per motoneuron: θ̈ of its driving neuron, the desired motion, the DMP.
+        // (Every per-motoneuron slice is cut to `m` so indexing by `j < m` is
+        // checked once, not per access.)
+        let (driver, amplitude, offset) = (&self.driver[..m], &self.amplitude[..m], &self.offset[..m]);
+        let (gains, harmonics) = (&self.gains[..m], &self.harmonics[..m]);
+        let (y, z, dy, dz) = (&y[..m], &z[..m], &mut dy[..m], &mut dz[..m]);
+        let phase_sc = &phase_sc[..n];
+        let (omega_rate, theta) = (&self.omega_rate[..n], &theta[..n]);
         for j in 0..m {
-            let d = self.driver[j] as usize;
-            let th = theta[d];
+            let d = driver[j] as usize;
+            let own = theta_rate[d];
+            let edges = self.edge_offsets[d] as usize..self.edge_offsets[d + 1] as usize;
+            let mut acceleration = omega_rate[d];
+            for ((((&(s, c), &source), &w), &w_rate), &bias_rate) in self.edge_sin_cos[edges.clone()]
+                .iter()
+                .zip(&self.edge_source[edges.clone()])
+                .zip(&self.weight[edges.clone()])
+                .zip(&self.weight_rate[edges.clone()])
+                .zip(&self.phase_bias_rate[edges])
+            {
+                acceleration +=
+                    coupling_acceleration(w, w_rate, s, c, own, theta_rate[source as usize], bias_rate);
+            }
             let desired = desired_motion(
-                th,
-                th.sin_cos(),
-                self.theta_rate[d],
-                self.theta_acceleration[d],
-                self.amplitude[j],
-                self.offset[j],
-                &self.harmonics[j],
+                theta[d],
+                phase_sc[d],
+                own,
+                acceleration,
+                amplitude[j],
+                offset[j],
+                &harmonics[j],
             );
-            (dy[j], dz[j]) = transformation_rhs(&self.gains[j], y[j], z[j], &desired);
+            (dy[j], dz[j]) = transformation_rhs(&gains[j], y[j], z[j], &desired);
         }
     }
 }
@@ -489,7 +502,7 @@ mod tests {
     use crate::network::figure8;
 
     #[test]
-    fn pair_sharing_matches_direct_evaluation() {
+    fn coupling_terms_match_direct_evaluation() {
         let mut cpg = DenseCpg::from_graph(&figure8().graph());
         for (i, th) in cpg.phases_mut().iter_mut().enumerate() {
             *th = 0.37 * i as f64 + 0.1;
@@ -500,9 +513,9 @@ mod tests {
         for e in 0..cpg.system.edge_target.len() {
             let arg = x[cpg.system.edge_source[e] as usize]
                 - x[cpg.system.edge_target[e] as usize]
-                - cpg.system.phase_bias[e];
-            assert_eq!(cpg.system.edge_sin[e], arg.sin(), "edge {e}");
-            assert_eq!(cpg.system.edge_cos[e], arg.cos(), "edge {e}");
+                - cpg.system.phase_bias(e);
+            let (s, c) = cpg.system.edge_sin_cos[e];
+            assert!((s - arg.sin()).abs() < 1e-15 && (c - arg.cos()).abs() < 1e-15, "edge {e}");
         }
     }
 

@@ -42,6 +42,21 @@ pub fn coupling_argument(receiver_phase: f64, source_phase: f64, phase_bias: f64
     source_phase - receiver_phase - phase_bias
 }
 
+/// `(sin, cos)` of the coupling argument `θ_j − θ_i − ϕ_ij` from the sines
+/// and cosines of the two phases and of the bias (angle-difference
+/// identities): `d = θ_j − θ_i` has `sin d = s_j c_i − c_j s_i`,
+/// `cos d = c_j c_i + s_j s_i`, and then `sin(d − ϕ) = sin d·cos ϕ − cos d·sin ϕ`,
+/// `cos(d − ϕ) = cos d·cos ϕ + sin d·sin ϕ`. With one `sin_cos` per neuron
+/// instead of one per coupling, and no cancellation in `θ_j − θ_i` for large
+/// unwrapped phases.
+#[inline]
+pub fn coupling_sin_cos(receiver: (f64, f64), source: (f64, f64), bias: (f64, f64)) -> (f64, f64) {
+    let ((si, ci), (sj, cj), (sp, cp)) = (receiver, source, bias);
+    let sd = sj * ci - cj * si;
+    let cd = cj * ci + sj * si;
+    (sd * cp - cd * sp, cd * cp + sd * sp)
+}
+
 /// Contribution of one coupling to `θ̇_i`: `w·sin(θ_j − θ_i − ϕ)`, given `sin(·)`.
 #[inline]
 pub fn coupling_rate(weight: f64, sin_argument: f64) -> f64 {
@@ -60,8 +75,7 @@ pub fn coupling_acceleration(
     source_rate: f64,
     phase_bias_rate: f64,
 ) -> f64 {
-    weight_rate * sin_argument
-        + weight * cos_argument * (source_rate - receiver_rate - phase_bias_rate)
+    weight_rate * sin_argument + weight * cos_argument * (source_rate - receiver_rate - phase_bias_rate)
 }
 
 /// `θ̇_i = 2π·f_i + Σ_j w_ij·sin(θ_j − θ_i − ϕ_ij)`.
@@ -73,23 +87,10 @@ pub fn phase_rate(frequency_hz: f64, phase: f64, inputs: &[CouplingInput]) -> f6
 
 /// `θ̈_i = 2π·ḟ_i + Σ_j [ẇ_ij·sin(·) + w_ij·cos(·)·(θ̇_j − θ̇_i − ϕ̇_ij)]`,
 /// where `rate` is this neuron's `θ̇_i`.
-pub fn phase_acceleration(
-    frequency_rate: f64,
-    phase: f64,
-    rate: f64,
-    inputs: &[CouplingInput],
-) -> f64 {
+pub fn phase_acceleration(frequency_rate: f64, phase: f64, rate: f64, inputs: &[CouplingInput]) -> f64 {
     inputs.iter().fold(TAU * frequency_rate, |acc, c| {
         let (s, co) = coupling_argument(phase, c.source_phase, c.phase_bias).sin_cos();
-        acc + coupling_acceleration(
-            c.weight,
-            c.weight_rate,
-            s,
-            co,
-            rate,
-            c.source_rate,
-            c.phase_bias_rate,
-        )
+        acc + coupling_acceleration(c.weight, c.weight_rate, s, co, rate, c.source_rate, c.phase_bias_rate)
     })
 }
 
@@ -104,6 +105,15 @@ mod tests {
     use super::*;
 
     #[test]
+    fn identities_match_direct_evaluation() {
+        for (ti, tj, phi) in [(0.3, 1.9, 0.4), (1234.5, 1236.1, -2.0), (-3.0, 0.0, 3.1)] {
+            let (s, c) = coupling_sin_cos(f64::sin_cos(ti), f64::sin_cos(tj), f64::sin_cos(phi));
+            let arg = coupling_argument(ti, tj, phi);
+            assert!((s - arg.sin()).abs() < 1e-12 && (c - arg.cos()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn free_neuron_runs_at_its_frequency() {
         assert!((phase_rate(0.3, 1.0, &[]) - TAU * 0.3).abs() < 1e-15);
         assert_eq!(phase_acceleration(0.0, 1.0, 2.0, &[]), 0.0);
@@ -112,12 +122,7 @@ mod tests {
     #[test]
     fn locked_pair_feels_no_coupling() {
         // Source leads by exactly the bias: the coupling term vanishes.
-        let input = CouplingInput {
-            weight: 80.0,
-            phase_bias: 0.4,
-            source_phase: 1.4,
-            ..Default::default()
-        };
+        let input = CouplingInput { weight: 80.0, phase_bias: 0.4, source_phase: 1.4, ..Default::default() };
         assert!((phase_rate(0.3, 1.0, &[input]) - TAU * 0.3).abs() < 1e-12);
     }
 

@@ -349,10 +349,18 @@ impl NetworkSpec {
                         phase_bias: unit.drive_phase_bias,
                     });
                 } else {
-                    couplings.push(CouplingEdge { source: index - 1, weight: unit.weight, phase_bias: unit.lag });
+                    couplings.push(CouplingEdge {
+                        source: index - 1,
+                        weight: unit.weight,
+                        phase_bias: unit.lag,
+                    });
                 }
                 if k + 1 < n {
-                    couplings.push(CouplingEdge { source: index + 1, weight: unit.weight, phase_bias: -unit.lag });
+                    couplings.push(CouplingEdge {
+                        source: index + 1,
+                        weight: unit.weight,
+                        phase_bias: -unit.lag,
+                    });
                 }
                 neurons.push(NeuronNode {
                     role: NeuronRole::Pattern { unit: u, joint: k },
@@ -383,7 +391,10 @@ impl NetworkSpec {
             TransitionTarget::Unit { unit, parameter } => {
                 let n = self.units[unit].joints.len();
                 let motoneurons = (0..n).map(|k| self.motoneuron_index(unit, k));
-                let chain = || (0..n.saturating_sub(1)).map(|k| (self.pattern_index(unit, k), self.pattern_index(unit, k + 1)));
+                let chain = || {
+                    (0..n.saturating_sub(1))
+                        .map(|k| (self.pattern_index(unit, k), self.pattern_index(unit, k + 1)))
+                };
                 match parameter {
                     UnitParameter::Frequency => {
                         out.push((ParameterRef::Frequency { neuron: self.rhythm_index(unit) }, tr));
@@ -400,7 +411,9 @@ impl NetworkSpec {
                     UnitParameter::DriveWeight | UnitParameter::DrivePhaseBias => {
                         let (neuron, source) = (self.pattern_index(unit, 0), self.rhythm_index(unit));
                         out.push(match parameter {
-                            UnitParameter::DriveWeight => (ParameterRef::CouplingWeight { neuron, source }, tr),
+                            UnitParameter::DriveWeight => {
+                                (ParameterRef::CouplingWeight { neuron, source }, tr)
+                            }
                             _ => (ParameterRef::CouplingPhaseBias { neuron, source }, tr),
                         });
                     }
@@ -455,7 +468,9 @@ impl NetworkSpec {
             for (parameter, tr) in self.expand_transition(scheduled) {
                 match parameter {
                     ParameterRef::CouplingWeight { neuron, source } => {
-                        if let Some(i) = graph.neurons[neuron].couplings.iter().position(|c| c.source == source) {
+                        if let Some(i) =
+                            graph.neurons[neuron].couplings.iter().position(|c| c.source == source)
+                        {
                             weights[neuron][i] = weights[neuron][i].max(tr.to.abs());
                         }
                     }
@@ -542,7 +557,8 @@ impl NetworkSpec {
             if c.a == c.b {
                 err(at("b"), "a rhythm neuron cannot be coupled to itself".into());
             }
-            if self.rhythm_couplings[..i].iter().any(|o| (o.a, o.b) == (c.a, c.b) || (o.a, o.b) == (c.b, c.a)) {
+            if self.rhythm_couplings[..i].iter().any(|o| (o.a, o.b) == (c.a, c.b) || (o.a, o.b) == (c.b, c.a))
+            {
                 err(at("b"), "this pair of units is already coupled".into());
             }
             check_finite(&mut err, at("weight"), c.weight);
@@ -576,7 +592,10 @@ impl NetworkSpec {
             let positive = matches!(
                 s.target,
                 TransitionTarget::Unit { parameter: UnitParameter::TimeConstant | UnitParameter::Gain, .. }
-                    | TransitionTarget::Joint { parameter: JointParameter::TimeConstant | JointParameter::Gain, .. }
+                    | TransitionTarget::Joint {
+                        parameter: JointParameter::TimeConstant | JointParameter::Gain,
+                        ..
+                    }
             );
             if positive && tr.to <= 0.0 {
                 err(at("to"), format!("τ and α must stay > 0, got {}", tr.to));
@@ -740,7 +759,13 @@ impl NetworkBuilder {
 
     /// Schedule a transition of the RGL coupling between `a` and `b` (the
     /// phase bias is the one `b` leads `a` by).
-    pub fn coupling_transition(mut self, a: &str, b: &str, parameter: CouplingParameter, transition: Transition) -> Self {
+    pub fn coupling_transition(
+        mut self,
+        a: &str,
+        b: &str,
+        parameter: CouplingParameter,
+        transition: Transition,
+    ) -> Self {
         self.transitions.push((NamedTarget::Coupling(a.into(), b.into(), parameter), transition));
         self
     }
@@ -771,9 +796,9 @@ impl NetworkBuilder {
                 message: format!("unknown unit `{name}`"),
             };
             let target = match target {
-                NamedTarget::Unit(u, parameter) => {
-                    find(u).map(|unit| TransitionTarget::Unit { unit, parameter: *parameter }).ok_or_else(|| unknown(u))
-                }
+                NamedTarget::Unit(u, parameter) => find(u)
+                    .map(|unit| TransitionTarget::Unit { unit, parameter: *parameter })
+                    .ok_or_else(|| unknown(u)),
                 NamedTarget::Joint(u, joint, parameter) => find(u)
                     .map(|unit| TransitionTarget::Joint { unit, joint: *joint, parameter: *parameter })
                     .ok_or_else(|| unknown(u)),
@@ -1034,12 +1059,11 @@ mod tests {
     fn lag_transition_keeps_pairs_antisymmetric() {
         let spec = NetworkBuilder::new("s")
             .unit(UnitBuilder::new("u", 3))
-            .unit_transition("u", UnitParameter::Lag, Transition {
-                shape: TransitionShape::Smootherstep,
-                start: 1.0,
-                duration: 1.0,
-                to: 0.5,
-            })
+            .unit_transition(
+                "u",
+                UnitParameter::Lag,
+                Transition { shape: TransitionShape::Smootherstep, start: 1.0, duration: 1.0, to: 0.5 },
+            )
             .build()
             .unwrap();
         let moved = spec.expand_transition(&spec.transitions[0]);

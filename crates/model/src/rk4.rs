@@ -37,8 +37,9 @@ impl Rk4 {
         axpy(&mut self.probe, x, h, &self.k3);
         system.rhs(t + h, &self.probe, &mut self.k4);
         let sixth = h / 6.0;
-        for i in 0..n {
-            x[i] += sixth * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+        let stages = self.k1.iter().zip(&self.k2).zip(&self.k3).zip(&self.k4);
+        for (xi, (((k1, k2), k3), k4)) in x.iter_mut().zip(stages) {
+            *xi += sixth * (k1 + 2.0 * (k2 + k3) + k4);
         }
     }
 }

@@ -42,11 +42,7 @@ impl SerpenoidShape {
     /// Discretise for `links` links: `α = −2a·sin(b/(2N))`, `β = b/N`, `γ = −c/N`.
     pub fn joint_wave(&self, links: usize) -> JointWave {
         let n = links as f64;
-        JointWave {
-            alpha: -2.0 * self.a * (self.b / (2.0 * n)).sin(),
-            beta: self.b / n,
-            gamma: -self.c / n,
-        }
+        JointWave { alpha: -2.0 * self.a * (self.b / (2.0 * n)).sin(), beta: self.b / n, gamma: -self.c / n }
     }
 }
 

@@ -48,6 +48,7 @@ pub struct CpgKernel {
     /// Start-up mask and spawn time of each network.
     masks: Vec<(StartupMask, f64)>,
     built: bool,
+    rebuilds: u64,
 }
 
 impl CpgKernel {
@@ -59,6 +60,11 @@ impl CpgKernel {
     /// Motoneuron entities in slot order.
     pub fn motoneurons(&self) -> &[Entity] {
         &self.motoneurons
+    }
+
+    /// How many times the index was rebuilt (once per topology change).
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
     }
 
     /// The mask factors `(m, ṁ)` of every network at time `t`.
@@ -78,18 +84,23 @@ impl CpgKernel {
         }
     }
 
-    fn slot_of(&self, entity: Entity, parameter: NeuronParameter, motoneurons: &EntityHashMap<u32>) -> Option<ParameterSlot> {
+    fn slot_of(
+        &self,
+        entity: Entity,
+        parameter: NeuronParameter,
+        motoneurons: &EntityHashMap<u32>,
+    ) -> Option<ParameterSlot> {
         let neuron = || self.neuron_slots.get(&entity).map(|&s| s as usize);
         let motoneuron = || motoneurons.get(&entity).map(|&s| s as usize);
         let system = &self.cpg.system;
         Some(match parameter {
             NeuronParameter::Frequency => ParameterSlot::Frequency(neuron()?),
-            NeuronParameter::CouplingWeight { source } => {
-                ParameterSlot::Weight(system.edge_index(neuron()?, *self.neuron_slots.get(&source)? as usize)?)
-            }
-            NeuronParameter::CouplingPhaseBias { source } => {
-                ParameterSlot::PhaseBias(system.edge_index(neuron()?, *self.neuron_slots.get(&source)? as usize)?)
-            }
+            NeuronParameter::CouplingWeight { source } => ParameterSlot::Weight(
+                system.edge_index(neuron()?, *self.neuron_slots.get(&source)? as usize)?,
+            ),
+            NeuronParameter::CouplingPhaseBias { source } => ParameterSlot::PhaseBias(
+                system.edge_index(neuron()?, *self.neuron_slots.get(&source)? as usize)?,
+            ),
             NeuronParameter::Amplitude => ParameterSlot::Amplitude(motoneuron()?),
             NeuronParameter::Offset => ParameterSlot::Offset(motoneuron()?),
             NeuronParameter::TimeConstant => ParameterSlot::TimeConstant(motoneuron()?),
@@ -148,7 +159,9 @@ impl fmt::Display for CpgError {
                 f,
                 "dt = {dt} s is too large for the couplings and gains of neuron {entity} (RK4 is stable up to {max_dt:.6} s)"
             ),
-            CpgErrorKind::Diverged { entity } => write!(f, "the CPG diverged: the state of {entity} is not finite"),
+            CpgErrorKind::Diverged { entity } => {
+                write!(f, "the CPG diverged: the state of {entity} is not finite")
+            }
             CpgErrorKind::DanglingCoupling { neuron, source } => {
                 write!(f, "neuron {neuron} is coupled to {source}, which is not an interneuron")
             }
@@ -169,7 +182,13 @@ pub struct CpgFault(pub Option<CpgError>);
 type InterneuronQuery<'w, 's> = Query<
     'w,
     's,
-    (Entity, &'static mut NeuronSlot, &'static mut Phase, Ref<'static, IntrinsicFrequency>, Ref<'static, Couplings>),
+    (
+        Entity,
+        &'static mut NeuronSlot,
+        &'static mut Phase,
+        Ref<'static, IntrinsicFrequency>,
+        Ref<'static, Couplings>,
+    ),
 >;
 
 type MotoneuronQuery<'w, 's> = Query<
@@ -209,7 +228,8 @@ fn rebuild(
 ) -> Result<EntityHashMap<u32>, CpgErrorKind> {
     let mut neuron_entities: Vec<Entity> = interneurons.iter().map(|q| q.0).collect();
     neuron_entities.sort();
-    let neuron_slots: EntityHashMap<u32> = neuron_entities.iter().enumerate().map(|(i, &e)| (e, i as u32)).collect();
+    let neuron_slots: EntityHashMap<u32> =
+        neuron_entities.iter().enumerate().map(|(i, &e)| (e, i as u32)).collect();
     let mut edges: Vec<Vec<CouplingEdge>> = vec![Vec::new(); neuron_entities.len()];
     let (mut frequency, mut phase) = (vec![0.0; neuron_entities.len()], vec![0.0; neuron_entities.len()]);
     for (entity, mut slot, p, f, couplings) in interneurons.iter_mut() {
@@ -221,7 +241,11 @@ fn rebuild(
             let source = *neuron_slots
                 .get(&c.source)
                 .ok_or(CpgErrorKind::DanglingCoupling { neuron: entity, source: c.source })?;
-            edges[i].push(CouplingEdge { source: source as usize, weight: c.weight, phase_bias: c.phase_bias });
+            edges[i].push(CouplingEdge {
+                source: source as usize,
+                weight: c.weight,
+                phase_bias: c.phase_bias,
+            });
         }
     }
     let mut network_list: Vec<(Entity, StartupMask, f64)> =
@@ -229,7 +253,8 @@ fn rebuild(
     network_list.sort_by_key(|n| n.0);
     let mut motor_entities: Vec<Entity> = motoneurons.iter().map(|q| q.0).collect();
     motor_entities.sort();
-    let motor_slots: EntityHashMap<u32> = motor_entities.iter().enumerate().map(|(j, &e)| (e, j as u32)).collect();
+    let motor_slots: EntityHashMap<u32> =
+        motor_entities.iter().enumerate().map(|(j, &e)| (e, j as u32)).collect();
     let mut motor_defs = vec![None; motor_entities.len()];
     let mut motor_network = vec![None; motor_entities.len()];
     for (entity, mut slot, driven, state, desired, gains, network) in motoneurons.iter_mut() {
@@ -263,12 +288,17 @@ fn rebuild(
     kernel.motoneuron_network = motor_network;
     kernel.masks = network_list.into_iter().map(|(_, m, t)| (m, t)).collect();
     kernel.built = true;
+    kernel.rebuilds += 1;
     Ok(motor_slots)
 }
 
 /// Copy the components that changed since the last step into the kernel.
 /// Returns `false` if a coupling's structure changed (a rebuild is needed).
-fn gather(kernel: &mut CpgKernel, interneurons: &mut InterneuronQuery, motoneurons: &mut MotoneuronQuery) -> bool {
+fn gather(
+    kernel: &mut CpgKernel,
+    interneurons: &mut InterneuronQuery,
+    motoneurons: &mut MotoneuronQuery,
+) -> bool {
     let sys = &mut kernel.cpg.system;
     let n = sys.omega.len();
     let m = sys.driver.len();
@@ -290,7 +320,7 @@ fn gather(kernel: &mut CpgKernel, interneurons: &mut InterneuronQuery, motoneuro
                     return false;
                 }
                 sys.weight[e] = c.weight;
-                sys.phase_bias[e] = c.phase_bias;
+                sys.set_phase_bias(e, c.phase_bias);
             }
         }
     }

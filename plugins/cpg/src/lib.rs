@@ -110,7 +110,9 @@ impl CpgPlugin {
 
     /// Order the sets and add the systems.
     pub fn add_systems(&self, schedule: &mut Schedule) {
-        schedule.configure_sets((CpgSet::Transitions, CpgSet::Integrate, CpgSet::Mask, CpgSet::MotorTargets).chain());
+        schedule.configure_sets(
+            (CpgSet::Transitions, CpgSet::Integrate, CpgSet::Mask, CpgSet::MotorTargets).chain(),
+        );
         schedule.add_systems((
             advance_transitions.in_set(CpgSet::Transitions),
             integrate_cpg.in_set(CpgSet::Integrate),
@@ -148,7 +150,7 @@ impl bevy_app::Plugin for CpgPlugin {
 pub mod prelude {
     pub use crate::components::*;
     pub use crate::{
-        CpgError, CpgFault, CpgPlugin, CpgSet, NetworkSnapshot, NeuronParameter, ParameterTransition, SimClock,
-        SpawnNetwork, despawn_network, spawn_network,
+        CpgError, CpgErrorKind, CpgFault, CpgKernel, CpgPlugin, CpgSet, NetworkSnapshot, NeuronParameter,
+        ParameterTransition, SimClock, SpawnNetwork, despawn_network, spawn_network,
     };
 }

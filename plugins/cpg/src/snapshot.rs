@@ -41,7 +41,11 @@ impl NetworkSnapshot {
                 name: u.name.clone(),
                 rhythm_phase: phase(u.rhythm),
                 pattern_phases: u.pattern.iter().map(|&e| phase(e)).collect(),
-                outputs: u.motoneurons.iter().map(|&e| world.get::<MotoneuronState>(e).map_or(f64::NAN, |s| s.y)).collect(),
+                outputs: u
+                    .motoneurons
+                    .iter()
+                    .map(|&e| world.get::<MotoneuronState>(e).map_or(f64::NAN, |s| s.y))
+                    .collect(),
                 commands: u
                     .motoneurons
                     .iter()

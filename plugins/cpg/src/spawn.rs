@@ -30,14 +30,14 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
     spec.validate()?;
     let now = world.get_resource::<SimClock>().map_or(0.0, SimClock::time);
     let graph = spec.graph();
-    let root = world
-        .spawn((CpgNetwork { name: spec.name.clone(), spawned_at: now }, NetworkMask(spec.mask)))
-        .id();
+    let root =
+        world.spawn((CpgNetwork { name: spec.name.clone(), spawned_at: now }, NetworkMask(spec.mask))).id();
     let neurons: Vec<Entity> = graph
         .neurons
         .iter()
         .map(|n| {
-            let mut e = world.spawn((Phase(n.initial_phase), IntrinsicFrequency(n.frequency), InNetwork(root)));
+            let mut e =
+                world.spawn((Phase(n.initial_phase), IntrinsicFrequency(n.frequency), InNetwork(root)));
             match n.role {
                 NeuronRole::Rhythm { unit } => e.insert(RhythmNeuron { unit }),
                 NeuronRole::Pattern { unit, joint } => e.insert(PatternNeuron { unit, joint }),
@@ -80,7 +80,9 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
                 ParameterRef::CouplingPhaseBias { neuron, source } => {
                     (neurons[neuron], NeuronParameter::CouplingPhaseBias { source: neurons[source] })
                 }
-                ParameterRef::Amplitude { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Amplitude),
+                ParameterRef::Amplitude { motoneuron } => {
+                    (motoneurons[motoneuron], NeuronParameter::Amplitude)
+                }
                 ParameterRef::Offset { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Offset),
                 ParameterRef::TimeConstant { motoneuron } => {
                     (motoneurons[motoneuron], NeuronParameter::TimeConstant)

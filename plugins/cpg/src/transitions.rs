@@ -96,11 +96,18 @@ pub type ParameterQuery<'w, 's> = Query<
 
 /// Read or (with `Some(value)`) write one parameter; `None` if the entity
 /// does not have it.
-fn access(targets: &mut ParameterQuery, target: Entity, parameter: NeuronParameter, value: Option<f64>) -> Option<f64> {
+fn access(
+    targets: &mut ParameterQuery,
+    target: Entity,
+    parameter: NeuronParameter,
+    value: Option<f64>,
+) -> Option<f64> {
     let (frequency, couplings, desired, gains) = targets.get_mut(target).ok()?;
     let slot: &mut f64 = match parameter {
         NeuronParameter::Frequency => &mut frequency?.into_inner().0,
-        NeuronParameter::CouplingWeight { source } => &mut couplings?.into_inner().from_source_mut(source)?.weight,
+        NeuronParameter::CouplingWeight { source } => {
+            &mut couplings?.into_inner().from_source_mut(source)?.weight
+        }
         NeuronParameter::CouplingPhaseBias { source } => {
             &mut couplings?.into_inner().from_source_mut(source)?.phase_bias
         }

@@ -1,0 +1,144 @@
+//! The ECS dataflow: same numbers as the flat reference path, networks that
+//! never interact, and topology changes at run time.
+
+mod common;
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
+
+use common::*;
+use serpens::model::network::figure8;
+use serpens::prelude::*;
+
+const DT: f64 = 1.0 / 240.0;
+
+/// Figure 8 with transitions of every kind of parameter.
+fn busy_network() -> NetworkSpec {
+    let sigmoid = |start: f64, to: f64| Transition {
+        shape: TransitionShape::Sigmoid { steepness: None },
+        start,
+        duration: 2.0,
+        to,
+    };
+    let smooth =
+        |start: f64, to: f64| Transition { shape: TransitionShape::Smootherstep, start, duration: 1.5, to };
+    let mut builder = NetworkBuilder::new("busy")
+        .unit(UnitBuilder::new("pitch", 3).amplitude(0.3).lag(0.5).joint_desired(
+            2,
+            DesiredFunction {
+                offset: 0.1,
+                amplitude: 0.2,
+                harmonics: vec![Harmonic { order: 2, sin: 0.05, cos: 0.02 }],
+            },
+        ))
+        .unit(UnitBuilder::new("yaw", 4).amplitude(0.6).lag(0.8).gains(DmpGains {
+            tau: 0.5,
+            alpha: 6.0,
+            mode: DmpMode::Filter,
+        }))
+        .rhythm_coupling("pitch", "yaw", 60.0, 0.7)
+        .coupling_transition("pitch", "yaw", CouplingParameter::PhaseBias, sigmoid(3.0, FRAC_PI_2))
+        .unit_transition("pitch", UnitParameter::Lag, smooth(2.0, 1.0))
+        .unit_transition("yaw", UnitParameter::Frequency, sigmoid(4.0, 0.5))
+        .unit_transition("yaw", UnitParameter::Offset, smooth(5.0, 0.2))
+        .joint_transition("pitch", 1, JointParameter::Amplitude, smooth(1.0, 0.5))
+        .coupling_transition("pitch", "yaw", CouplingParameter::Weight, smooth(6.0, 30.0));
+    // A later transition of the same parameter supersedes the earlier one.
+    builder = builder.unit_transition("pitch", UnitParameter::Lag, smooth(2.5, -0.3));
+    builder.build().unwrap()
+}
+
+#[test]
+fn ecs_and_flat_paths_give_the_same_numbers() {
+    let spec = busy_network();
+    let mut sim = Sim::new(&spec, DT);
+    let mut flat = FlatCpg::new(&spec, DT);
+    let mut worst: f64 = 0.0;
+    for _ in 0..(10.0 / DT) as usize {
+        sim.step();
+        flat.step().unwrap();
+        let s = sim.snapshot();
+        let mut ecs_theta: Vec<f64> = s.units.iter().map(|u| u.rhythm_phase).collect();
+        ecs_theta.extend(s.units.iter().flat_map(|u| u.pattern_phases.iter().copied()));
+        let ecs_y: Vec<f64> = s.units.iter().flat_map(|u| u.outputs.iter().copied()).collect();
+        let ecs_u: Vec<f64> = s.units.iter().flat_map(|u| u.commands.iter().copied()).collect();
+        let pairs = ecs_theta
+            .iter()
+            .zip(flat.cpg.phases())
+            .chain(ecs_y.iter().zip(flat.cpg.outputs()))
+            .chain(ecs_u.iter().zip(flat.commands()));
+        for (a, b) in pairs {
+            worst = worst.max((a - b).abs());
+        }
+    }
+    assert!(worst < 1e-12, "largest difference {worst:e}");
+}
+
+/// Run `spec` alone for `seconds`.
+fn solo(spec: &NetworkSpec, seconds: f64) -> NetworkSnapshot {
+    let mut sim = Sim::new(spec, DT);
+    sim.record(seconds);
+    sim.snapshot()
+}
+
+#[test]
+fn two_networks_in_one_world_do_not_interact() {
+    let a = figure8();
+    let b = busy_network();
+    let mut sim = Sim::new(&a, DT);
+    let second = spawn_network(&mut sim.world, &b).unwrap();
+    sim.record(8.0);
+    let both_a = sim.snapshot();
+    let both_b = NetworkSnapshot::read(&mut sim.world, second).unwrap();
+    assert_eq!(both_a, solo(&a, 8.0));
+    assert_eq!(both_b, solo(&b, 8.0));
+}
+
+#[test]
+fn networks_spawned_and_despawned_at_run_time_are_picked_up() {
+    let a = figure8();
+    let b = busy_network();
+    let mut sim = Sim::new(&a, DT);
+    sim.record(2.0);
+    // Spawned at t = 2 s: its mask and schedule count from then.
+    let late = spawn_network(&mut sim.world, &b).unwrap();
+    sim.record(6.0);
+    let reference = solo(&b, 4.0);
+    let now = NetworkSnapshot::read(&mut sim.world, late).unwrap();
+    for (x, y) in now.units.iter().zip(&reference.units) {
+        for (p, q) in x.pattern_phases.iter().zip(&y.pattern_phases).chain(x.outputs.iter().zip(&y.outputs)) {
+            assert!((p - q).abs() < 1e-9, "{p} vs {q}");
+        }
+        assert!((x.commands[0] - y.commands[0]).abs() < 1e-9);
+    }
+    // Despawning the first network leaves the second running unchanged.
+    // One rebuild for the first spawn, one for the second; none while stepping.
+    assert_eq!(sim.world.resource::<CpgKernel>().rebuilds(), 2);
+    assert!(despawn_network(&mut sim.world, sim.root));
+    let before = NetworkSnapshot::read(&mut sim.world, late).unwrap();
+    sim.step();
+    assert!(sim.world.resource::<CpgKernel>().neurons().len() == 2 + 7);
+    let after = NetworkSnapshot::read(&mut sim.world, late).unwrap();
+    assert_ne!(before, after);
+    assert!(NetworkSnapshot::read(&mut sim.world, sim.root).is_none());
+}
+
+#[test]
+fn components_edited_by_hand_are_picked_up() {
+    let mut sim = Sim::new(&figure8(), DT);
+    sim.record(5.0);
+    let layout = sim.world.get::<NetworkLayout>(sim.root).unwrap().clone();
+    let mn = layout.units[0].motoneurons[1];
+    sim.world.get_mut::<DesiredOutput>(mn).unwrap().0.amplitude = 2.0 * FRAC_PI_6;
+    // A new coupling: unit 2's last PGL neuron now also hears unit 1's last.
+    let (listener, source) = (layout.units[1].pattern[1], layout.units[0].pattern[1]);
+    sim.world.get_mut::<Couplings>(listener).unwrap().0.push(Coupling {
+        source,
+        weight: 1.0,
+        phase_bias: 0.0,
+    });
+    sim.record(15.0);
+    let s = sim.snapshot();
+    let y_des = 2.0 * FRAC_PI_6 * s.units[0].pattern_phases[1].sin();
+    assert!((s.units[0].outputs[1] - y_des).abs() < 1e-6);
+    assert!(sim.world.resource::<CpgFault>().0.is_none());
+}
