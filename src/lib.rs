@@ -10,6 +10,7 @@
 //! |---|---|---|
 //! | [`model`] | `serpens_model` | the equations, plain `f64`, no ECS |
 //! | [`cpg`] | `serpens_cpg` | the CPG as entities, components and ordered system sets |
+//! | [`scene`] | `serpens_scene` | the RON scene format (feature `scene`, on by default) |
 //!
 //! ```
 //! use serpens::prelude::*;
@@ -28,6 +29,8 @@
 
 pub use serpens_cpg as cpg;
 pub use serpens_model as model;
+#[cfg(feature = "scene")]
+pub use serpens_scene as scene;
 
 /// The model's types, the CPG plugin and `bevy_ecs`'s own prelude.
 pub mod prelude {

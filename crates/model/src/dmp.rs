@@ -20,6 +20,7 @@
 
 /// How the motoneuron follows its desired function.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum DmpMode {
     /// Feed-forward of `ẏ_des`, `ÿ_des`: the output converges to `y_des` exactly.
     #[default]

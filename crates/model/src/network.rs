@@ -92,6 +92,7 @@ pub struct RhythmCoupling {
 
 /// A parameter of a whole unit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum UnitParameter {
     /// `f` of the RGL neuron and of every PGL neuron of the unit (Hz).
     Frequency,
@@ -115,6 +116,7 @@ pub enum UnitParameter {
 
 /// A parameter of one joint.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum JointParameter {
     /// `f` of the joint's PGL neuron (Hz).
     Frequency,
@@ -130,6 +132,7 @@ pub enum JointParameter {
 
 /// A parameter of an RGL coupling.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum CouplingParameter {
     /// `w_ab = w_ba`.
     Weight,

@@ -1,0 +1,285 @@
+//! The `serpens` command line (DESIGN §3.2).
+//!
+//! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--no-physics] [--quiet]`
+//! - `serpens check SCENE`
+//!
+//! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
+//! that failed (the CPG diverged or could not step). Errors are one line per
+//! problem on stderr, starting with `error:`; nothing panics and no partial
+//! output file is left behind.
+
+mod csv;
+mod simulation;
+mod summary;
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+use serpens_scene::{Scene, TargetSettings};
+
+pub use simulation::Simulation;
+
+/// Simulate CPG-controlled snake robots described by RON scene files.
+#[derive(Parser, Debug)]
+#[command(name = "serpens", version, about = "Simulate CPG-controlled snake robots described by RON scene files", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scene headless and print a summary (optionally write a CSV).
+    Run(RunArgs),
+    /// Validate a scene and print its network.
+    Check {
+        /// The scene file (RON).
+        scene: PathBuf,
+    },
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// The scene file (RON).
+    scene: PathBuf,
+    /// Simulated time (s); default: the scene's `simulation.duration`.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Write one row per sample to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Samples per simulated second in the CSV.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, allow_negative_numbers = true)]
+    sample_hz: f64,
+    /// Record telemetry to a Rerun `.rrd` file.
+    #[arg(long, value_name = "FILE")]
+    rrd: Option<PathBuf>,
+    /// Stream telemetry to a running Rerun viewer.
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+    connect: Option<String>,
+    /// Start a Rerun viewer and stream to it.
+    #[arg(long)]
+    spawn: bool,
+    /// Run the CPG alone, without the robot's physics.
+    #[arg(long)]
+    no_physics: bool,
+    /// No progress bar, no summary: only errors.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// A failure with its exit code.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+fn bad_input(message: impl Into<String>) -> Failure {
+    Failure { code: 2, message: message.into() }
+}
+
+fn run_failure(message: impl Into<String>) -> Failure {
+    Failure { code: 1, message: message.into() }
+}
+
+/// Parse the command line, run it, and return the process exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let result = match cli.command {
+        Command::Run(args) => run(args),
+        Command::Check { scene } => check(&scene),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            for line in f.message.lines() {
+                eprintln!("error: {line}");
+            }
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn load(path: &std::path::Path) -> Result<Scene, Failure> {
+    Scene::load(path).map_err(|e| bad_input(e.to_string()))
+}
+
+fn run(args: RunArgs) -> Result<(), Failure> {
+    if !(args.sample_hz > 0.0 && args.sample_hz.is_finite()) {
+        return Err(bad_input(format!("--sample-hz must be a number > 0, got {}", args.sample_hz)));
+    }
+    if let Some(d) = args.duration
+        && !(d > 0.0 && d.is_finite())
+    {
+        return Err(bad_input(format!("--duration must be a number of seconds > 0, got {d}")));
+    }
+    if args.rrd.is_some() || args.connect.is_some() || args.spawn {
+        return Err(bad_input(
+            "telemetry (--rrd, --connect, --spawn) is not available in this version of serpens",
+        ));
+    }
+    let scene = load(&args.scene)?;
+    let sim_settings = scene.simulation();
+    if sim_settings.physics && !args.no_physics && !args.quiet {
+        eprintln!(
+            "note: physics is not available in this version of serpens: running the CPG alone (--no-physics)"
+        );
+    }
+    let mut csv = args.csv.as_deref().map(csv::CsvSink::create).transpose().map_err(bad_input)?;
+    let dt = sim_settings.dt;
+    let duration = args.duration.unwrap_or(sim_settings.duration);
+    let steps = (duration / dt - 1e-9).ceil().max(1.0) as u64;
+
+    let mut sim = Simulation::new(&scene).map_err(bad_input)?;
+    if let Some(csv) = csv.as_mut() {
+        csv.row(sim.columns()).map_err(run_failure)?;
+    }
+    let progress = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(steps);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {msg} simulated, {elapsed} elapsed, ETA {eta}")
+                .expect("valid template"),
+        );
+        bar
+    });
+    let mut summary = summary::Summary::default();
+    let period = 1.0 / args.sample_hz;
+    let mut next_sample = 0u64;
+    let mut sample = |sim: &mut Simulation, csv: &mut Option<csv::CsvSink>| -> Result<(), Failure> {
+        let t = sim.time();
+        if t < next_sample as f64 * period - 1e-9 * dt {
+            return Ok(());
+        }
+        let snapshot = sim.snapshot();
+        if let Some(csv) = csv.as_mut() {
+            csv.row(sim.row(&snapshot)).map_err(run_failure)?;
+        }
+        summary.record(t, snapshot, &sim.lock_errors());
+        next_sample = (t / period + 1e-9).floor() as u64 + 1;
+        Ok(())
+    };
+    let started = Instant::now();
+    sample(&mut sim, &mut csv)?;
+    for step in 1..=steps {
+        sim.step().map_err(run_failure)?;
+        sample(&mut sim, &mut csv)?;
+        if let Some(bar) = &progress
+            && step % 64 == 0
+        {
+            bar.set_position(step);
+            bar.set_message(format!("{:.1} s / {duration:.1} s", sim.time()));
+        }
+    }
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(csv) = csv {
+        csv.finish().map_err(run_failure)?;
+    }
+    if !args.quiet {
+        let t_end = sim.time();
+        println!(
+            "{}: {t_end:.3} s simulated ({steps} RK4 steps of {dt:.6} s) in {wall:.2} s ({:.0}× real time)\n",
+            scene.name,
+            t_end / wall.max(1e-9)
+        );
+        print!("{}", summary.render(scene.network(), t_end));
+        if let Some(path) = &args.csv {
+            println!("\nCSV: {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn check(path: &std::path::Path) -> Result<(), Failure> {
+    let scene = load(path)?;
+    let spec = scene.network();
+    let sim = scene.simulation();
+    let joints = spec.joint_count();
+    let units = spec.units.len();
+    let couplings: usize = spec.graph().neurons.iter().map(|n| n.couplings.len()).sum();
+    println!("scene `{}` ({})", scene.name, scene.origin);
+    println!(
+        "simulation: dt {:.6} s (RK4, stable up to {:.6} s), duration {} s, physics {}, seed {}",
+        sim.dt,
+        spec.max_stable_dt(),
+        sim.duration,
+        if sim.physics { "on" } else { "off" },
+        sim.seed
+    );
+    println!(
+        "network: {units} units, {} interneurons ({units} RGL + {joints} PGL), {joints} motoneurons, {couplings} couplings",
+        units + joints
+    );
+    println!("\nunits:");
+    for (u, unit) in spec.units.iter().enumerate() {
+        let file_unit = &scene.file.units[u];
+        let j0 = &unit.joints[0];
+        println!(
+            "  {:<10} {:>2} joints  axis {:<18} f {:.3} Hz  w {}  Δ {:.4} rad  A {:.4}  γ {:.4}  τ {} α {} {:?}",
+            unit.name,
+            unit.joints.len(),
+            format!("{:?}", file_unit.axis),
+            unit.frequency,
+            unit.weight,
+            unit.lag,
+            j0.desired.amplitude,
+            j0.desired.offset,
+            j0.gains.tau,
+            j0.gains.alpha,
+            j0.gains.mode
+        );
+    }
+    println!("\nrhythm couplings:");
+    if spec.rhythm_couplings.is_empty() {
+        println!("  none");
+    }
+    for c in &spec.rhythm_couplings {
+        let (a, b) = (&spec.units[c.a].name, &spec.units[c.b].name);
+        println!("  {a} ↔ {b}  w {}  ϕ {:.4} rad ({b} leads {a})", c.weight, c.phase_bias);
+    }
+    let body = scene.body();
+    let order: Vec<String> =
+        body.joints.iter().map(|j| format!("{}[{}]", spec.units[j.unit].name, j.index)).collect();
+    println!("\nbody: {} joints, head → tail: {}", body.joints.len(), order.join(" "));
+    println!(
+        "  links {} × {} × {} m, {} kg; motors k {} d {} max {} N·m; limit ±{:.4} rad; friction {}{}",
+        body.link.length,
+        body.link.width,
+        body.link.height,
+        body.link.mass,
+        body.motor.stiffness,
+        body.motor.damping,
+        body.motor.max_torque,
+        body.joint_limit,
+        body.friction.coefficient,
+        body.friction.anisotropic.map_or(String::new(), |a| format!(
+            " (anisotropic: normal {}, tangential {})",
+            a.normal, a.tangential
+        ))
+    );
+    println!("\ntransitions:");
+    if scene.file.transitions.is_empty() {
+        println!("  none");
+    }
+    for t in &scene.file.transitions {
+        let target = match &t.target {
+            TargetSettings::Unit(u, p) => format!("{u}.{p:?}"),
+            TargetSettings::Joint(u, k, p) => format!("{u}[{k}].{p:?}"),
+            TargetSettings::Coupling(a, b, p) => format!("{a}↔{b}.{p:?}"),
+        };
+        println!("  {target:<28} → {}  from {} s over {} s ({:?})", t.to, t.start, t.duration, t.shape);
+    }
+    println!("\nok");
+    Ok(())
+}

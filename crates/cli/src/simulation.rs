@@ -1,0 +1,144 @@
+//! One scene running in its own world: the CPG plugin's schedule stepped at
+//! the scene's `dt`, read out row by row for the CSV and the summary.
+
+use bevy_ecs::prelude::*;
+use serpens_cpg::CpgErrorKind;
+use serpens_cpg::prelude::*;
+use serpens_scene::Scene;
+
+/// A scene's world and schedule.
+pub struct Simulation {
+    world: World,
+    schedule: Schedule,
+    root: Entity,
+    layout: NetworkLayout,
+}
+
+impl Simulation {
+    /// Spawn the scene's network in a new world.
+    pub fn new(scene: &Scene) -> Result<Self, String> {
+        let mut world = World::new();
+        let mut schedule = Schedule::default();
+        CpgPlugin::new(scene.simulation().dt).add_to(&mut world, &mut schedule);
+        let root = spawn_network(&mut world, scene.network()).map_err(|e| e.to_string())?;
+        let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
+        Ok(Self { world, schedule, root, layout })
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.world.resource::<SimClock>().time()
+    }
+
+    /// The unit layout (names and entities).
+    pub fn layout(&self) -> &NetworkLayout {
+        &self.layout
+    }
+
+    /// One step; the error says when and where the CPG stopped.
+    pub fn step(&mut self) -> Result<(), String> {
+        self.schedule.run(&mut self.world);
+        match &self.world.resource::<CpgFault>().0 {
+            None => Ok(()),
+            Some(e) => Err(self.describe_error(e)),
+        }
+    }
+
+    /// Column names of the CSV (DESIGN §3.3), CPG part.
+    pub fn columns(&self) -> Vec<String> {
+        let mut cols = vec!["t".to_string()];
+        cols.extend(self.layout.units.iter().map(|u| format!("rgl.{}.theta", u.name)));
+        for u in &self.layout.units {
+            for k in 0..u.pattern.len() {
+                cols.extend([
+                    format!("pgl.{}.{k}.theta", u.name),
+                    format!("mnl.{}.{k}.y", u.name),
+                    format!("out.{}.{k}", u.name),
+                ]);
+            }
+        }
+        cols
+    }
+
+    /// The current state, unit by unit.
+    pub fn snapshot(&mut self) -> NetworkSnapshot {
+        NetworkSnapshot::read(&mut self.world, self.root).expect("the network lives as long as the run")
+    }
+
+    /// One CSV row for `snapshot`, in [`Self::columns`] order.
+    pub fn row(&self, snapshot: &NetworkSnapshot) -> Vec<f64> {
+        let mut row = vec![self.time()];
+        row.extend(snapshot.units.iter().map(|u| u.rhythm_phase));
+        for u in &snapshot.units {
+            for k in 0..u.pattern_phases.len() {
+                row.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
+            }
+        }
+        row
+    }
+
+    /// Per unit, how far its neurons are from phase lock: the largest
+    /// `|sin(θ_source − θ − ϕ)|` over their couplings (0 when locked).
+    pub fn lock_errors(&self) -> Vec<f64> {
+        let phase = |e: Entity| self.world.get::<Phase>(e).map_or(f64::NAN, |p| p.0);
+        self.layout
+            .units
+            .iter()
+            .map(|u| {
+                std::iter::once(u.rhythm)
+                    .chain(u.pattern.iter().copied())
+                    .flat_map(|n| {
+                        let own = phase(n);
+                        self.world.get::<Couplings>(n).into_iter().flat_map(move |c| {
+                            c.0.iter().map(move |c| (c.source, c.phase_bias, own)).collect::<Vec<_>>()
+                        })
+                    })
+                    .map(|(source, bias, own)| (phase(source) - own - bias).sin().abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect()
+    }
+
+    /// Name an entity of the network by its layer and place, e.g. `pgl.yaw.3`.
+    pub fn name_of(&self, entity: Entity) -> String {
+        for u in &self.layout.units {
+            if u.rhythm == entity {
+                return format!("rgl.{}", u.name);
+            }
+            if let Some(k) = u.pattern.iter().position(|&e| e == entity) {
+                return format!("pgl.{}.{k}", u.name);
+            }
+            if let Some(k) = u.motoneurons.iter().position(|&e| e == entity) {
+                return format!("mnl.{}.{k}", u.name);
+            }
+        }
+        format!("entity {entity}")
+    }
+
+    fn describe_error(&self, e: &CpgError) -> String {
+        let what = match &e.kind {
+            CpgErrorKind::StepTooLarge { dt, max_dt, entity } => format!(
+                "dt = {dt} s is too large for the couplings of {} (RK4 is stable up to {max_dt:.6} s)",
+                self.name_of(*entity)
+            ),
+            CpgErrorKind::Diverged { entity } => {
+                format!("the CPG diverged: the state of {} is no longer finite", self.name_of(*entity))
+            }
+            CpgErrorKind::DanglingCoupling { neuron, source } => {
+                format!(
+                    "{} is coupled to {}, which is not a neuron",
+                    self.name_of(*neuron),
+                    self.name_of(*source)
+                )
+            }
+            CpgErrorKind::DanglingDriver { motoneuron, driver } => {
+                format!(
+                    "{} is driven by {}, which is not a neuron",
+                    self.name_of(*motoneuron),
+                    self.name_of(*driver)
+                )
+            }
+        };
+        format!("at t = {:.6} s: {what}", e.time)
+    }
+}

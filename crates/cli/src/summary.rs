@@ -1,0 +1,119 @@
+//! The summary printed at the end of a run: per unit its frequency, locked
+//! phase differences and time to lock; per joint the amplitude reached.
+
+use std::collections::VecDeque;
+use std::f64::consts::{PI, TAU};
+use std::fmt::Write;
+
+use serpens_cpg::NetworkSnapshot;
+use serpens_model::network::NetworkSpec;
+
+/// A unit counts as locked while every coupling term `|sin(θ_j − θ_i − ϕ)|`
+/// of its neurons stays below this.
+pub const LOCK_TOLERANCE: f64 = 1e-3;
+
+/// How much history the summary keeps (s): enough for one period down to 0.1 Hz.
+const WINDOW: f64 = 10.0;
+
+/// Accumulates samples of a run.
+#[derive(Default)]
+pub struct Summary {
+    /// Per unit: the last time its lock error exceeded the tolerance.
+    unlocked_at: Vec<f64>,
+    /// Recent `(t, snapshot)` samples.
+    history: VecDeque<(f64, NetworkSnapshot)>,
+}
+
+/// Angle wrapped to `(−π, π]`.
+fn wrap(angle: f64) -> f64 {
+    let a = angle.rem_euclid(TAU);
+    if a > PI { a - TAU } else { a }
+}
+
+impl Summary {
+    /// Record one sample.
+    pub fn record(&mut self, t: f64, snapshot: NetworkSnapshot, lock_errors: &[f64]) {
+        self.unlocked_at.resize(lock_errors.len(), 0.0);
+        for (at, &e) in self.unlocked_at.iter_mut().zip(lock_errors) {
+            if e.is_nan() || e >= LOCK_TOLERANCE {
+                *at = t;
+            }
+        }
+        self.history.push_back((t, snapshot));
+        while self.history.front().is_some_and(|(s, _)| *s < t - WINDOW) {
+            self.history.pop_front();
+        }
+    }
+
+    /// The table, for a run that ended at `t_end`.
+    pub fn render(&self, spec: &NetworkSpec, t_end: f64) -> String {
+        let mut out = String::new();
+        let Some((_, last)) = self.history.back() else { return out };
+        let first_after = |t: f64| self.history.iter().find(|(s, _)| *s >= t).unwrap_or(&self.history[0]);
+        let _ = writeln!(
+            out,
+            "{:<12} {:>11} {:>18} {:>14}",
+            "unit", "frequency", "lag Δ (measured)", "locked after"
+        );
+        let mut frequencies = Vec::new();
+        for (u, unit) in last.units.iter().enumerate() {
+            let (t0, s0) = first_after(t_end - 2.0_f64.min(t_end / 2.0));
+            let span = t_end - t0;
+            let f = if span > 0.0 {
+                (unit.rhythm_phase - s0.units[u].rhythm_phase) / span / TAU
+            } else {
+                f64::NAN
+            };
+            frequencies.push(f);
+            let lags: Vec<f64> = unit.pattern_phases.windows(2).map(|w| wrap(w[0] - w[1])).collect();
+            let lag = if lags.is_empty() {
+                "—".to_string()
+            } else {
+                format!("{:.4} rad", lags.iter().sum::<f64>() / lags.len() as f64)
+            };
+            let locked = match self.unlocked_at.get(u) {
+                Some(&t) if t >= t_end => "not locked".to_string(),
+                Some(&t) => format!("{t:.2} s"),
+                None => "—".to_string(),
+            };
+            let _ = writeln!(out, "{:<12} {:>8.4} Hz {:>18} {:>14}", unit.name, f, lag, locked);
+        }
+        if !spec.rhythm_couplings.is_empty() {
+            let _ = writeln!(out, "\n{:<24} {:>12} {:>14}", "rhythm coupling", "phase bias", "measured lead");
+            for c in &spec.rhythm_couplings {
+                let (a, b) = (&last.units[c.a], &last.units[c.b]);
+                let _ = writeln!(
+                    out,
+                    "{:<24} {:>12.4} {:>14.4}",
+                    format!("{} → {}", a.name, b.name),
+                    c.phase_bias,
+                    wrap(b.rhythm_phase - a.rhythm_phase)
+                );
+            }
+        }
+        let _ = writeln!(
+            out,
+            "\n{:<16} {:>10} {:>10}   (joint command u over the last period)",
+            "joint", "amplitude", "offset"
+        );
+        for (u, unit) in last.units.iter().enumerate() {
+            let period = if frequencies[u] > 0.05 { 1.0 / frequencies[u] } else { 2.0 };
+            for k in 0..unit.commands.len() {
+                let values = self
+                    .history
+                    .iter()
+                    .filter(|(s, _)| *s >= t_end - period - 1e-9)
+                    .map(|(_, s)| s.units[u].commands[k]);
+                let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+                let _ = writeln!(
+                    out,
+                    "{:<16} {:>10.4} {:>10.4}",
+                    format!("{}[{k}]", unit.name),
+                    (hi - lo) / 2.0,
+                    (hi + lo) / 2.0
+                );
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,336 @@
+//! The serpens scene format (DESIGN §3.1).
+//!
+//! A scene is a RON file: simulation settings, functional units, RGL
+//! couplings, the robot body and a schedule of transitions. [`Scene::load`]
+//! parses it strictly (unknown fields are errors), checks every value, and
+//! reports *all* problems at once — syntax errors with file, line and column,
+//! semantic errors with the path of the field (`units[1].overrides[3].amplitude`).
+//! A valid scene maps onto [`serpens_model::network::NetworkBuilder`]
+//! ([`Scene::network`]) and a resolved [`Body`] ([`Scene::body`]).
+//!
+//! ```
+//! let scene = serpens_scene::Scene::parse(r#"(
+//!     units: [
+//!         (name: "pitch", axis: Pitch, joints: 6, amplitude: 0.3, lag: 1.047),
+//!         (name: "yaw",   axis: Yaw,   joints: 6, amplitude: 0.6, lag: 1.047),
+//!     ],
+//!     couplings: [(between: ("pitch", "yaw"), phase_bias: 0.785)],
+//! )"#, "inline.ron").unwrap();
+//! assert_eq!(scene.network().joint_count(), 12);
+//! assert_eq!(scene.body().joints[1].unit, 1); // pitch, yaw, pitch, …
+//! ```
+
+pub mod schema;
+mod validate;
+
+use std::fmt;
+use std::path::Path;
+
+use serpens_model::dmp::{DesiredFunction, DmpGains, Harmonic};
+use serpens_model::network::{NetworkBuilder, NetworkSpec, UnitBuilder};
+use serpens_model::serpenoid::SerpenoidShape;
+use serpens_model::transition::{Transition, TransitionShape};
+
+pub use schema::*;
+
+/// A parsed, validated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Scene name (the `name` field, else the file stem).
+    pub name: String,
+    /// Where it came from (for messages).
+    pub origin: String,
+    /// The file as written, with defaults filled in.
+    pub file: SceneFile,
+    network: NetworkSpec,
+    body: Body,
+}
+
+/// One problem with a scene.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SceneError {
+    /// The file could not be read.
+    Io {
+        /// What went wrong.
+        message: String,
+    },
+    /// RON syntax, or a field of the wrong type, missing or unknown.
+    Syntax {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What was expected.
+        message: String,
+    },
+    /// A value that parses but makes no sense.
+    Semantic {
+        /// Field path, e.g. `units[1].overrides[3].amplitude`.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Every problem found in one scene.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneErrors {
+    /// The file (or name) the scene came from.
+    pub origin: String,
+    /// The problems, in the order found.
+    pub errors: Vec<SceneError>,
+}
+
+impl fmt::Display for SceneErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, e) in self.errors.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            let origin = &self.origin;
+            match e {
+                SceneError::Io { message } => write!(f, "{origin}: {message}")?,
+                SceneError::Syntax { line, column, message } => {
+                    write!(f, "{origin}:{line}:{column}: {message}")?
+                }
+                SceneError::Semantic { path, message } => write!(f, "{origin}: {path}: {message}")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SceneErrors {}
+
+/// The robot of a scene, resolved: one entry per joint from head to tail.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Joints in chain order.
+    pub joints: Vec<BodyJoint>,
+    /// Link box and mass (every link alike).
+    pub link: LinkSettings,
+    /// Position motors.
+    pub motor: MotorSettings,
+    /// Joint range `±limit` (rad).
+    pub joint_limit: f64,
+    /// Ground contact.
+    pub friction: FrictionSettings,
+}
+
+/// One joint of the chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyJoint {
+    /// Index of its unit.
+    pub unit: usize,
+    /// Its index within the unit (body order).
+    pub index: usize,
+    /// Unit rotation axis in the link frame (x along the body, z up).
+    pub axis: [f64; 3],
+}
+
+impl Scene {
+    /// Read and parse a scene file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneErrors> {
+        let path = path.as_ref();
+        let origin = path.display().to_string();
+        let io = |message: String| SceneErrors {
+            origin: origin.clone(),
+            errors: vec![SceneError::Io { message }],
+        };
+        if path.is_dir() {
+            return Err(io("is a directory, not a scene file".into()));
+        }
+        let bytes = std::fs::read(path).map_err(|e| io(format!("cannot read: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            io(format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()))
+        })?;
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        Self::parse_named(&text, &origin, stem)
+    }
+
+    /// Parse scene text; `origin` names it in messages.
+    pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneErrors> {
+        Self::parse_named(text, origin, None)
+    }
+
+    fn parse_named(text: &str, origin: &str, stem: Option<String>) -> Result<Scene, SceneErrors> {
+        let fail = |errors| SceneErrors { origin: origin.to_string(), errors };
+        let blank = text.lines().all(|l| {
+            let l = l.trim();
+            l.is_empty() || l.starts_with("//")
+        });
+        if blank {
+            return Err(fail(vec![SceneError::Syntax {
+                line: 1,
+                column: 1,
+                message: "the file is empty (nothing but blanks and comments): expected a scene `( units: [...], ... )`".into(),
+            }]));
+        }
+        let options = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .with_recursion_limit(64);
+        let file: SceneFile = options.from_str(text).map_err(|e| {
+            fail(vec![SceneError::Syntax {
+                line: e.span.start.line,
+                column: e.span.start.col,
+                message: e.code.to_string(),
+            }])
+        })?;
+        let errors = validate::validate(&file);
+        if !errors.is_empty() {
+            return Err(fail(errors));
+        }
+        let name = file.name.clone().or(stem).unwrap_or_else(|| "scene".into());
+        let network = build_network(&file, &name).map_err(|e| {
+            fail(e.0.into_iter().map(|e| SceneError::Semantic { path: e.path, message: e.message }).collect())
+        })?;
+        let dt = file.simulation.dt;
+        let max_dt = network.max_stable_dt();
+        if dt > max_dt {
+            return Err(fail(vec![SceneError::Semantic {
+                path: "simulation.dt".into(),
+                message: format!(
+                    "{dt} s is unstable for these couplings and gains: RK4 needs dt ≤ {max_dt:.6} s (lower dt or the weights)"
+                ),
+            }]));
+        }
+        let body = resolve_body(&file);
+        Ok(Scene { name, origin: origin.to_string(), file, network, body })
+    }
+
+    /// The CPG network the scene describes.
+    pub fn network(&self) -> &NetworkSpec {
+        &self.network
+    }
+
+    /// The robot, resolved.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    /// Simulation settings.
+    pub fn simulation(&self) -> &SimulationSettings {
+        &self.file.simulation
+    }
+}
+
+/// SplitMix64: a small, seedable, portable generator for initial phases.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_phase(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
+    }
+}
+
+fn harmonics(list: &[HarmonicSettings]) -> Vec<Harmonic> {
+    list.iter().map(|h| Harmonic { order: h.order, sin: h.sin, cos: h.cos }).collect()
+}
+
+fn gains(m: &MotoneuronSettings) -> DmpGains {
+    DmpGains { tau: m.tau, alpha: m.alpha, mode: m.mode }
+}
+
+/// Map a validated file onto the network builder.
+fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_model::network::SpecErrors> {
+    let mut rng = SplitMix64(file.simulation.seed);
+    let random = file.simulation.initial_phases == InitialPhases::Random;
+    let mut draw = move || if random { rng.next_phase() } else { 0.0 };
+    let rhythm_phases: Vec<f64> =
+        file.units.iter().map(|u| u.initial_phase.unwrap_or_else(&mut draw)).collect();
+    let mut builder = NetworkBuilder::new(name).mask(serpens_model::mask::StartupMask {
+        steepness: file.mask.steepness,
+        midpoint: file.mask.midpoint,
+    });
+    for (unit, rhythm_phase) in file.units.iter().zip(rhythm_phases) {
+        let (amplitude, lag, offset) = match unit.shape {
+            Some(s) => {
+                let wave = SerpenoidShape { a: s.a, b: s.b, c: s.c }.joint_wave(unit.joints);
+                (wave.alpha, wave.lag(), wave.gamma)
+            }
+            None => (unit.amplitude.unwrap_or(0.0), unit.lag.unwrap_or(0.0), unit.offset.unwrap_or(0.0)),
+        };
+        let desired = DesiredFunction { offset, amplitude, harmonics: harmonics(&unit.harmonics) };
+        let mut b = UnitBuilder::new(&unit.name, unit.joints)
+            .frequency(unit.frequency)
+            .weight(unit.weight)
+            .lag(lag)
+            .desired(desired.clone())
+            .gains(gains(&unit.motoneuron))
+            .initial_phase(rhythm_phase);
+        if unit.drive_weight.is_some() || unit.drive_phase_bias != 0.0 {
+            b = b.drive(unit.drive_weight.unwrap_or(unit.weight), unit.drive_phase_bias);
+        }
+        for k in 0..unit.joints {
+            let o = unit.overrides.get(&k);
+            let phase = o.and_then(|o| o.initial_phase).unwrap_or_else(&mut draw);
+            b = b.joint_initial_phase(k, phase);
+            let Some(o) = o else { continue };
+            b = b.joint_desired(
+                k,
+                DesiredFunction {
+                    offset: o.offset.unwrap_or(desired.offset),
+                    amplitude: o.amplitude.unwrap_or(desired.amplitude),
+                    harmonics: o.harmonics.as_deref().map_or_else(|| desired.harmonics.clone(), harmonics),
+                },
+            );
+            if let Some(m) = &o.motoneuron {
+                b = b.joint_gains(k, gains(m));
+            }
+            if let Some(f) = o.frequency {
+                b = b.joint_frequency(k, f);
+            }
+        }
+        builder = builder.unit(b);
+    }
+    for c in validate::couplings(file) {
+        builder = builder.rhythm_coupling(&c.between.0, &c.between.1, c.weight, c.phase_bias);
+    }
+    for t in &file.transitions {
+        let transition = Transition {
+            shape: match t.shape {
+                ShapeSettings::Sigmoid => TransitionShape::Sigmoid { steepness: t.steepness },
+                ShapeSettings::Smootherstep => TransitionShape::Smootherstep,
+                ShapeSettings::Step => TransitionShape::Step,
+            },
+            start: t.start,
+            duration: t.duration,
+            to: t.to,
+        };
+        builder = match &t.target {
+            TargetSettings::Unit(u, p) => builder.unit_transition(u, *p, transition),
+            TargetSettings::Joint(u, k, p) => builder.joint_transition(u, *k, *p, transition),
+            TargetSettings::Coupling(a, b, p) => builder.coupling_transition(a, b, *p, transition),
+        };
+    }
+    builder.build()
+}
+
+/// Joint order, axes and the rest of the body.
+fn resolve_body(file: &SceneFile) -> Body {
+    let order = validate::joint_order(file);
+    let mut seen = vec![0; file.units.len()];
+    let joints = order
+        .into_iter()
+        .map(|unit| {
+            let index = seen[unit];
+            seen[unit] += 1;
+            let axis = match file.units[unit].axis {
+                JointAxis::Pitch => [0.0, 1.0, 0.0],
+                JointAxis::Yaw => [0.0, 0.0, 1.0],
+                JointAxis::Vector(x, y, z) => {
+                    let n = (x * x + y * y + z * z).sqrt();
+                    [x / n, y / n, z / n]
+                }
+            };
+            BodyJoint { unit, index, axis }
+        })
+        .collect();
+    let b = &file.body;
+    Body { joints, link: b.link, motor: b.motor, joint_limit: b.joint_limit, friction: b.friction }
+}

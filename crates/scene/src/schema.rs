@@ -1,0 +1,373 @@
+//! The RON schema of a scene file: plain serde structs. Every optional field
+//! has the paper's default (DESIGN §1.7, §2); unknown fields are errors.
+
+use serde::Deserialize;
+use serpens_model::dmp::DmpMode;
+use serpens_model::network::{CouplingParameter, JointParameter, UnitParameter};
+
+/// A whole scene file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Name of the scene (default: the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Step, duration, seed, physics.
+    #[serde(default)]
+    pub simulation: SimulationSettings,
+    /// The functional units, in order.
+    pub units: Vec<UnitSettings>,
+    /// RGL couplings between units (default: consecutive units, `w` = 80, `ϕ` = 0).
+    #[serde(default)]
+    pub couplings: Option<Vec<CouplingSettings>>,
+    /// Start-up mask of the joint commands.
+    #[serde(default)]
+    pub mask: MaskSettings,
+    /// The robot.
+    #[serde(default)]
+    pub body: BodySettings,
+    /// Scheduled parameter transitions.
+    #[serde(default)]
+    pub transitions: Vec<TransitionSettings>,
+}
+
+/// `simulation: (…)`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSettings {
+    /// Fixed step (s). Default 1/240.
+    pub dt: f64,
+    /// Simulated time (s). Default 20.
+    pub duration: f64,
+    /// Seed of everything random (initial phases). Default 0.
+    pub seed: u64,
+    /// Simulate the robot's physics. Default `true`.
+    pub physics: bool,
+    /// Initial phases of every interneuron. Default `Zero`.
+    pub initial_phases: InitialPhases,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        Self { dt: 1.0 / 240.0, duration: 20.0, seed: 0, physics: true, initial_phases: InitialPhases::Zero }
+    }
+}
+
+/// How interneurons start.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum InitialPhases {
+    /// Every phase 0 (the paper's start).
+    #[default]
+    Zero,
+    /// Uniform in `[0, 2π)`, drawn from `simulation.seed`.
+    Random,
+}
+
+/// Axis of a unit's joints.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+pub enum JointAxis {
+    /// The link's lateral axis: the joint bends the body up and down.
+    Pitch,
+    /// The vertical axis at rest: the joint bends the body sideways.
+    #[default]
+    Yaw,
+    /// Any axis in the link frame (x along the body, z up); normalised.
+    Vector(f64, f64, f64),
+}
+
+/// One functional unit, `units: [(…), …]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct UnitSettings {
+    /// Unique name, used by `body.order`, couplings and transitions.
+    pub name: String,
+    /// Joint axis. Default `Yaw`.
+    #[serde(default)]
+    pub axis: JointAxis,
+    /// Number of joints (PGL neurons, motoneurons) of the unit.
+    pub joints: usize,
+    /// Intrinsic frequency `f` (Hz) of the unit's RGL and PGL neurons. Default 0.3.
+    #[serde(default = "default_frequency")]
+    pub frequency: f64,
+    /// Weight `w` of the PGL chain. Default 80.
+    #[serde(default = "default_weight")]
+    pub weight: f64,
+    /// Weight `w_RP` of the RGL → first-PGL drive. Default: `weight`.
+    #[serde(default)]
+    pub drive_weight: Option<f64>,
+    /// Phase bias `ϕ_RP` of the drive (rad). Default 0.
+    #[serde(default)]
+    pub drive_phase_bias: f64,
+    /// Intragroup lag `Δ` (rad): joint k+1 lags joint k by `Δ`. Default 0.
+    #[serde(default)]
+    pub lag: Option<f64>,
+    /// Amplitude `A` of `y_des = A sin θ + γ` (rad). Default 0.
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// Offset `γ` (rad). Default 0.
+    #[serde(default)]
+    pub offset: Option<f64>,
+    /// Further harmonics of `y_des`.
+    #[serde(default)]
+    pub harmonics: Vec<HarmonicSettings>,
+    /// Body shape instead of `amplitude`, `lag`, `offset`: the serpenoid
+    /// `θ(s) = a cos(b s) + c s` discretised over this unit's joints.
+    #[serde(default)]
+    pub shape: Option<SerpenoidSettings>,
+    /// Motoneuron `τ`, `α`, mode.
+    #[serde(default)]
+    pub motoneuron: MotoneuronSettings,
+    /// Initial phase of the RGL neuron (rad); overrides `simulation.initial_phases`.
+    #[serde(default)]
+    pub initial_phase: Option<f64>,
+    /// Per-joint overrides, keyed by joint index within the unit.
+    #[serde(default)]
+    pub overrides: std::collections::BTreeMap<usize, JointOverride>,
+}
+
+fn default_frequency() -> f64 {
+    serpens_model::network::DEFAULT_FREQUENCY
+}
+
+fn default_weight() -> f64 {
+    serpens_model::network::DEFAULT_WEIGHT
+}
+
+/// `(order: m, sin: a_m, cos: b_m)`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HarmonicSettings {
+    /// `m ≥ 1`.
+    pub order: u32,
+    /// `a_m` (rad).
+    #[serde(default)]
+    pub sin: f64,
+    /// `b_m` (rad).
+    #[serde(default)]
+    pub cos: f64,
+}
+
+/// `shape: (a: …, b: …, c: …)`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SerpenoidSettings {
+    /// Winding angle `a` (rad).
+    pub a: f64,
+    /// `b = 2πK` (rad) for `K` waves on the unit.
+    pub b: f64,
+    /// Offset curvature `c` (rad). Default 0.
+    #[serde(default)]
+    pub c: f64,
+}
+
+/// `motoneuron: (tau: …, alpha: …, mode: …)`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MotoneuronSettings {
+    /// `τ` (s). Default 1.
+    pub tau: f64,
+    /// `α` (`β = α/4`). Default 8.
+    pub alpha: f64,
+    /// `Tracking` (default) or `Filter`.
+    pub mode: DmpMode,
+}
+
+impl Default for MotoneuronSettings {
+    fn default() -> Self {
+        Self { tau: 1.0, alpha: 8.0, mode: DmpMode::Tracking }
+    }
+}
+
+/// Settings of one joint that differ from its unit's.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct JointOverride {
+    /// Amplitude `A` (rad).
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// Offset `γ` (rad).
+    #[serde(default)]
+    pub offset: Option<f64>,
+    /// Harmonics (replace the unit's).
+    #[serde(default)]
+    pub harmonics: Option<Vec<HarmonicSettings>>,
+    /// PGL intrinsic frequency (Hz).
+    #[serde(default)]
+    pub frequency: Option<f64>,
+    /// Motoneuron settings.
+    #[serde(default)]
+    pub motoneuron: Option<MotoneuronSettings>,
+    /// Initial phase of the PGL neuron (rad).
+    #[serde(default)]
+    pub initial_phase: Option<f64>,
+}
+
+/// `(between: ("a", "b"), weight: …, phase_bias: …)`: at lock `b` leads `a`
+/// by `phase_bias`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingSettings {
+    /// The two units.
+    pub between: (String, String),
+    /// `w_ab = w_ba`. Default 80.
+    #[serde(default = "default_weight")]
+    pub weight: f64,
+    /// `ϕ_ab = −ϕ_ba` (rad). Default 0.
+    #[serde(default)]
+    pub phase_bias: f64,
+}
+
+/// `mask: (steepness: κ, midpoint: μ)`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaskSettings {
+    /// `κ` (1/s). Default 10.
+    pub steepness: f64,
+    /// `μ` (s). Default 1.
+    pub midpoint: f64,
+}
+
+impl Default for MaskSettings {
+    fn default() -> Self {
+        Self { steepness: 10.0, midpoint: 1.0 }
+    }
+}
+
+/// `body: (…)`: the robot the motoneurons drive.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct BodySettings {
+    /// Unit of each joint from head to tail, e.g. `["pitch", "yaw", …]`.
+    /// Default: the units' joints interleaved round-robin.
+    pub order: Option<Vec<String>>,
+    /// Every link's box and mass.
+    pub link: LinkSettings,
+    /// Position motors of every joint.
+    pub motor: MotorSettings,
+    /// Joint range `±limit` (rad). Default π/2.
+    pub joint_limit: f64,
+    /// Ground contact.
+    pub friction: FrictionSettings,
+}
+
+impl Default for BodySettings {
+    fn default() -> Self {
+        Self {
+            order: None,
+            link: LinkSettings::default(),
+            motor: MotorSettings::default(),
+            joint_limit: std::f64::consts::FRAC_PI_2,
+            friction: FrictionSettings::default(),
+        }
+    }
+}
+
+/// `link: (length, width, height, mass)`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinkSettings {
+    /// Along the body (m). Default 0.07.
+    pub length: f64,
+    /// Lateral (m). Default 0.05.
+    pub width: f64,
+    /// Vertical (m). Default 0.05.
+    pub height: f64,
+    /// kg. Default 0.15.
+    pub mass: f64,
+}
+
+impl Default for LinkSettings {
+    fn default() -> Self {
+        Self { length: 0.07, width: 0.05, height: 0.05, mass: 0.15 }
+    }
+}
+
+/// `motor: (stiffness, damping, max_torque)`: a position motor
+/// `τ = k·(u − q) + d·(u̇ − q̇)`, clamped to `±max_torque`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MotorSettings {
+    /// `k` (N·m/rad). Default 30.
+    pub stiffness: f64,
+    /// `d` (N·m·s/rad). Default 1.
+    pub damping: f64,
+    /// Torque limit (N·m). Default 3.
+    pub max_torque: f64,
+}
+
+impl Default for MotorSettings {
+    fn default() -> Self {
+        Self { stiffness: 30.0, damping: 1.0, max_torque: 3.0 }
+    }
+}
+
+/// `friction: (coefficient, anisotropic)`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionSettings {
+    /// Isotropic Coulomb coefficient with the ground. Default 0.8.
+    pub coefficient: f64,
+    /// Directional friction per link (e.g. wheels or scales): coefficients
+    /// across and along the link. Default: none.
+    pub anisotropic: Option<AnisotropicFriction>,
+}
+
+impl Default for FrictionSettings {
+    fn default() -> Self {
+        Self { coefficient: 0.8, anisotropic: None }
+    }
+}
+
+/// `(normal: …, tangential: …)`: friction across (normal to) and along
+/// (tangential to) each link.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AnisotropicFriction {
+    /// Across the link.
+    pub normal: f64,
+    /// Along the link.
+    pub tangential: f64,
+}
+
+/// What a transition moves.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum TargetSettings {
+    /// `Unit("yaw", Amplitude)`.
+    Unit(String, UnitParameter),
+    /// `Joint("yaw", 3, Amplitude)`.
+    Joint(String, usize, JointParameter),
+    /// `Coupling("pitch", "yaw", PhaseBias)`: the coupling `between: ("pitch", "yaw")`.
+    Coupling(String, String, CouplingParameter),
+}
+
+/// Shape of a transition.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum ShapeSettings {
+    /// The paper's sigmoid, midpoint `D/2`, steepness `12/D` unless set.
+    #[default]
+    Sigmoid,
+    /// `6s⁵ − 15s⁴ + 10s³`.
+    Smootherstep,
+    /// A jump at `start`.
+    Step,
+}
+
+/// `(target: …, to: …, start: …, duration: …, shape: …)`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransitionSettings {
+    /// What moves.
+    pub target: TargetSettings,
+    /// Target value.
+    pub to: f64,
+    /// `t1` (s).
+    pub start: f64,
+    /// `D` (s).
+    pub duration: f64,
+    /// Default `Sigmoid`.
+    #[serde(default)]
+    pub shape: ShapeSettings,
+    /// Sigmoid steepness `a` (1/s). Default `12/D`.
+    #[serde(default)]
+    pub steepness: Option<f64>,
+}

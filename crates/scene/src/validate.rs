@@ -1,0 +1,345 @@
+//! Semantic checks of a parsed scene: every problem, each with its field path.
+
+use std::collections::BTreeMap;
+
+use serpens_model::network::{JointParameter, UnitParameter};
+
+use crate::SceneError;
+use crate::schema::*;
+
+/// The largest unit a scene may declare (a guard against typos such as
+/// `joints: 60000000`, which would try to allocate gigabytes).
+pub const MAX_JOINTS: usize = 100_000;
+
+/// Collects problems with their paths.
+struct Problems(Vec<SceneError>);
+
+impl Problems {
+    fn add(&mut self, path: impl Into<String>, message: impl Into<String>) {
+        self.0.push(SceneError::Semantic { path: path.into(), message: message.into() });
+    }
+
+    fn finite(&mut self, path: impl Into<String>, value: f64) -> bool {
+        let ok = value.is_finite();
+        if !ok {
+            self.add(path, format!("must be a finite number, got {value}"));
+        }
+        ok
+    }
+
+    fn positive(&mut self, path: impl Into<String>, value: f64, unit: &str) {
+        let path = path.into();
+        if self.finite(path.clone(), value) && value <= 0.0 {
+            self.add(path, format!("must be > 0{unit}, got {value}"));
+        }
+    }
+
+    fn non_negative(&mut self, path: impl Into<String>, value: f64, unit: &str) {
+        let path = path.into();
+        if self.finite(path.clone(), value) && value < 0.0 {
+            self.add(path, format!("must be ≥ 0{unit}, got {value}"));
+        }
+    }
+
+    fn motoneuron(&mut self, at: &str, m: &MotoneuronSettings) {
+        self.positive(format!("{at}.tau"), m.tau, " s");
+        self.positive(format!("{at}.alpha"), m.alpha, "");
+    }
+
+    fn harmonics(&mut self, at: &str, list: &[HarmonicSettings]) {
+        for (h, harmonic) in list.iter().enumerate() {
+            if harmonic.order == 0 {
+                self.add(format!("{at}[{h}].order"), "must be ≥ 1");
+            }
+            self.finite(format!("{at}[{h}].sin"), harmonic.sin);
+            self.finite(format!("{at}[{h}].cos"), harmonic.cos);
+        }
+    }
+}
+
+/// The RGL couplings in force: the file's, or consecutive units with `w = 80`, `ϕ = 0`.
+pub(crate) fn couplings(file: &SceneFile) -> Vec<CouplingSettings> {
+    file.couplings.clone().unwrap_or_else(|| {
+        file.units
+            .windows(2)
+            .map(|w| CouplingSettings {
+                between: (w[0].name.clone(), w[1].name.clone()),
+                weight: serpens_model::network::DEFAULT_WEIGHT,
+                phase_bias: 0.0,
+            })
+            .collect()
+    })
+}
+
+/// Unit index of every joint from head to tail (assumes a valid file).
+pub(crate) fn joint_order(file: &SceneFile) -> Vec<usize> {
+    match &file.body.order {
+        Some(names) => names.iter().filter_map(|n| file.units.iter().position(|u| &u.name == n)).collect(),
+        None => {
+            let most = file.units.iter().map(|u| u.joints).max().unwrap_or(0);
+            (0..most)
+                .flat_map(|round| (0..file.units.len()).filter(move |&u| round < file.units[u].joints))
+                .collect::<Vec<_>>()
+                .into_iter()
+                .filter(|&u| file.units[u].joints > 0)
+                .collect()
+        }
+    }
+}
+
+/// Every semantic problem of the file.
+pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
+    let mut p = Problems(Vec::new());
+    let sim = &file.simulation;
+    p.positive("simulation.dt", sim.dt, " s");
+    p.positive("simulation.duration", sim.duration, " s");
+    if sim.dt.is_finite() && sim.duration.is_finite() && sim.dt > sim.duration && sim.duration > 0.0 {
+        p.add("simulation.dt", format!("{} s is longer than the whole run ({} s)", sim.dt, sim.duration));
+    }
+    if let Some(name) = &file.name
+        && name.trim().is_empty()
+    {
+        p.add("name", "must not be empty");
+    }
+
+    if file.units.len() > MAX_JOINTS {
+        p.add("units", format!("at most {MAX_JOINTS} units, got {}", file.units.len()));
+    }
+    if file.units.is_empty() {
+        p.add("units", "a scene needs at least one functional unit");
+    }
+    let unit_index: BTreeMap<&str, usize> =
+        file.units.iter().enumerate().rev().map(|(i, u)| (u.name.as_str(), i)).collect();
+    for (u, unit) in file.units.iter().enumerate() {
+        let at = format!("units[{u}]");
+        if unit.name.trim().is_empty() {
+            p.add(format!("{at}.name"), "must not be empty");
+        } else if unit_index[unit.name.as_str()] != u {
+            p.add(
+                format!("{at}.name"),
+                format!(
+                    "duplicate unit name `{}` (also units[{}])",
+                    unit.name,
+                    unit_index[unit.name.as_str()]
+                ),
+            );
+        }
+        if unit.joints == 0 {
+            p.add(format!("{at}.joints"), format!("unit `{}` has no joints (an empty unit)", unit.name));
+        } else if unit.joints > MAX_JOINTS {
+            p.add(
+                format!("{at}.joints"),
+                format!("at most {MAX_JOINTS} joints per unit, got {}", unit.joints),
+            );
+        }
+        if let JointAxis::Vector(x, y, z) = unit.axis {
+            let finite = [x, y, z].iter().all(|v| v.is_finite());
+            if !finite || x * x + y * y + z * z < 1e-18 {
+                p.add(
+                    format!("{at}.axis"),
+                    format!("must be a finite, non-zero vector, got ({x}, {y}, {z})"),
+                );
+            }
+        }
+        p.non_negative(format!("{at}.frequency"), unit.frequency, " Hz");
+        p.non_negative(format!("{at}.weight"), unit.weight, "");
+        if let Some(w) = unit.drive_weight {
+            p.non_negative(format!("{at}.drive_weight"), w, "");
+        }
+        p.finite(format!("{at}.drive_phase_bias"), unit.drive_phase_bias);
+        for (field, value) in [("lag", unit.lag), ("amplitude", unit.amplitude), ("offset", unit.offset)] {
+            if let Some(v) = value {
+                p.finite(format!("{at}.{field}"), v);
+                if unit.shape.is_some() {
+                    p.add(
+                        format!("{at}.{field}"),
+                        "give either `shape` or `amplitude`/`lag`/`offset`, not both",
+                    );
+                }
+            }
+        }
+        if let Some(s) = unit.shape {
+            for (field, v) in [("a", s.a), ("b", s.b), ("c", s.c)] {
+                p.finite(format!("{at}.shape.{field}"), v);
+            }
+        }
+        p.harmonics(&format!("{at}.harmonics"), &unit.harmonics);
+        p.motoneuron(&format!("{at}.motoneuron"), &unit.motoneuron);
+        if let Some(phase) = unit.initial_phase {
+            p.finite(format!("{at}.initial_phase"), phase);
+        }
+        for (&k, o) in &unit.overrides {
+            let at = format!("{at}.overrides[{k}]");
+            if k >= unit.joints {
+                p.add(
+                    at.clone(),
+                    format!(
+                        "unit `{}` has {} joints (0 to {})",
+                        unit.name,
+                        unit.joints,
+                        unit.joints.saturating_sub(1)
+                    ),
+                );
+            }
+            for (field, value) in
+                [("amplitude", o.amplitude), ("offset", o.offset), ("initial_phase", o.initial_phase)]
+            {
+                if let Some(v) = value {
+                    p.finite(format!("{at}.{field}"), v);
+                }
+            }
+            if let Some(f) = o.frequency {
+                p.non_negative(format!("{at}.frequency"), f, " Hz");
+            }
+            if let Some(h) = &o.harmonics {
+                p.harmonics(&format!("{at}.harmonics"), h);
+            }
+            if let Some(m) = &o.motoneuron {
+                p.motoneuron(&format!("{at}.motoneuron"), m);
+            }
+        }
+    }
+
+    let known = |name: &str| unit_index.contains_key(name);
+    let couplings = couplings(file);
+    // Only the couplings the file gives need checking; the default ones are
+    // made from the units themselves.
+    let given = file.couplings.as_deref().unwrap_or(&[]);
+    for (i, c) in given.iter().enumerate() {
+        let at = format!("couplings[{i}]");
+        for name in [&c.between.0, &c.between.1] {
+            if !known(name) {
+                p.add(format!("{at}.between"), format!("unknown unit `{name}`"));
+            }
+        }
+        if c.between.0 == c.between.1 {
+            p.add(format!("{at}.between"), format!("a unit cannot be coupled to itself (`{}`)", c.between.0));
+        }
+        let same = |o: &CouplingSettings| {
+            (&o.between.0, &o.between.1) == (&c.between.0, &c.between.1)
+                || (&o.between.0, &o.between.1) == (&c.between.1, &c.between.0)
+        };
+        if let Some(j) = given[..i].iter().position(same) {
+            p.add(format!("{at}.between"), format!("these units are already coupled by couplings[{j}]"));
+        }
+        p.non_negative(format!("{at}.weight"), c.weight, "");
+        p.finite(format!("{at}.phase_bias"), c.phase_bias);
+    }
+
+    p.positive("mask.steepness", file.mask.steepness, " 1/s");
+    p.finite("mask.midpoint", file.mask.midpoint);
+
+    let body = &file.body;
+    if let Some(order) = &body.order {
+        let mut counts = vec![0usize; file.units.len()];
+        for (k, name) in order.iter().enumerate() {
+            match unit_index.get(name.as_str()) {
+                None => p.add(format!("body.order[{k}]"), format!("unknown unit `{name}`")),
+                Some(&u) => {
+                    counts[u] += 1;
+                    if counts[u] == file.units[u].joints + 1 {
+                        p.add(
+                            format!("body.order[{k}]"),
+                            format!(
+                                "unit `{name}` has only {} joints, but body.order names it more often",
+                                file.units[u].joints
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        for (u, unit) in file.units.iter().enumerate() {
+            if counts[u] < unit.joints {
+                p.add(
+                    "body.order",
+                    format!(
+                        "names unit `{}` {} times, but it has {} joints",
+                        unit.name, counts[u], unit.joints
+                    ),
+                );
+            }
+        }
+    }
+    for (field, v) in [("length", body.link.length), ("width", body.link.width), ("height", body.link.height)]
+    {
+        p.positive(format!("body.link.{field}"), v, " m");
+    }
+    p.positive("body.link.mass", body.link.mass, " kg");
+    p.non_negative("body.motor.stiffness", body.motor.stiffness, " N·m/rad");
+    p.non_negative("body.motor.damping", body.motor.damping, " N·m·s/rad");
+    p.positive("body.motor.max_torque", body.motor.max_torque, " N·m");
+    if p.finite("body.joint_limit", body.joint_limit)
+        && !(body.joint_limit > 0.0 && body.joint_limit <= std::f64::consts::PI)
+    {
+        p.add("body.joint_limit", format!("must be in (0, π] rad, got {}", body.joint_limit));
+    }
+    p.non_negative("body.friction.coefficient", body.friction.coefficient, "");
+    if let Some(a) = body.friction.anisotropic {
+        p.non_negative("body.friction.anisotropic.normal", a.normal, "");
+        p.non_negative("body.friction.anisotropic.tangential", a.tangential, "");
+    }
+
+    for (i, t) in file.transitions.iter().enumerate() {
+        let at = format!("transitions[{i}]");
+        p.finite(format!("{at}.to"), t.to);
+        p.non_negative(format!("{at}.start"), t.start, " s");
+        p.positive(format!("{at}.duration"), t.duration, " s");
+        if let Some(a) = t.steepness {
+            p.positive(format!("{at}.steepness"), a, " 1/s");
+            if t.shape != ShapeSettings::Sigmoid {
+                p.add(format!("{at}.steepness"), "only a Sigmoid transition has a steepness");
+            }
+        }
+        let (positive, non_negative) = match &t.target {
+            TargetSettings::Unit(name, parameter) => {
+                if !known(name) {
+                    p.add(format!("{at}.target"), format!("unknown unit `{name}`"));
+                }
+                (
+                    matches!(parameter, UnitParameter::TimeConstant | UnitParameter::Gain),
+                    matches!(
+                        parameter,
+                        UnitParameter::Frequency | UnitParameter::Weight | UnitParameter::DriveWeight
+                    ),
+                )
+            }
+            TargetSettings::Joint(name, k, parameter) => {
+                match unit_index.get(name.as_str()) {
+                    None => p.add(format!("{at}.target"), format!("unknown unit `{name}`")),
+                    Some(&u) if *k >= file.units[u].joints => p.add(
+                        format!("{at}.target"),
+                        format!("unit `{name}` has no joint {k} (it has {} joints)", file.units[u].joints),
+                    ),
+                    Some(_) => {}
+                }
+                (
+                    matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
+                    matches!(parameter, JointParameter::Frequency),
+                )
+            }
+            TargetSettings::Coupling(a, b, parameter) => {
+                let exists = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (a, b));
+                if !exists {
+                    let reversed = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (b, a));
+                    let hint = if reversed {
+                        format!(" (there is one between (\"{b}\", \"{a}\"): name it in that order)")
+                    } else {
+                        String::new()
+                    };
+                    p.add(format!("{at}.target"), format!("no coupling between (\"{a}\", \"{b}\"){hint}"));
+                }
+                (false, matches!(parameter, serpens_model::network::CouplingParameter::Weight))
+            }
+        };
+        if t.to.is_finite() {
+            if positive && t.to <= 0.0 {
+                p.add(format!("{at}.to"), format!("τ and α must stay > 0, got {}", t.to));
+            }
+            if non_negative && t.to < 0.0 {
+                p.add(format!("{at}.to"), format!("must stay ≥ 0, got {}", t.to));
+            }
+        }
+    }
+    p.0
+}

@@ -1,0 +1,182 @@
+//! The `serpens` command line: exit codes, messages, the CSV contract.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use serpens::scene::Scene;
+
+fn serpens() -> Command {
+    Command::cargo_bin("serpens").unwrap()
+}
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Run and check the exit code; return stdout and stderr.
+fn expect(cmd: &mut Command, code: i32) -> (String, String) {
+    let out = cmd.output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(code), "stderr:\n{err}");
+    assert!(!err.contains("panicked") && !err.contains("backtrace"), "{err}");
+    (String::from_utf8_lossy(&out.stdout).into_owned(), err)
+}
+
+#[test]
+fn check_prints_the_network() {
+    let (out, _) = expect(serpens().args(["check"]).arg(scene("sidewinding.ron")), 0);
+    assert!(out.contains("network: 2 units, 14 interneurons (2 RGL + 12 PGL), 12 motoneurons"), "{out}");
+    assert!(out.contains("pitch ↔ yaw  w 80  ϕ 0.7854 rad (yaw leads pitch)"), "{out}");
+    assert!(out.contains("head → tail: pitch[0] yaw[0] pitch[1]"), "{out}");
+    assert!(out.trim_end().ends_with("ok"));
+}
+
+#[test]
+fn bad_scenes_exit_2_with_the_location() {
+    let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_scenes");
+    let (_, err) = expect(serpens().arg("check").arg(bad.join("many_errors.ron")), 2);
+    assert_eq!(err.lines().count(), 7, "{err}");
+    assert!(err.lines().all(|l| l.starts_with("error: ")), "{err}");
+    assert!(err.contains("units[1].motoneuron.tau: must be > 0 s"));
+    let (_, err) = expect(serpens().arg("run").arg(bad.join("syntax_unknown_field.ron")), 2);
+    assert!(err.contains("syntax_unknown_field.ron:3:36: Unexpected field named `frequncy`"), "{err}");
+    let (_, err) = expect(serpens().args(["run", "no/such/scene.ron"]), 2);
+    assert!(err.starts_with("error: no/such/scene.ron: cannot read"), "{err}");
+    let (_, err) = expect(serpens().args(["check", env!("CARGO_MANIFEST_DIR")]), 2);
+    assert!(err.contains("is a directory"), "{err}");
+}
+
+#[test]
+fn bad_arguments_exit_2() {
+    let f8 = scene("figure8.ron");
+    let (_, err) = expect(serpens().arg("run").arg(&f8).args(["--sample-hz", "0"]), 2);
+    assert!(err.contains("--sample-hz must be a number > 0"), "{err}");
+    let (_, err) = expect(serpens().arg("run").arg(&f8).args(["--duration", "-3"]), 2);
+    assert!(err.contains("--duration must be"), "{err}");
+    expect(serpens().args(["run", "--bogus"]), 2);
+    expect(serpens().arg("frobnicate"), 2);
+}
+
+#[test]
+fn run_writes_the_csv_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("f8.csv");
+    let (out, _) = expect(
+        serpens().arg("run").arg(scene("figure8.ron")).arg("--csv").arg(&csv).args([
+            "--duration",
+            "2",
+            "--sample-hz",
+            "10",
+        ]),
+        0,
+    );
+    assert!(out.contains("locked after"), "summary:\n{out}");
+    assert!(out.contains("unit1 → unit2"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let mut expected = vec!["t".to_string(), "rgl.unit1.theta".into(), "rgl.unit2.theta".into()];
+    for u in ["unit1", "unit2"] {
+        for k in 0..2 {
+            expected.extend([format!("pgl.{u}.{k}.theta"), format!("mnl.{u}.{k}.y"), format!("out.{u}.{k}")]);
+        }
+    }
+    assert_eq!(header, expected.join(","));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 21, "t = 0, 0.1, …, 2.0");
+    assert_eq!(rows[0][0], 0.0);
+    let dt = 1.0 / 240.0;
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), expected.len());
+        // The first step at or after each sample instant, at an exact multiple of dt.
+        let t = row[0];
+        let steps = (t / dt).round();
+        assert_eq!(t, steps * dt);
+        assert!(t >= i as f64 * 0.1 - 1e-12 && t - dt < i as f64 * 0.1 + 1e-12, "row {i}: t = {t}");
+    }
+    // Phases are unwrapped: 2 s at 0.3 Hz is 3.77 rad, beyond π.
+    assert!(rows.last().unwrap()[1] > std::f64::consts::PI);
+}
+
+#[test]
+fn quiet_prints_nothing() {
+    let (out, err) =
+        expect(serpens().arg("run").arg(scene("sidewinding.ron")).args(["--quiet", "--duration", "1"]), 0);
+    assert!(out.is_empty() && err.is_empty(), "stdout {out:?} stderr {err:?}");
+    let (_, err) = expect(serpens().arg("run").arg(scene("sidewinding.ron")).args(["--duration", "0.1"]), 0);
+    assert!(err.contains("running the CPG alone"), "{err}");
+}
+
+#[test]
+fn telemetry_flags_are_refused_until_available() {
+    let (_, err) = expect(serpens().arg("run").arg(scene("figure8.ron")).args(["--rrd", "x.rrd"]), 2);
+    assert!(err.contains("telemetry"), "{err}");
+}
+
+#[test]
+fn an_unwritable_csv_fails_before_the_run() {
+    let (_, err) =
+        expect(serpens().arg("run").arg(scene("figure8.ron")).args(["--csv", "/no/such/dir/out.csv"]), 2);
+    assert!(err.contains("/no/such/dir/out.csv: cannot write"), "{err}");
+}
+
+#[test]
+fn a_diverging_run_exits_1_and_leaves_no_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("huge.ron");
+    std::fs::write(
+        &scene_path,
+        "(simulation: (physics: false), units: [(name: \"a\", joints: 2, amplitude: 1e308)])",
+    )
+    .unwrap();
+    let csv = dir.path().join("out.csv");
+    let (_, err) = expect(serpens().arg("run").arg(&scene_path).arg("--csv").arg(&csv), 1);
+    assert!(err.starts_with("error: at t = "), "{err}");
+    assert!(err.contains("the CPG diverged: the state of mnl.a."), "{err}");
+    assert!(!csv.exists());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(leftovers.len(), 1, "only the scene remains: {leftovers:?}");
+}
+
+#[test]
+fn the_csv_of_figure8_equals_the_in_process_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("f8.csv");
+    let path = scene("figure8.ron");
+    expect(serpens().arg("run").arg(&path).arg("--csv").arg(&csv).args(["--duration", "5", "--quiet"]), 0);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 501);
+
+    let spec = Scene::load(&path).unwrap().network().clone();
+    let mut sim = common::Sim::new(&spec, 1.0 / 240.0);
+    let mut rows = rows.iter().peekable();
+    let mut compared = 0;
+    loop {
+        let t = sim.time();
+        if let Some(row) = rows.next_if(|r| r[0] == t) {
+            let s = sim.snapshot();
+            let mut values = vec![t];
+            values.extend(s.units.iter().map(|u| u.rhythm_phase));
+            for u in &s.units {
+                for k in 0..2 {
+                    values.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
+                }
+            }
+            assert_eq!(row, &values, "at t = {t}");
+            compared += 1;
+        }
+        if rows.peek().is_none() {
+            break;
+        }
+        sim.step();
+    }
+    assert_eq!(compared, 501);
+}
