@@ -11,6 +11,8 @@
 //! | [`model`] | `serpens_model` | the equations, plain `f64`, no ECS |
 //! | [`cpg`] | `serpens_cpg` | the CPG as entities, components and ordered system sets |
 //! | [`scene`] | `serpens_scene` | the RON scene format (feature `scene`, on by default) |
+//! | [`physics`] | `serpens_physics` | the rapier3d robot and gait metrics (feature `physics`, on by default) |
+//! | [`cli`] | `serpens_cli` | the command line and its scene runner (feature `cli`, on by default) |
 //!
 //! ```
 //! use serpens::prelude::*;
@@ -27,8 +29,12 @@
 //! assert!((lead - std::f64::consts::FRAC_PI_4).abs() < 1e-6);
 //! ```
 
+#[cfg(feature = "cli")]
+pub use serpens_cli as cli;
 pub use serpens_cpg as cpg;
 pub use serpens_model as model;
+#[cfg(feature = "physics")]
+pub use serpens_physics as physics;
 #[cfg(feature = "scene")]
 pub use serpens_scene as scene;
 

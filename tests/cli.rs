@@ -109,14 +109,46 @@ fn quiet_prints_nothing() {
     let (out, err) =
         expect(serpens().arg("run").arg(scene("sidewinding.ron")).args(["--quiet", "--duration", "1"]), 0);
     assert!(out.is_empty() && err.is_empty(), "stdout {out:?} stderr {err:?}");
-    let (_, err) = expect(serpens().arg("run").arg(scene("sidewinding.ron")).args(["--duration", "0.1"]), 0);
-    assert!(err.contains("running the CPG alone"), "{err}");
+    let (out, _) = expect(serpens().arg("run").arg(scene("sidewinding.ron")).args(["--duration", "3"]), 0);
+    assert!(out.contains("mean velocity") && out.contains("peak |torque|"), "{out}");
+    let (out, _) = expect(
+        serpens().arg("run").arg(scene("sidewinding.ron")).args(["--duration", "3", "--no-physics"]),
+        0,
+    );
+    assert!(!out.contains("mean velocity"), "{out}");
 }
 
 #[test]
 fn telemetry_flags_are_refused_until_available() {
     let (_, err) = expect(serpens().arg("run").arg(scene("figure8.ron")).args(["--rrd", "x.rrd"]), 2);
     assert!(err.contains("telemetry"), "{err}");
+}
+
+#[test]
+fn with_physics_the_csv_gains_the_robot_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sw.csv");
+    expect(
+        serpens().arg("run").arg(scene("sidewinding.ron")).arg("--csv").arg(&csv).args([
+            "--duration",
+            "1",
+            "--quiet",
+        ]),
+        0,
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    // t, 2 RGL, 12 × (pgl, mnl, out), 12 × (angle, torque), com.x/y/z, heading.
+    assert_eq!(header.len(), 1 + 2 + 36 + 24 + 4);
+    assert_eq!(
+        header[39..43],
+        ["joint.pitch.0.angle", "joint.pitch.0.torque", "joint.pitch.1.angle", "joint.pitch.1.torque"]
+    );
+    assert_eq!(header[63..], ["com.x", "com.y", "com.z", "heading"]);
+    assert_eq!(text.lines().count(), 1 + 101);
+    let last: Vec<f64> = text.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    // The robot rests on the ground (z up): its COM is about half a link high.
+    assert!((0.0..0.1).contains(&last[65]), "com.z = {}", last[65]);
 }
 
 #[test]

@@ -12,6 +12,7 @@ mod csv;
 mod simulation;
 mod summary;
 
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -69,6 +70,12 @@ struct RunArgs {
     /// No progress bar, no summary: only errors.
     #[arg(long)]
     quiet: bool,
+}
+
+/// Print to stdout; a closed pipe (e.g. `| head`) is not an error.
+fn emit(text: &str) {
+    use std::io::Write as _;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }
 
 /// A failure with its exit code.
@@ -129,17 +136,13 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     let scene = load(&args.scene)?;
     let sim_settings = scene.simulation();
-    if sim_settings.physics && !args.no_physics && !args.quiet {
-        eprintln!(
-            "note: physics is not available in this version of serpens: running the CPG alone (--no-physics)"
-        );
-    }
+    let physics = sim_settings.physics && !args.no_physics;
     let mut csv = args.csv.as_deref().map(csv::CsvSink::create).transpose().map_err(bad_input)?;
     let dt = sim_settings.dt;
     let duration = args.duration.unwrap_or(sim_settings.duration);
     let steps = (duration / dt - 1e-9).ceil().max(1.0) as u64;
 
-    let mut sim = Simulation::new(&scene).map_err(bad_input)?;
+    let mut sim = Simulation::new(&scene, physics).map_err(bad_input)?;
     if let Some(csv) = csv.as_mut() {
         csv.row(sim.columns()).map_err(run_failure)?;
     }
@@ -188,28 +191,41 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     if !args.quiet {
         let t_end = sim.time();
-        println!(
+        let mut report = String::new();
+        let _ = writeln!(
+            report,
             "{}: {t_end:.3} s simulated ({steps} RK4 steps of {dt:.6} s) in {wall:.2} s ({:.0}× real time)\n",
             scene.name,
             t_end / wall.max(1e-9)
         );
-        print!("{}", summary.render(scene.network(), t_end));
-        if let Some(path) = &args.csv {
-            println!("\nCSV: {}", path.display());
+        report += &summary.render(scene.network(), t_end);
+        let frequency = scene.network().units.first().map_or(0.0, |u| u.frequency);
+        if let Some(m) = sim.metrics(scene.body().length(), frequency) {
+            report += "\n";
+            report += &summary::render_metrics(&m, scene.network(), scene.body());
         }
+        if let Some(path) = &args.csv {
+            let _ = writeln!(report, "\nCSV: {}", path.display());
+        }
+        emit(&report);
     }
     Ok(())
 }
 
 fn check(path: &std::path::Path) -> Result<(), Failure> {
     let scene = load(path)?;
+    let mut out = String::new();
+    macro_rules! outln {
+        ($out:ident, $($arg:tt)*) => { let _ = writeln!($out, $($arg)*); };
+    }
     let spec = scene.network();
     let sim = scene.simulation();
     let joints = spec.joint_count();
     let units = spec.units.len();
     let couplings: usize = spec.graph().neurons.iter().map(|n| n.couplings.len()).sum();
-    println!("scene `{}` ({})", scene.name, scene.origin);
-    println!(
+    outln!(out, "scene `{}` ({})", scene.name, scene.origin);
+    outln!(
+        out,
         "simulation: dt {:.6} s (RK4, stable up to {:.6} s), duration {} s, physics {}, seed {}",
         sim.dt,
         spec.max_stable_dt(),
@@ -217,15 +233,17 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
         if sim.physics { "on" } else { "off" },
         sim.seed
     );
-    println!(
+    outln!(
+        out,
         "network: {units} units, {} interneurons ({units} RGL + {joints} PGL), {joints} motoneurons, {couplings} couplings",
         units + joints
     );
-    println!("\nunits:");
+    outln!(out, "\nunits:");
     for (u, unit) in spec.units.iter().enumerate() {
         let file_unit = &scene.file.units[u];
         let j0 = &unit.joints[0];
-        println!(
+        outln!(
+            out,
             "  {:<10} {:>2} joints  axis {:<18} f {:.3} Hz  w {}  Δ {:.4} rad  A {:.4}  γ {:.4}  τ {} α {} {:?}",
             unit.name,
             unit.joints.len(),
@@ -240,24 +258,26 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
             j0.gains.mode
         );
     }
-    println!("\nrhythm couplings:");
+    outln!(out, "\nrhythm couplings:");
     if spec.rhythm_couplings.is_empty() {
-        println!("  none");
+        outln!(out, "  none");
     }
     for c in &spec.rhythm_couplings {
         let (a, b) = (&spec.units[c.a].name, &spec.units[c.b].name);
-        println!("  {a} ↔ {b}  w {}  ϕ {:.4} rad ({b} leads {a})", c.weight, c.phase_bias);
+        outln!(out, "  {a} ↔ {b}  w {}  ϕ {:.4} rad ({b} leads {a})", c.weight, c.phase_bias);
     }
     let body = scene.body();
     let order: Vec<String> =
         body.joints.iter().map(|j| format!("{}[{}]", spec.units[j.unit].name, j.index)).collect();
-    println!("\nbody: {} joints, head → tail: {}", body.joints.len(), order.join(" "));
-    println!(
-        "  links {} × {} × {} m, {} kg; motors k {} d {} max {} N·m; limit ±{:.4} rad; friction {}{}",
+    outln!(out, "\nbody: {} joints, head → tail: {}", body.joints.len(), order.join(" "));
+    outln!(
+        out,
+        "  links {} × {} × {} m, {} kg; {:?} joints; motors k {} d {} max {} N·m; limit ±{:.4} rad; friction {}{}",
         body.link.length,
         body.link.width,
         body.link.height,
         body.link.mass,
+        body.joint_model,
         body.motor.stiffness,
         body.motor.damping,
         body.motor.max_torque,
@@ -268,9 +288,9 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
             a.normal, a.tangential
         ))
     );
-    println!("\ntransitions:");
+    outln!(out, "\ntransitions:");
     if scene.file.transitions.is_empty() {
-        println!("  none");
+        outln!(out, "  none");
     }
     for t in &scene.file.transitions {
         let target = match &t.target {
@@ -278,8 +298,9 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
             TargetSettings::Joint(u, k, p) => format!("{u}[{k}].{p:?}"),
             TargetSettings::Coupling(a, b, p) => format!("{a}↔{b}.{p:?}"),
         };
-        println!("  {target:<28} → {}  from {} s over {} s ({:?})", t.to, t.start, t.duration, t.shape);
+        outln!(out, "  {target:<28} → {}  from {} s over {} s ({:?})", t.to, t.start, t.duration, t.shape);
     }
-    println!("\nok");
+    outln!(out, "\nok");
+    emit(&out);
     Ok(())
 }

@@ -4,6 +4,7 @@
 use bevy_ecs::prelude::*;
 use serpens_cpg::CpgErrorKind;
 use serpens_cpg::prelude::*;
+use serpens_physics::{Actuates, JointState, MetricsSummary, PhysicsFault, PhysicsPlugin, RobotMetrics};
 use serpens_scene::Scene;
 
 /// A scene's world and schedule.
@@ -12,17 +13,54 @@ pub struct Simulation {
     schedule: Schedule,
     root: Entity,
     layout: NetworkLayout,
+    /// The robot entity and, per unit and joint, the joint entity.
+    robot: Option<(Entity, Vec<Vec<Entity>>)>,
 }
 
 impl Simulation {
-    /// Spawn the scene's network in a new world.
-    pub fn new(scene: &Scene) -> Result<Self, String> {
+    /// Spawn the scene's network (and, with `physics`, its robot) in a new world.
+    pub fn new(scene: &Scene, physics: bool) -> Result<Self, String> {
         let mut world = World::new();
         let mut schedule = Schedule::default();
-        CpgPlugin::new(scene.simulation().dt).add_to(&mut world, &mut schedule);
+        let dt = scene.simulation().dt;
+        CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
         let root = spawn_network(&mut world, scene.network()).map_err(|e| e.to_string())?;
         let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
-        Ok(Self { world, schedule, root, layout })
+        let robot = physics.then(|| {
+            PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
+            let robot = serpens_physics::spawn_robot(&mut world, root, scene.body());
+            let joints = layout
+                .units
+                .iter()
+                .map(|u| {
+                    u.motoneurons.iter().filter_map(|&m| world.get::<Actuates>(m).map(|a| a.0)).collect()
+                })
+                .collect();
+            (robot, joints)
+        });
+        Ok(Self { world, schedule, root, layout, robot })
+    }
+
+    /// Every joint's state (with physics), in unit order then joint order.
+    pub fn joint_states(&self) -> Vec<JointState> {
+        let Some((_, joints)) = &self.robot else { return Vec::new() };
+        joints.iter().flatten().filter_map(|&j| self.world.get::<JointState>(j).copied()).collect()
+    }
+
+    /// The world, for inspection.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The world, to change it between steps.
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// The gait metrics so far (with physics), for a gait of `frequency` Hz.
+    pub fn metrics(&self, body_length: f64, frequency: f64) -> Option<MetricsSummary> {
+        let (robot, _) = self.robot.as_ref()?;
+        Some(self.world.get::<RobotMetrics>(*robot)?.summary(body_length, frequency))
     }
 
     /// Simulation time (s).
@@ -38,13 +76,17 @@ impl Simulation {
     /// One step; the error says when and where the CPG stopped.
     pub fn step(&mut self) -> Result<(), String> {
         self.schedule.run(&mut self.world);
-        match &self.world.resource::<CpgFault>().0 {
+        if let Some(e) = &self.world.resource::<CpgFault>().0 {
+            return Err(self.describe_error(e));
+        }
+        match self.world.get_resource::<PhysicsFault>().and_then(|f| f.0.as_ref()) {
+            Some(e) => Err(format!("physics stopped {e}")),
             None => Ok(()),
-            Some(e) => Err(self.describe_error(e)),
         }
     }
 
-    /// Column names of the CSV (DESIGN §3.3), CPG part.
+    /// Column names of the CSV (DESIGN §3.3): the CPG's, then with physics
+    /// the joints' angle and torque, the COM and the heading.
     pub fn columns(&self) -> Vec<String> {
         let mut cols = vec!["t".to_string()];
         cols.extend(self.layout.units.iter().map(|u| format!("rgl.{}.theta", u.name)));
@@ -56,6 +98,17 @@ impl Simulation {
                     format!("out.{}.{k}", u.name),
                 ]);
             }
+        }
+        if self.robot.is_some() {
+            for u in &self.layout.units {
+                for k in 0..u.pattern.len() {
+                    cols.extend([
+                        format!("joint.{}.{k}.angle", u.name),
+                        format!("joint.{}.{k}.torque", u.name),
+                    ]);
+                }
+            }
+            cols.extend(["com.x", "com.y", "com.z", "heading"].map(String::from));
         }
         cols
     }
@@ -73,6 +126,17 @@ impl Simulation {
             for k in 0..u.pattern_phases.len() {
                 row.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
             }
+        }
+        if let Some((robot, joints)) = &self.robot {
+            for unit in joints {
+                for &joint in unit {
+                    let state = self.world.get::<JointState>(joint).copied().unwrap_or_default();
+                    row.extend([state.angle, state.torque]);
+                }
+            }
+            let metrics = self.world.get::<RobotMetrics>(*robot);
+            let (com, heading) = metrics.map_or(([f64::NAN; 3], f64::NAN), |m| (m.com, m.heading));
+            row.extend([com[0], com[1], com[2], heading]);
         }
         row
     }

@@ -117,3 +117,54 @@ impl Summary {
         out
     }
 }
+
+/// The gait metrics table of a run with physics.
+pub fn render_metrics(
+    m: &serpens_physics::MetricsSummary,
+    spec: &NetworkSpec,
+    body: &serpens_model::body::BodySpec,
+) -> String {
+    let mut out = String::new();
+    let _ =
+        writeln!(out, "gait (steady window of {:.1} s, after {} s)", m.window, serpens_physics::STEADY_AFTER);
+    let _ = writeln!(
+        out,
+        "  mean velocity     {:.4} m/s ({:.1} mm/s), {:.3} body lengths per cycle",
+        m.speed,
+        1e3 * m.speed,
+        m.body_lengths_per_cycle
+    );
+    let _ =
+        writeln!(out, "  path speed        {:.1} mm/s (COM path sampled once per cycle)", 1e3 * m.path_speed);
+    let _ = writeln!(
+        out,
+        "  direction         {:+.1}° from the body axis (0 = towards the head, ±90 = sideways)",
+        m.travel_angle
+    );
+    let _ = writeln!(out, "  heading rate      {:+.2} °/s", m.heading_rate);
+    let _ = writeln!(
+        out,
+        "  final COM         ({:.3}, {:.3}, {:.3}) m, heading {:.1}°",
+        m.com[0],
+        m.com[1],
+        m.com[2],
+        m.heading.to_degrees()
+    );
+    let _ = writeln!(out, "  energy            {:.3} J", m.energy);
+    let _ = writeln!(
+        out,
+        "\n{:<16} {:>14} {:>14} {:>16}",
+        "joint", "tracking RMS", "peak |torque|", "peak |d²u/dt²|"
+    );
+    for (j, joint) in body.joints.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{:<16} {:>10.4} rad {:>10.3} N·m {:>10.3} rad/s²",
+            format!("{}[{}]", spec.units[joint.unit].name, joint.index),
+            m.tracking_rms[j],
+            m.peak_torque[j],
+            m.peak_command_acceleration[j]
+        );
+    }
+    out
+}

@@ -19,6 +19,7 @@
 //!
 //! Everything is `f64`, time in seconds, angles in radians, frequencies in Hz.
 
+pub mod body;
 pub mod dmp;
 pub mod flat;
 pub mod kernel;

@@ -6,7 +6,7 @@
 //! reports *all* problems at once — syntax errors with file, line and column,
 //! semantic errors with the path of the field (`units[1].overrides[3].amplitude`).
 //! A valid scene maps onto [`serpens_model::network::NetworkBuilder`]
-//! ([`Scene::network`]) and a resolved [`Body`] ([`Scene::body`]).
+//! ([`Scene::network`]) and a resolved body ([`Scene::body`]).
 //!
 //! ```
 //! let scene = serpens_scene::Scene::parse(r#"(
@@ -26,6 +26,7 @@ mod validate;
 use std::fmt;
 use std::path::Path;
 
+use serpens_model::body::{BodyJoint, BodySpec};
 use serpens_model::dmp::{DesiredFunction, DmpGains, Harmonic};
 use serpens_model::network::{NetworkBuilder, NetworkSpec, UnitBuilder};
 use serpens_model::serpenoid::SerpenoidShape;
@@ -43,7 +44,7 @@ pub struct Scene {
     /// The file as written, with defaults filled in.
     pub file: SceneFile,
     network: NetworkSpec,
-    body: Body,
+    body: BodySpec,
 }
 
 /// One problem with a scene.
@@ -101,32 +102,6 @@ impl fmt::Display for SceneErrors {
 }
 
 impl std::error::Error for SceneErrors {}
-
-/// The robot of a scene, resolved: one entry per joint from head to tail.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Body {
-    /// Joints in chain order.
-    pub joints: Vec<BodyJoint>,
-    /// Link box and mass (every link alike).
-    pub link: LinkSettings,
-    /// Position motors.
-    pub motor: MotorSettings,
-    /// Joint range `±limit` (rad).
-    pub joint_limit: f64,
-    /// Ground contact.
-    pub friction: FrictionSettings,
-}
-
-/// One joint of the chain.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BodyJoint {
-    /// Index of its unit.
-    pub unit: usize,
-    /// Its index within the unit (body order).
-    pub index: usize,
-    /// Unit rotation axis in the link frame (x along the body, z up).
-    pub axis: [f64; 3],
-}
 
 impl Scene {
     /// Read and parse a scene file.
@@ -203,8 +178,8 @@ impl Scene {
         &self.network
     }
 
-    /// The robot, resolved.
-    pub fn body(&self) -> &Body {
+    /// The robot, resolved: joint order, axes, links, motors, friction.
+    pub fn body(&self) -> &BodySpec {
         &self.body
     }
 
@@ -312,7 +287,7 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
 }
 
 /// Joint order, axes and the rest of the body.
-fn resolve_body(file: &SceneFile) -> Body {
+fn resolve_body(file: &SceneFile) -> BodySpec {
     let order = validate::joint_order(file);
     let mut seen = vec![0; file.units.len()];
     let joints = order
@@ -332,5 +307,12 @@ fn resolve_body(file: &SceneFile) -> Body {
         })
         .collect();
     let b = &file.body;
-    Body { joints, link: b.link, motor: b.motor, joint_limit: b.joint_limit, friction: b.friction }
+    BodySpec {
+        joints,
+        link: b.link,
+        motor: b.motor,
+        joint_limit: b.joint_limit,
+        friction: b.friction,
+        joint_model: b.joints,
+    }
 }

@@ -2,6 +2,7 @@
 //! has the paper's default (DESIGN §1.7, §2); unknown fields are errors.
 
 use serde::Deserialize;
+use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
 use serpens_model::dmp::DmpMode;
 use serpens_model::network::{CouplingParameter, JointParameter, UnitParameter};
 
@@ -240,93 +241,29 @@ pub struct BodySettings {
     /// Unit of each joint from head to tail, e.g. `["pitch", "yaw", …]`.
     /// Default: the units' joints interleaved round-robin.
     pub order: Option<Vec<String>>,
-    /// Every link's box and mass.
-    pub link: LinkSettings,
-    /// Position motors of every joint.
-    pub motor: MotorSettings,
+    /// Every link's box and mass. Default 0.07 × 0.05 × 0.05 m, 0.15 kg.
+    pub link: LinkSpec,
+    /// Position motors of every joint. Default k 30 N·m/rad, d 1 N·m·s/rad, 3 N·m.
+    pub motor: MotorSpec,
     /// Joint range `±limit` (rad). Default π/2.
     pub joint_limit: f64,
-    /// Ground contact.
-    pub friction: FrictionSettings,
+    /// Ground contact. Default isotropic 0.8.
+    pub friction: FrictionSpec,
+    /// `Impulse` (default) or `Multibody` joints.
+    pub joints: JointModel,
 }
 
 impl Default for BodySettings {
     fn default() -> Self {
         Self {
             order: None,
-            link: LinkSettings::default(),
-            motor: MotorSettings::default(),
+            link: LinkSpec::default(),
+            motor: MotorSpec::default(),
             joint_limit: std::f64::consts::FRAC_PI_2,
-            friction: FrictionSettings::default(),
+            friction: FrictionSpec::default(),
+            joints: JointModel::default(),
         }
     }
-}
-
-/// `link: (length, width, height, mass)`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct LinkSettings {
-    /// Along the body (m). Default 0.07.
-    pub length: f64,
-    /// Lateral (m). Default 0.05.
-    pub width: f64,
-    /// Vertical (m). Default 0.05.
-    pub height: f64,
-    /// kg. Default 0.15.
-    pub mass: f64,
-}
-
-impl Default for LinkSettings {
-    fn default() -> Self {
-        Self { length: 0.07, width: 0.05, height: 0.05, mass: 0.15 }
-    }
-}
-
-/// `motor: (stiffness, damping, max_torque)`: a position motor
-/// `τ = k·(u − q) + d·(u̇ − q̇)`, clamped to `±max_torque`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct MotorSettings {
-    /// `k` (N·m/rad). Default 30.
-    pub stiffness: f64,
-    /// `d` (N·m·s/rad). Default 1.
-    pub damping: f64,
-    /// Torque limit (N·m). Default 3.
-    pub max_torque: f64,
-}
-
-impl Default for MotorSettings {
-    fn default() -> Self {
-        Self { stiffness: 30.0, damping: 1.0, max_torque: 3.0 }
-    }
-}
-
-/// `friction: (coefficient, anisotropic)`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct FrictionSettings {
-    /// Isotropic Coulomb coefficient with the ground. Default 0.8.
-    pub coefficient: f64,
-    /// Directional friction per link (e.g. wheels or scales): coefficients
-    /// across and along the link. Default: none.
-    pub anisotropic: Option<AnisotropicFriction>,
-}
-
-impl Default for FrictionSettings {
-    fn default() -> Self {
-        Self { coefficient: 0.8, anisotropic: None }
-    }
-}
-
-/// `(normal: …, tangential: …)`: friction across (normal to) and along
-/// (tangential to) each link.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct AnisotropicFriction {
-    /// Across the link.
-    pub normal: f64,
-    /// Along the link.
-    pub tangential: f64,
 }
 
 /// What a transition moves.

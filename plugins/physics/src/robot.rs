@@ -1,0 +1,106 @@
+//! Building the robot: rapier bodies, colliders and joints from a
+//! [`BodySpec`], and an entity for every link and joint.
+//!
+//! The body lies straight along −x from the head (link 0 centred at the
+//! origin), resting on the ground `z = 0`. Joint `i` joins link `i` and
+//! `i + 1` at their touching faces, turns about its unit's axis, is limited to
+//! `±joint_limit` and carries a force-based position motor
+//! `τ = k·(u − q) + d·(u̇ − q̇)`, clamped to `±max_torque`. Contacts between
+//! the two links of a joint are off; every other pair of links collides.
+
+use bevy_ecs::prelude::*;
+use rapier3d::prelude::*;
+use serpens_cpg::NetworkLayout;
+use serpens_model::body::{BodySpec, JointModel};
+
+use crate::components::*;
+use crate::world::Physics;
+
+/// Build `body` in the [`Physics`] world, driven by the network rooted at
+/// `network`: each joint's motoneuron (same unit, same index) gets
+/// [`Actuates`]. Returns the robot entity.
+pub fn spawn_robot(world: &mut World, network: Entity, body: &BodySpec) -> Entity {
+    let robot = world.spawn_empty().id();
+    let (links, joints) = {
+        let mut physics = world.resource_mut::<Physics>();
+        let p = &mut *physics;
+        let (l, w, h) = (body.link.length as f32, body.link.width as f32, body.link.height as f32);
+        let isotropic =
+            if body.friction.anisotropic.is_some() { 0.0 } else { body.friction.coefficient as f32 };
+        let links: Vec<(RigidBodyHandle, ColliderHandle)> = (0..body.link_count())
+            .map(|i| {
+                let rb = RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(-(i as f32) * l, 0.0, 0.5 * h + 1e-3))
+                    .can_sleep(false);
+                let handle = p.world.bodies.insert(rb);
+                let collider = ColliderBuilder::cuboid(0.5 * l, 0.5 * w, 0.5 * h)
+                    .mass(body.link.mass as f32)
+                    .friction(isotropic)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .build();
+                let c = p.world.colliders.insert_with_parent(collider, handle, &mut p.world.bodies);
+                (handle, c)
+            })
+            .collect();
+        let limit = body.joint_limit as f32;
+        let joints: Vec<(JointHandle, GenericJoint, (RigidBodyHandle, RigidBodyHandle))> = body
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let axis = Vector::new(j.axis[0] as f32, j.axis[1] as f32, j.axis[2] as f32);
+                let data: GenericJoint = RevoluteJointBuilder::new(axis)
+                    .local_anchor1(Vector::new(-0.5 * l, 0.0, 0.0))
+                    .local_anchor2(Vector::new(0.5 * l, 0.0, 0.0))
+                    .limits([-limit, limit])
+                    .motor_model(MotorModel::ForceBased)
+                    .motor_position(0.0, body.motor.stiffness as f32, body.motor.damping as f32)
+                    .motor_max_force(body.motor.max_torque as f32)
+                    .contacts_enabled(false)
+                    .build()
+                    .into();
+                let (b1, b2) = (links[i].0, links[i + 1].0);
+                let handle = match body.joint_model {
+                    JointModel::Impulse => {
+                        JointHandle::Impulse(p.world.impulse_joints.insert(b1, b2, data, true))
+                    }
+                    JointModel::Multibody => JointHandle::Multibody(
+                        p.world.multibody_joints.insert(b1, b2, data, true).expect("a chain has no loops"),
+                    ),
+                };
+                (handle, data, (b1, b2))
+            })
+            .collect();
+        (links, joints)
+    };
+    let link_entities: Vec<Entity> = links
+        .iter()
+        .enumerate()
+        .map(|(index, &(body, collider))| {
+            world.spawn((Link { robot, index, body, collider }, LinkPose::default())).id()
+        })
+        .collect();
+    let joint_entities: Vec<Entity> = joints
+        .into_iter()
+        .enumerate()
+        .map(|(index, (handle, data, bodies))| {
+            world.spawn((Joint { robot, index, handle, data, bodies }, JointState::default())).id()
+        })
+        .collect();
+    if let Some(layout) = world.get::<NetworkLayout>(network).cloned() {
+        for (joint, &entity) in body.joints.iter().zip(&joint_entities) {
+            if let Some(&motoneuron) =
+                layout.units.get(joint.unit).and_then(|u| u.motoneurons.get(joint.index))
+            {
+                world.entity_mut(motoneuron).insert(Actuates(entity));
+            }
+        }
+    }
+    world.entity_mut(robot).insert(Robot {
+        network,
+        body: body.clone(),
+        links: link_entities,
+        joints: joint_entities,
+    });
+    robot
+}

@@ -1,0 +1,221 @@
+//! The physics systems, in schedule order:
+//!
+//! | set | system | does |
+//! |---|---|---|
+//! | `CpgSet::MotorTargets` | [`drive_joint_motors`] | each joint motor tracks its motoneuron's `u`, `u̇` |
+//! | [`PhysicsSet::Friction`] | [`apply_anisotropic_friction`] | directional ground friction forces per link |
+//! | [`PhysicsSet::Step`] | [`step_physics`] | one rapier step of `dt` |
+//! | [`PhysicsSet::Writeback`] | [`write_back`] | link poses; joint angle, rate and motor-law torque; divergence guard |
+//! | [`PhysicsSet::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy |
+//!
+//! [`PhysicsSet::Friction`]: crate::PhysicsSet::Friction
+//! [`PhysicsSet::Step`]: crate::PhysicsSet::Step
+//! [`PhysicsSet::Writeback`]: crate::PhysicsSet::Writeback
+//! [`PhysicsSet::Metrics`]: crate::PhysicsSet::Metrics
+
+use bevy_ecs::prelude::*;
+use rapier3d::prelude::*;
+use serpens_cpg::{CpgFault, IntrinsicFrequency, MotorCommand, NetworkLayout, SimClock};
+
+use crate::components::*;
+use crate::metrics::RobotMetrics;
+use crate::world::{Physics, PhysicsError, PhysicsFault};
+
+/// A link moving faster than this (m/s) has exploded.
+pub const MAX_LINK_SPEED: f64 = 50.0;
+
+/// Angle of a revolute joint from its bodies' rotations (as rapier measures
+/// it): with `R_i = rot_i · frame_i`, `E = R_1⁻¹ R_2`, `q = 2·asin(E_x)`
+/// (sign-corrected on the quaternion's double cover).
+pub fn revolute_angle(data: &GenericJoint, rot1: &Rotation, rot2: &Rotation) -> f64 {
+    let joint1 = *rot1 * data.local_frame1.rotation;
+    let joint2 = *rot2 * data.local_frame2.rotation;
+    let error = joint1.inverse() * joint2;
+    let angle = 2.0 * (error.x.clamp(-1.0, 1.0) as f64).asin();
+    if joint1.dot(joint2) < 0.0 { -angle } else { angle }
+}
+
+fn set_motor(
+    physics: &mut Physics,
+    handle: JointHandle,
+    target: f64,
+    rate: f64,
+    stiffness: f64,
+    damping: f64,
+) {
+    let data = match handle {
+        JointHandle::Impulse(h) => physics.world.impulse_joints.get_mut(h, true).map(|j| &mut j.data),
+        JointHandle::Multibody(h) => physics
+            .world
+            .multibody_joints
+            .get_mut(h)
+            .and_then(|(mb, id)| mb.link_mut(id))
+            .map(|link| &mut link.joint.data),
+    };
+    if let Some(data) = data {
+        data.set_motor(JointAxis::AngX, target as f32, rate as f32, stiffness as f32, damping as f32);
+    }
+}
+
+/// Each joint motor tracks its motoneuron's command: position `u`, velocity `u̇`.
+pub fn drive_joint_motors(
+    mut physics: ResMut<Physics>,
+    motoneurons: Query<(&MotorCommand, &Actuates)>,
+    mut joints: Query<(&Joint, &mut JointState)>,
+    robots: Query<&Robot>,
+) {
+    for (command, actuates) in &motoneurons {
+        let Ok((joint, mut state)) = joints.get_mut(actuates.0) else { continue };
+        let Ok(robot) = robots.get(joint.robot) else { continue };
+        state.target = command.position;
+        state.target_velocity = command.velocity;
+        let motor = robot.body.motor;
+        set_motor(
+            &mut physics,
+            joint.handle,
+            command.position,
+            command.velocity,
+            motor.stiffness,
+            motor.damping,
+        );
+    }
+}
+
+/// Directional Coulomb friction: per link in ground contact with normal
+/// force `N` (from the last step's contact impulses), forces along and across
+/// the link opposing its sliding, `F = −sign(v)·min(μ·N, m·|v|/dt)` — never
+/// more than what stops the link within the step.
+pub fn apply_anisotropic_friction(
+    mut physics: ResMut<Physics>,
+    clock: Res<SimClock>,
+    robots: Query<&Robot>,
+    links: Query<&Link>,
+) {
+    let dt = clock.dt();
+    let p = &mut *physics;
+    for robot in &robots {
+        let Some(aniso) = robot.body.friction.anisotropic else { continue };
+        let mass = robot.body.link.mass;
+        for &entity in &robot.links {
+            let Ok(link) = links.get(entity) else { continue };
+            let normal_impulse: f32 = p
+                .world
+                .narrow_phase
+                .contact_pairs_with(link.collider)
+                .filter(|pair| pair.collider1 == p.ground || pair.collider2 == p.ground)
+                .map(|pair| pair.total_impulse().z.abs())
+                .sum();
+            let normal_force = normal_impulse as f64 / dt;
+            let Some(rb) = p.world.bodies.get_mut(link.body) else { continue };
+            rb.reset_forces(false);
+            if normal_force <= 0.0 {
+                continue;
+            }
+            let along = *rb.rotation() * Vector::X;
+            let along = Vector::new(along.x, along.y, 0.0).normalize_or_zero();
+            let across = Vector::new(-along.y, along.x, 0.0);
+            let v = rb.linvel();
+            let mut force = Vector::ZERO;
+            for (dir, mu) in [(along, aniso.tangential), (across, aniso.normal)] {
+                let speed = v.dot(dir) as f64;
+                let magnitude = (mu * normal_force).min(mass * speed.abs() / dt);
+                force -= dir * (magnitude * speed.signum()) as f32;
+            }
+            rb.add_force(force, true);
+        }
+    }
+}
+
+/// One rapier step (skipped once the CPG or the physics has failed).
+pub fn step_physics(mut physics: ResMut<Physics>, fault: Res<PhysicsFault>, cpg: Res<CpgFault>) {
+    if fault.0.is_none() && cpg.0.is_none() {
+        physics.world.step();
+    }
+}
+
+/// Read the new state into the components; stop on a link that is no longer
+/// finite or faster than [`MAX_LINK_SPEED`].
+pub fn write_back(
+    physics: Res<Physics>,
+    clock: Res<SimClock>,
+    mut fault: ResMut<PhysicsFault>,
+    robots: Query<&Robot>,
+    mut links: Query<(&Link, &mut LinkPose)>,
+    mut joints: Query<(&Joint, &mut JointState)>,
+) {
+    if fault.0.is_some() {
+        return;
+    }
+    let bodies = &physics.world.bodies;
+    let mut worst: Option<(f64, usize, bool)> = None;
+    for (link, mut pose) in &mut links {
+        let Some(rb) = bodies.get(link.body) else { continue };
+        let (t, r, v, w) = (rb.translation(), rb.rotation(), rb.linvel(), rb.angvel());
+        *pose = LinkPose {
+            translation: [t.x as f64, t.y as f64, t.z as f64],
+            rotation: [r.x as f64, r.y as f64, r.z as f64, r.w as f64],
+            linear_velocity: [v.x as f64, v.y as f64, v.z as f64],
+            angular_velocity: [w.x as f64, w.y as f64, w.z as f64],
+        };
+        let finite = pose.translation.iter().chain(&pose.linear_velocity).all(|x| x.is_finite());
+        let speed = if finite { v.length() as f64 } else { f64::INFINITY };
+        if speed > MAX_LINK_SPEED && worst.is_none_or(|(s, _, _)| speed > s) {
+            worst = Some((speed, link.index, finite));
+        }
+    }
+    if let Some((speed, link, finite)) = worst {
+        let message = if finite {
+            format!("exploded: speed {speed:.1} m/s (more than {MAX_LINK_SPEED} m/s)")
+        } else {
+            "diverged: its state is not finite".to_string()
+        };
+        fault.0 = Some(PhysicsError { time: clock.time(), link, message });
+        return;
+    }
+    for (joint, mut state) in &mut joints {
+        let (Some(b1), Some(b2)) = (bodies.get(joint.bodies.0), bodies.get(joint.bodies.1)) else { continue };
+        let Ok(robot) = robots.get(joint.robot) else { continue };
+        let frame1 = *b1.rotation() * joint.data.local_frame1.rotation;
+        let axis = frame1 * Vector::X;
+        state.angle = revolute_angle(&joint.data, b1.rotation(), b2.rotation());
+        state.velocity = (b2.angvel() - b1.angvel()).dot(axis) as f64;
+        state.torque =
+            robot.body.motor.torque(state.target, state.target_velocity, state.angle, state.velocity);
+    }
+}
+
+/// Accumulate every robot's [`RobotMetrics`].
+pub fn update_metrics(
+    clock: Res<SimClock>,
+    mut robots: Query<(&Robot, &mut RobotMetrics)>,
+    links: Query<&LinkPose>,
+    joints: Query<&JointState>,
+    layouts: Query<&NetworkLayout>,
+    frequencies: Query<&IntrinsicFrequency>,
+) {
+    for (robot, mut metrics) in &mut robots {
+        let poses: Vec<[f64; 3]> =
+            robot.links.iter().filter_map(|&e| links.get(e).ok()).map(|p| p.translation).collect();
+        let (Some(&head), Some(&tail)) = (poses.first(), poses.last()) else { continue };
+        let n = poses.len() as f64;
+        let com = poses.iter().fold([0.0; 3], |c, p| [c[0] + p[0] / n, c[1] + p[1] / n, c[2] + p[2] / n]);
+        let frequency = layouts
+            .get(robot.network)
+            .ok()
+            .and_then(|l| l.units.first())
+            .and_then(|u| frequencies.get(u.rhythm).ok())
+            .map_or(0.0, |f| f.0);
+        let cycle = if frequency > 0.0 { 1.0 / frequency } else { 1.0 };
+        let states: Vec<JointState> =
+            robot.joints.iter().filter_map(|&e| joints.get(e).ok()).copied().collect();
+        metrics.record(
+            clock.time(),
+            clock.dt(),
+            com,
+            head,
+            tail,
+            states.iter().map(|s| (s.target, s.angle, s.torque, s.velocity)),
+            cycle,
+        );
+    }
+}

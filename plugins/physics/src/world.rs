@@ -1,0 +1,53 @@
+//! The rapier world as a resource.
+
+use bevy_ecs::prelude::*;
+use rapier3d::prelude::*;
+
+/// The physics world: z up, gravity −9.81 m/s², a ground plane at z = 0.
+#[derive(Resource)]
+pub struct Physics {
+    /// Bodies, colliders, joints and pipelines.
+    pub world: PhysicsWorld,
+    /// The ground's collider.
+    pub ground: ColliderHandle,
+}
+
+impl Physics {
+    /// An empty world stepping `dt` seconds. The ground's own friction is
+    /// high: with the `Min` combine rule each link's coefficient decides.
+    pub fn new(dt: f64) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = dt as f32;
+        let ground = ColliderBuilder::cuboid(500.0, 500.0, 0.5)
+            .translation(Vector::new(0.0, 0.0, -0.5))
+            .friction(1.0e3)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .build();
+        let ground = world.colliders.insert(ground);
+        Self { world, ground }
+    }
+}
+
+/// Why the physics stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicsError {
+    /// Simulation time of the step (s).
+    pub time: f64,
+    /// Link index from the head.
+    pub link: usize,
+    /// What happened.
+    pub message: String,
+}
+
+impl std::fmt::Display for PhysicsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "at t = {:.6} s: link {} {}", self.time, self.link, self.message)
+    }
+}
+
+impl std::error::Error for PhysicsError {}
+
+/// The first error that stopped the physics, if any; while set nothing steps.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct PhysicsFault(pub Option<PhysicsError>);

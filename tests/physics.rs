@@ -1,0 +1,174 @@
+//! The robot in rapier3d: each gait's signature in physics (≥ 15 s simulated),
+//! the smooth transition, determinism, the divergence guard.
+
+use std::path::Path;
+
+use serpens::cli::Simulation;
+use serpens::physics::{MetricsSummary, Physics, PhysicsFault};
+use serpens::scene::Scene;
+
+const SECONDS: f64 = 16.0;
+
+fn preset(name: &str) -> Scene {
+    Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(format!("{name}.ron"))).unwrap()
+}
+
+/// Run a scene with physics for `seconds`; return the simulation.
+fn run(scene: &Scene, seconds: f64) -> Simulation {
+    let mut sim = Simulation::new(scene, true).unwrap();
+    while sim.time() < seconds - 1e-9 {
+        sim.step().unwrap();
+    }
+    sim
+}
+
+fn metrics(scene: &Scene, seconds: f64) -> MetricsSummary {
+    let f = scene.network().units[0].frequency;
+    run(scene, seconds).metrics(scene.body().length(), f).unwrap()
+}
+
+fn sideways(m: &MetricsSummary) -> bool {
+    (60.0..=120.0).contains(&m.travel_angle.abs())
+}
+
+#[test]
+fn the_3d_gaits_show_their_signatures() {
+    let sidewinding = metrics(&preset("sidewinding"), SECONDS);
+    let rolling = metrics(&preset("lateral_rolling"), SECONDS);
+    let spinning = metrics(&preset("spinning"), SECONDS);
+    let circular_scene = preset("circular_travelling_wave");
+    let circular = metrics(&circular_scene, SECONDS);
+
+    // Sidewinding: sideways, and the fastest of the 3D gaits.
+    assert!(sidewinding.speed > 0.05 && sideways(&sidewinding), "{sidewinding:?}");
+    for other in [&rolling, &spinning, &circular] {
+        assert!(sidewinding.speed > other.speed, "sidewinding {} vs {}", sidewinding.speed, other.speed);
+    }
+    // Lateral rolling: sideways, perpendicular to the body.
+    assert!(rolling.speed > 0.02 && sideways(&rolling), "{rolling:?}");
+    // Spinning: turns in place.
+    assert!(spinning.heading_rate.abs() >= 5.0, "{spinning:?}");
+    assert!(spinning.speed < 0.01, "COM drifts at {} m/s", spinning.speed);
+    // Circular travelling wave: along a circle whose radius is the body's arc.
+    let bend: f64 = circular_scene.network().units[1].joints.iter().map(|j| j.desired.offset).sum();
+    let arc_radius = circular_scene.body().length() / bend;
+    let turn = circular.heading_rate.abs().to_radians();
+    assert!(circular.speed > 0.005 && turn > 0.5f64.to_radians(), "{circular:?}");
+    let radius = circular.speed / turn;
+    assert!((0.5..2.0).contains(&(radius / arc_radius)), "path radius {radius} m, body arc {arc_radius} m");
+}
+
+#[test]
+fn the_2d_gaits_move_along_the_body() {
+    let vertical = metrics(&preset("vertical_undulation"), SECONDS);
+    assert!(vertical.speed > 0.005, "{vertical:?}");
+    assert!(vertical.travel_angle.abs() < 20.0 || vertical.travel_angle.abs() > 160.0, "{vertical:?}");
+
+    let lateral = preset("lateral_undulation");
+    let anisotropic = metrics(&lateral, SECONDS);
+    assert!(anisotropic.speed > 0.1, "{anisotropic:?}");
+    assert!(anisotropic.travel_angle.abs() < 20.0 || anisotropic.travel_angle.abs() > 160.0);
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/lateral_undulation.ron"))
+            .unwrap()
+            .replace("anisotropic: (normal: 2.0, tangential: 0.1)", "");
+    let isotropic = metrics(&Scene::parse(&text, "isotropic.ron").unwrap(), SECONDS);
+    assert!(
+        isotropic.speed < 0.2 * anisotropic.speed,
+        "isotropic {} vs anisotropic {}",
+        isotropic.speed,
+        anisotropic.speed
+    );
+}
+
+/// Peak |torque| and peak |d²u/dt²| over `[t0, t1]`, and the COM speed before and after.
+fn transition_run(text: &str) -> (f64, f64, f64, f64) {
+    let scene = Scene::parse(text, "transition.ron").unwrap();
+    let mut sim = Simulation::new(&scene, true).unwrap();
+    let dt = scene.simulation().dt;
+    let (mut peak_torque, mut peak_acc) = (0.0f64, 0.0f64);
+    let mut history: Vec<Vec<f64>> = Vec::new();
+    let mut com = Vec::new();
+    while sim.time() < 20.0 - 1e-9 {
+        sim.step().unwrap();
+        let t = sim.time();
+        let states = sim.joint_states();
+        history.push(states.iter().map(|s| s.target).collect());
+        if history.len() > 3 {
+            history.remove(0);
+        }
+        if (8.5..=12.5).contains(&t) {
+            for (k, s) in states.iter().enumerate() {
+                peak_torque = peak_torque.max(s.torque.abs());
+                if history.len() == 3 {
+                    let acc = (history[2][k] - 2.0 * history[1][k] + history[0][k]) / (dt * dt);
+                    peak_acc = peak_acc.max(acc.abs());
+                }
+            }
+        }
+        com.push((t, sim.metrics(1.0, 0.3).unwrap().com));
+    }
+    let speed = |a: f64, b: f64| {
+        let at = |t: f64| com.iter().find(|(s, _)| *s >= t).unwrap().1;
+        let (p, q) = (at(a), at(b));
+        (q[0] - p[0]).hypot(q[1] - p[1]) / (b - a)
+    };
+    (peak_torque, peak_acc, speed(3.0, 8.0), speed(14.0, 20.0))
+}
+
+#[test]
+fn rolling_to_sidewinding_is_smooth_and_changes_the_gait() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/rolling_to_sidewinding.ron"),
+    )
+    .unwrap();
+    // The motors' torque limit would cap both peaks at 3 N·m: lift it so the
+    // demanded torque shows.
+    let text = text.replace("max_torque: 3.0", "max_torque: 100.0");
+    let (sigmoid_torque, sigmoid_acc, before, after) = transition_run(&text);
+    let (step_torque, step_acc, _, _) = transition_run(&text.replace("shape: Sigmoid", "shape: Step"));
+    assert!(sigmoid_acc < step_acc, "peak |d²u/dt²|: sigmoid {sigmoid_acc} vs step {step_acc}");
+    assert!(sigmoid_torque < step_torque, "peak |torque|: sigmoid {sigmoid_torque} vs step {step_torque}");
+    // Rolling before, sidewinding (faster) after.
+    assert!(after > 1.3 * before, "COM speed {before} m/s before, {after} m/s after");
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let scene = preset("sidewinding");
+    let trace = || {
+        let mut sim = Simulation::new(&scene, true).unwrap();
+        let mut rows = Vec::new();
+        for _ in 0..1200 {
+            sim.step().unwrap();
+            let s = sim.snapshot();
+            rows.push(sim.row(&s));
+        }
+        rows
+    };
+    let (a, b) = (trace(), trace());
+    assert_eq!(a.len(), 1200);
+    assert!(a.iter().zip(&b).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())));
+}
+
+#[test]
+fn an_exploding_body_stops_the_run_with_time_and_link() {
+    let scene = preset("sidewinding");
+    let mut sim = run(&scene, 1.0);
+    // Fling link 4 far beyond any physical speed.
+    let world = sim.world_mut();
+    let mut physics = world.resource_mut::<Physics>();
+    let handle = physics.world.bodies.iter().nth(4).unwrap().0;
+    physics.world.bodies.get_mut(handle).unwrap().set_linvel(rapier_vec(500.0), true);
+    let err = sim.step().unwrap_err();
+    // The joints pass the kick down the chain within the step; the fastest link is named.
+    assert!(err.starts_with("physics stopped at t = 1.004167 s: link "), "{err}");
+    assert!(err.contains(" exploded: speed ") && err.contains("(more than 50 m/s)"), "{err}");
+    let link: usize = err.split("link ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(link < 13);
+    assert!(sim.world().resource::<PhysicsFault>().0.is_some());
+}
+
+fn rapier_vec(x: f32) -> serpens::physics::rapier::math::Vector {
+    serpens::physics::rapier::math::Vector::new(x, 0.0, 0.0)
+}
