@@ -21,7 +21,10 @@ fn main() {
 fn sidewinding(joints: &str) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sidewinding.ron");
     let text = std::fs::read_to_string(path).expect("preset exists");
-    let text = text.replace("joint_limit: 1.5707963267948966,", &format!("joint_limit: 1.5707963267948966, joints: {joints},"));
+    let text = text.replace(
+        "joint_limit: 1.5707963267948966,",
+        &format!("joint_limit: 1.5707963267948966, joints: {joints},"),
+    );
     Scene::parse(&text, "sidewinding.ron").expect("valid preset")
 }
 
