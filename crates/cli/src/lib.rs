@@ -155,11 +155,10 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         bar
     });
     let mut summary = summary::Summary::default();
-    let period = 1.0 / args.sample_hz;
-    let mut next_sample = 0u64;
+    let mut sampler = serpens_cpg::Sampler::new(args.sample_hz);
     let mut sample = |sim: &mut Simulation, csv: &mut Option<csv::CsvSink>| -> Result<(), Failure> {
         let t = sim.time();
-        if t < next_sample as f64 * period - 1e-9 * dt {
+        if !sampler.take(t, dt) {
             return Ok(());
         }
         let snapshot = sim.snapshot();
@@ -167,7 +166,6 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             csv.row(sim.row(&snapshot)).map_err(run_failure)?;
         }
         summary.record(t, snapshot, &sim.lock_errors());
-        next_sample = (t / period + 1e-9).floor() as u64 + 1;
         Ok(())
     };
     let started = Instant::now();

@@ -41,3 +41,54 @@ impl SimClock {
         self.steps += 1;
     }
 }
+
+/// Sampling at a fixed rate on a fixed-step clock (DESIGN §3.3): a sample is
+/// taken at the first step at or after each instant `i / rate`, at most one
+/// per step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampler {
+    period: f64,
+    next: u64,
+}
+
+impl Sampler {
+    /// Samples at `rate` per simulated second (`rate > 0`).
+    pub fn new(rate: f64) -> Self {
+        Self { period: 1.0 / rate, next: 0 }
+    }
+
+    /// Whether the step ending at time `t` (of length `dt`) takes a sample;
+    /// if so, the next sample instant moves past `t`.
+    pub fn take(&mut self, t: f64, dt: f64) -> bool {
+        if t < self.next as f64 * self.period - 1e-9 * dt {
+            return false;
+        }
+        self.next = (t / self.period + 1e-9).floor() as u64 + 1;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_at_the_first_step_at_or_after_each_instant() {
+        let dt = 1.0 / 240.0;
+        let mut sampler = Sampler::new(100.0);
+        let mut clock = SimClock::new(dt);
+        let mut taken = vec![];
+        for _ in 0..=240 {
+            if sampler.take(clock.time(), dt) {
+                taken.push(clock.steps());
+            }
+            clock.advance();
+        }
+        // 0, 0.0125 (≥ 0.01), 0.025 (≥ 0.02), 0.0333 (≥ 0.03), …: 101 samples in 1 s.
+        assert_eq!(&taken[..4], &[0, 3, 5, 8]);
+        assert_eq!(taken.len(), 101);
+        // Sampling faster than the step takes every step once.
+        let mut fast = Sampler::new(1000.0);
+        assert!(fast.take(0.0, dt) && fast.take(dt, dt) && fast.take(2.0 * dt, dt));
+    }
+}

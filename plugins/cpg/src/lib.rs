@@ -54,7 +54,7 @@ use bevy_ecs::prelude::*;
 #[cfg(feature = "bevy_app")]
 use bevy_ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 
-pub use clock::SimClock;
+pub use clock::{Sampler, SimClock};
 pub use components::*;
 pub use integrate::{CpgError, CpgErrorKind, CpgFault, CpgKernel, apply_startup_mask, integrate_cpg};
 pub use snapshot::{NetworkSnapshot, UnitSnapshot};
@@ -151,6 +151,6 @@ pub mod prelude {
     pub use crate::components::*;
     pub use crate::{
         CpgError, CpgErrorKind, CpgFault, CpgKernel, CpgPlugin, CpgSet, NetworkSnapshot, NeuronParameter,
-        ParameterTransition, SimClock, SpawnNetwork, despawn_network, spawn_network,
+        ParameterTransition, Sampler, SimClock, SpawnNetwork, despawn_network, spawn_network,
     };
 }
