@@ -169,6 +169,7 @@ fn a_diverging_run_exits_1_and_leaves_no_csv() {
     .unwrap();
     let csv = dir.path().join("out.csv");
     let (_, err) = expect(serpens().arg("run").arg(&scene_path).arg("--csv").arg(&csv), 1);
+    let err = err.lines().find(|l| l.starts_with("error: ")).expect("an error line").to_string();
     assert!(err.starts_with("error: at t = "), "{err}");
     assert!(err.contains("the CPG diverged: the state of mnl.a."), "{err}");
     assert!(!csv.exists());

@@ -16,13 +16,19 @@ pub struct CsvSink {
 impl CsvSink {
     /// Open the temporary file now, so an unwritable path fails before the run.
     pub fn create(target: &Path) -> Result<Self, String> {
+        if target.is_dir() {
+            return Err(format!("{}: is a directory", target.display()));
+        }
         let name = target.file_name().ok_or_else(|| format!("{}: not a file path", target.display()))?;
         let dir = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        if target.is_dir() {
-            return Err(format!("{}: is a directory", target.display()));
+        // Never rename over a device, socket or pipe (e.g. /dev/null as root).
+        if let Ok(meta) = std::fs::metadata(target)
+            && !meta.is_file()
+        {
+            return Err(format!("{}: exists and is not a regular file", target.display()));
         }
         let partial = dir.join(format!(".{}.partial-{}", name.to_string_lossy(), std::process::id()));
         let file = File::create(&partial).map_err(|e| format!("{}: cannot write: {e}", target.display()))?;

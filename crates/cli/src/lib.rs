@@ -116,8 +116,15 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn load(path: &std::path::Path) -> Result<Scene, Failure> {
-    Scene::load(path).map_err(|e| bad_input(e.to_string()))
+/// Load a scene; print its warnings (unless `quiet`).
+fn load(path: &std::path::Path, quiet: bool) -> Result<Scene, Failure> {
+    let scene = Scene::load(path).map_err(|e| bad_input(e.to_string()))?;
+    if !quiet {
+        for w in scene.warnings() {
+            eprintln!("warning: {}: {w}", scene.origin);
+        }
+    }
+    Ok(scene)
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
@@ -134,7 +141,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             "telemetry (--rrd, --connect, --spawn) is not available in this version of serpens",
         ));
     }
-    let scene = load(&args.scene)?;
+    let scene = load(&args.scene, args.quiet)?;
     let sim_settings = scene.simulation();
     let physics = sim_settings.physics && !args.no_physics;
     let mut csv = args.csv.as_deref().map(csv::CsvSink::create).transpose().map_err(bad_input)?;
@@ -211,7 +218,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
 }
 
 fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let scene = load(path)?;
+    let scene = load(path, false)?;
     let mut out = String::new();
     macro_rules! outln {
         ($out:ident, $($arg:tt)*) => { let _ = writeln!($out, $($arg)*); };

@@ -117,7 +117,12 @@ impl Scene {
         }
         let bytes = std::fs::read(path).map_err(|e| io(format!("cannot read: {e}")))?;
         let text = String::from_utf8(bytes).map_err(|e| {
-            io(format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()))
+            let at = e.utf8_error().valid_up_to();
+            let bytes = e.as_bytes();
+            let before = String::from_utf8_lossy(&bytes[..at]);
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            io(format!("not UTF-8 text: byte 0x{:02X} at line {line}, column {column}", bytes[at]))
         })?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         Self::parse_named(&text, &origin, stem)
@@ -186,6 +191,31 @@ impl Scene {
     /// Simulation settings.
     pub fn simulation(&self) -> &SimulationSettings {
         &self.file.simulation
+    }
+
+    /// Settings that are valid but probably not what was meant: a joint whose
+    /// desired motion `|γ| + |A| + Σ(|a_m| + |b_m|)` reaches beyond the joint
+    /// limit (the motor will push it against its stop). The run goes on; the
+    /// command is not clamped, so the CPG's output stays as specified.
+    pub fn warnings(&self) -> Vec<String> {
+        let limit = self.body.joint_limit;
+        let mut out = Vec::new();
+        for (u, unit) in self.network.units.iter().enumerate() {
+            for (k, joint) in unit.joints.iter().enumerate() {
+                let d = &joint.desired;
+                let reach = d.offset.abs()
+                    + d.amplitude.abs()
+                    + d.harmonics.iter().map(|h| h.sin.abs() + h.cos.abs()).sum::<f64>();
+                if reach > limit {
+                    let reach = if reach < 1e4 { format!("{reach:.4}") } else { format!("{reach:.3e}") };
+                    out.push(format!(
+                        "units[{u}] (`{}`) joint {k}: the desired motion reaches {reach} rad, beyond the joint limit ±{limit:.4} rad; the joint will run into its stop",
+                        unit.name
+                    ));
+                }
+            }
+        }
+        out
     }
 }
 

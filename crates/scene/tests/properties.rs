@@ -38,8 +38,13 @@ fn scene_text(
     s + ")\n"
 }
 
+/// Cases per property: 256, or `SERPENS_FUZZ_CASES` (the long fuzz run of the README).
+fn cases() -> u32 {
+    std::env::var("SERPENS_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn generated_valid_scenes_load(

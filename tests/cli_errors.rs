@@ -1,0 +1,128 @@
+//! Every error path of the command line gives exit 2 (bad input) or 1 (a run
+//! that failed) with one clear `error:` line, no panic, and no partial output.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use assert_cmd::Command;
+
+fn serpens(dir: &Path) -> Command {
+    let mut cmd = Command::cargo_bin("serpens").unwrap();
+    cmd.current_dir(dir);
+    cmd
+}
+
+fn preset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+}
+
+/// The exit code and the one `error:` line; no panic, no backtrace.
+fn failure(out: Output) -> (i32, String) {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked") && !err.contains("backtrace"), "{err}");
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error: ")).collect();
+    assert_eq!(errors.len(), 1, "one error line:\n{err}");
+    (out.status.code().unwrap(), errors[0].to_string())
+}
+
+/// Files in `dir` other than `keep`.
+fn leftovers(dir: &Path, keep: &[&str]) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !keep.contains(&n.as_str()))
+        .collect()
+}
+
+#[test]
+fn the_error_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("latin1.ron"), b"(units: [(name: \"caf\xe9\", joints: 2)])").unwrap();
+    std::fs::write(d.join("empty.ron"), b"").unwrap();
+    std::fs::write(
+        d.join("diverges.ron"),
+        "(simulation: (physics: false), units: [(name: \"a\", joints: 2, amplitude: 1e308)])",
+    )
+    .unwrap();
+    std::fs::create_dir(d.join("adir.ron")).unwrap();
+    let f8 = preset("figure8.ron");
+    let cases: Vec<(Vec<std::ffi::OsString>, i32, &str)> = vec![
+        (
+            vec!["run".into(), "missing.ron".into()],
+            2,
+            "error: missing.ron: cannot read: No such file or directory",
+        ),
+        (vec!["run".into(), "adir.ron".into()], 2, "error: adir.ron: is a directory, not a scene file"),
+        (
+            vec!["check".into(), "latin1.ron".into()],
+            2,
+            "error: latin1.ron: not UTF-8 text: byte 0xE9 at line 1, column 21",
+        ),
+        (vec!["run".into(), "empty.ron".into()], 2, "error: empty.ron:1:1: the file is empty"),
+        (
+            vec!["run".into(), "diverges.ron".into(), "--csv".into(), "out.csv".into()],
+            1,
+            "the CPG diverged: the state of mnl.a.",
+        ),
+        (
+            vec!["run".into(), f8.clone().into(), "--csv".into(), "no/such/dir/out.csv".into()],
+            2,
+            "error: no/such/dir/out.csv: cannot write",
+        ),
+        (vec!["run".into(), f8.clone().into(), "--csv".into(), ".".into()], 2, "error: .: is a directory"),
+        (
+            vec!["run".into(), f8.clone().into(), "--csv".into(), "/dev/null".into()],
+            2,
+            "error: /dev/null: exists and is not a regular file",
+        ),
+        (
+            vec!["run".into(), f8.clone().into(), "--sample-hz".into(), "nan".into()],
+            2,
+            "error: --sample-hz must be a number > 0",
+        ),
+    ];
+    for (args, code, message) in cases {
+        let out = serpens(d).args(&args).output().unwrap();
+        let (got, line) = failure(out);
+        assert_eq!(got, code, "{args:?}: {line}");
+        assert!(line.contains(message), "{args:?}:\n  expected `{message}`\n  got `{line}`");
+    }
+    assert_eq!(leftovers(d, &["latin1.ron", "empty.ron", "diverges.ron", "adir.ron"]), Vec::<String>::new());
+}
+
+#[test]
+fn a_full_disk_fails_the_run_and_leaves_no_csv() {
+    // RLIMIT_FSIZE stands in for a full disk: writes beyond 8 KiB fail with
+    // EFBIG (SIGXFSZ ignored, as the shell passes it on).
+    let dir = tempfile::tempdir().unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("serpens");
+    let script = format!(
+        "trap '' XFSZ; ulimit -f 16; exec '{}' run '{}' --csv out.csv --no-physics --quiet",
+        bin.display(),
+        preset("sidewinding.ron").display()
+    );
+    let out =
+        std::process::Command::new("sh").arg("-c").arg(script).current_dir(dir.path()).output().unwrap();
+    let (code, line) = failure(out);
+    assert_eq!(code, 1, "{line}");
+    assert!(line.contains("out.csv: write failed"), "{line}");
+    assert_eq!(leftovers(dir.path(), &[]), Vec::<String>::new());
+}
+
+#[test]
+fn amplitudes_beyond_the_joint_limit_warn_and_run() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("wide.ron"),
+        "(simulation: (duration: 1.0, physics: false), units: [(name: \"yaw\", joints: 2, amplitude: 1.4, offset: 0.5)])",
+    )
+    .unwrap();
+    let out = serpens(dir.path()).args(["run", "wide.ron"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: wide.ron: units[0] (`yaw`) joint 0: the desired motion reaches 1.9000 rad, beyond the joint limit ±1.5708 rad"),
+        "{err}"
+    );
+}
