@@ -18,12 +18,13 @@ fn main() {
     divan::main();
 }
 
-fn sidewinding(joints: &str) -> Scene {
+/// The sidewinding preset with a joint model and solver iterations.
+fn sidewinding((joints, iterations): (&str, usize)) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sidewinding.ron");
     let text = std::fs::read_to_string(path).expect("preset exists");
     let text = text.replace(
         "joint_limit: 1.5707963267948966,",
-        &format!("joint_limit: 1.5707963267948966, joints: {joints},"),
+        &format!("joint_limit: 1.5707963267948966, joints: {joints}, solver_iterations: {iterations},"),
     );
     Scene::parse(&text, "sidewinding.ron").expect("valid preset")
 }
@@ -37,14 +38,14 @@ fn warmed(scene: &Scene, physics: bool) -> Simulation {
     sim
 }
 
-#[divan::bench(args = ["Impulse", "Multibody"])]
-fn full_step(bencher: Bencher, joints: &str) {
-    let mut sim = warmed(&sidewinding(joints), true);
+#[divan::bench(args = [("Impulse", 4), ("Multibody", 4), ("Multibody", 1)])]
+fn full_step(bencher: Bencher, model: (&str, usize)) {
+    let mut sim = warmed(&sidewinding(model), true);
     bencher.bench_local(|| sim.step().expect("runs"));
 }
 
 #[divan::bench]
 fn cpg_only_step(bencher: Bencher) {
-    let mut sim = warmed(&sidewinding("Impulse"), false);
+    let mut sim = warmed(&sidewinding(("Impulse", 4)), false);
     bencher.bench_local(|| sim.step().expect("runs"));
 }

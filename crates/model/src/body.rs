@@ -81,6 +81,9 @@ impl Default for FrictionSpec {
     }
 }
 
+/// The physics engine's default solver iterations per step.
+pub const DEFAULT_SOLVER_ITERATIONS: usize = 4;
+
 /// How the physics engine models the joint chain.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Deserialize))]
@@ -118,6 +121,8 @@ pub struct BodySpec {
     pub friction: FrictionSpec,
     /// Impulse joints or a multibody.
     pub joint_model: JointModel,
+    /// Solver iterations (substeps) of the physics engine per step.
+    pub solver_iterations: usize,
 }
 
 impl BodySpec {

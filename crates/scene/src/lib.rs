@@ -344,5 +344,6 @@ fn resolve_body(file: &SceneFile) -> BodySpec {
         joint_limit: b.joint_limit,
         friction: b.friction,
         joint_model: b.joints,
+        solver_iterations: b.solver_iterations,
     }
 }

@@ -251,6 +251,8 @@ pub struct BodySettings {
     pub friction: FrictionSpec,
     /// `Impulse` (default) or `Multibody` joints.
     pub joints: JointModel,
+    /// Physics solver iterations per step (1 to 64). Default 4.
+    pub solver_iterations: usize,
 }
 
 impl Default for BodySettings {
@@ -262,6 +264,7 @@ impl Default for BodySettings {
             joint_limit: std::f64::consts::FRAC_PI_2,
             friction: FrictionSpec::default(),
             joints: JointModel::default(),
+            solver_iterations: serpens_model::body::DEFAULT_SOLVER_ITERATIONS,
         }
     }
 }

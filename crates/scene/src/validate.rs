@@ -274,6 +274,9 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     {
         p.add("body.joint_limit", format!("must be in (0, π] rad, got {}", body.joint_limit));
     }
+    if !(1..=64).contains(&body.solver_iterations) {
+        p.add("body.solver_iterations", format!("must be 1 to 64, got {}", body.solver_iterations));
+    }
     p.non_negative("body.friction.coefficient", body.friction.coefficient, "");
     if let Some(a) = body.friction.anisotropic {
         p.non_negative("body.friction.anisotropic.normal", a.normal, "");

@@ -24,6 +24,8 @@ pub fn spawn_robot(world: &mut World, network: Entity, body: &BodySpec) -> Entit
     let (links, joints) = {
         let mut physics = world.resource_mut::<Physics>();
         let p = &mut *physics;
+        // One solver setting per world: the robot spawned last decides.
+        p.world.integration_parameters.num_solver_iterations = body.solver_iterations;
         let (l, w, h) = (body.link.length as f32, body.link.width as f32, body.link.height as f32);
         let isotropic =
             if body.friction.anisotropic.is_some() { 0.0 } else { body.friction.coefficient as f32 };
