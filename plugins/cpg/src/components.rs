@@ -13,7 +13,9 @@
 //! [`DesiredOutput`], [`MotoneuronGains`] and [`MotoneuronState`] as a
 //! motoneuron. The layer markers only say which layer it belongs to.
 
+use bevy_ecs::lifecycle::HookContext;
 use bevy_ecs::prelude::*;
+use bevy_ecs::world::DeferredWorld;
 use serpens_model::dmp::{DesiredFunction, DmpGains};
 use serpens_model::mask::StartupMask;
 
@@ -29,6 +31,7 @@ pub struct CpgNetwork {
 
 /// The network's start-up mask `u = y·σ(κ(t − t_spawn − μ))`.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[component(on_insert = topology_changed, on_remove = topology_changed)]
 pub struct NetworkMask(pub StartupMask);
 
 /// Names and entities of a network's units, for reading it out.
@@ -116,6 +119,7 @@ pub struct Coupling {
 /// The incoming couplings of an interneuron, in evaluation order.
 #[derive(Component, Clone, Debug, Default, PartialEq)]
 #[require(NeuronSlot)]
+#[component(on_insert = topology_changed, on_remove = topology_changed)]
 pub struct Couplings(pub Vec<Coupling>);
 
 impl Couplings {
@@ -133,6 +137,7 @@ impl Couplings {
 /// The PGL interneuron whose phase drives this motoneuron.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 #[require(MotoneuronSlot, MotorCommand)]
+#[component(on_insert = topology_changed, on_remove = topology_changed)]
 pub struct DrivenBy(pub Entity);
 
 /// The motoneuron's desired function `y_des(θ)`.
@@ -170,3 +175,12 @@ pub struct NeuronSlot(pub(crate) u32);
 /// Index of a motoneuron in the dense kernel, maintained by the plugin.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MotoneuronSlot(pub(crate) u32);
+
+/// Hook of the components that shape the dense index (an interneuron's
+/// couplings, a motoneuron's driver, a network's mask): inserting or removing
+/// one marks the [`crate::CpgKernel`] for a rebuild before the next step.
+fn topology_changed(mut world: DeferredWorld, _: HookContext) {
+    if let Some(mut kernel) = world.get_resource_mut::<crate::CpgKernel>() {
+        kernel.mark_topology_changed();
+    }
+}

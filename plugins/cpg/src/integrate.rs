@@ -4,7 +4,8 @@
 //! [`integrate_cpg`] (in [`crate::CpgSet::Integrate`]):
 //!
 //! 1. **rebuild** the [`CpgKernel`] when interneurons or motoneurons were
-//!    spawned or despawned, or a coupling or drive now names another entity:
+//!    spawned or despawned (component hooks mark it stale), or a coupling or
+//!    drive now names another entity (seen while gathering):
 //!    every entity gets its [`NeuronSlot`] / [`MotoneuronSlot`], couplings are
 //!    translated from entities to slots, the current state is read in;
 //! 2. **gather** whatever components changed since the last step (phases set
@@ -47,6 +48,8 @@ pub struct CpgKernel {
     motoneuron_network: Vec<Option<u32>>,
     /// Start-up mask and spawn time of each network.
     masks: Vec<(StartupMask, f64)>,
+    /// The index no longer matches the entities (set by component hooks).
+    stale: bool,
     built: bool,
     rebuilds: u64,
 }
@@ -60,6 +63,11 @@ impl CpgKernel {
     /// Motoneuron entities in slot order.
     pub fn motoneurons(&self) -> &[Entity] {
         &self.motoneurons
+    }
+
+    /// Rebuild the index before the next step.
+    pub fn mark_topology_changed(&mut self) {
+        self.stale = true;
     }
 
     /// How many times the index was rebuilt (once per topology change).
@@ -205,20 +213,6 @@ type MotoneuronQuery<'w, 's> = Query<
     ),
 >;
 
-/// Whether the kernel must be rebuilt before this step.
-#[allow(clippy::type_complexity)]
-fn topology_changed(
-    kernel: &CpgKernel,
-    added: &Query<(), Or<(Added<Couplings>, Added<DrivenBy>, Changed<DrivenBy>, Added<InNetwork>)>>,
-    removed_neurons: &mut RemovedComponents<Couplings>,
-    removed_motoneurons: &mut RemovedComponents<DrivenBy>,
-    added_networks: &Query<(), Or<(Added<NetworkMask>, Changed<NetworkMask>)>>,
-) -> bool {
-    // Drain both readers: each removal must be seen once.
-    let removed = removed_neurons.read().count() + removed_motoneurons.read().count() > 0;
-    !kernel.built || removed || !added.is_empty() || !added_networks.is_empty()
-}
-
 /// Build the kernel from the entities (see the module docs).
 fn rebuild(
     kernel: &mut CpgKernel,
@@ -288,6 +282,7 @@ fn rebuild(
     kernel.motoneuron_network = motor_network;
     kernel.masks = network_list.into_iter().map(|(_, m, t)| (m, t)).collect();
     kernel.built = true;
+    kernel.stale = false;
     kernel.rebuilds += 1;
     Ok(motor_slots)
 }
@@ -324,8 +319,11 @@ fn gather(
             }
         }
     }
-    for (_, slot, _, state, desired, gains, _) in motoneurons.iter_mut() {
+    for (_, slot, driven, state, desired, gains, _) in motoneurons.iter_mut() {
         let j = slot.0 as usize;
+        if driven.is_changed() && kernel.neurons.get(sys.driver[j] as usize) != Some(&driven.0) {
+            return false;
+        }
         if state.is_changed() {
             kernel.cpg.state[n + j] = state.y;
             kernel.cpg.state[n + m + j] = state.z;
@@ -354,10 +352,7 @@ pub fn integrate_cpg(
     mut motoneurons: MotoneuronQuery,
     networks: Query<(Entity, &CpgNetwork, &NetworkMask)>,
     transitions: Query<&ParameterTransition>,
-    added: Query<(), Or<(Added<Couplings>, Added<DrivenBy>, Changed<DrivenBy>, Added<InNetwork>)>>,
-    added_networks: Query<(), Or<(Added<NetworkMask>, Changed<NetworkMask>)>>,
-    mut removed_neurons: RemovedComponents<Couplings>,
-    mut removed_motoneurons: RemovedComponents<DrivenBy>,
+    changed_masks: Query<(), Changed<NetworkMask>>,
     mut motor_slots: Local<EntityHashMap<u32>>,
 ) {
     if fault.0.is_some() {
@@ -367,7 +362,7 @@ pub fn integrate_cpg(
     let fail = |kind| Some(CpgError { time: t, kind });
     let kernel = &mut *kernel;
     let mut fresh = false;
-    if topology_changed(kernel, &added, &mut removed_neurons, &mut removed_motoneurons, &added_networks) {
+    if !kernel.built || kernel.stale || !changed_masks.is_empty() {
         match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
             Ok(slots) => *motor_slots = slots,
             Err(kind) => return fault.0 = fail(kind),
