@@ -848,10 +848,16 @@ pub struct UnitBuilder {
     initial_phase: f64,
     desired: DesiredFunction,
     gains: DmpGains,
-    joint_desired: Vec<Option<DesiredFunction>>,
-    joint_gains: Vec<Option<DmpGains>>,
-    joint_frequency: Vec<Option<f64>>,
-    joint_phase: Vec<f64>,
+    joints: Vec<JointOverrides>,
+}
+
+/// What a [`UnitBuilder`] sets for one joint instead of the unit's value.
+#[derive(Clone, Debug, Default)]
+struct JointOverrides {
+    desired: Option<DesiredFunction>,
+    gains: Option<DmpGains>,
+    frequency: Option<f64>,
+    initial_phase: f64,
 }
 
 impl UnitBuilder {
@@ -867,10 +873,7 @@ impl UnitBuilder {
             initial_phase: 0.0,
             desired: DesiredFunction::default(),
             gains: DmpGains::default(),
-            joint_desired: vec![None; joints],
-            joint_gains: vec![None; joints],
-            joint_frequency: vec![None; joints],
-            joint_phase: vec![0.0; joints],
+            joints: vec![JointOverrides::default(); joints],
         }
     }
 
@@ -919,7 +922,7 @@ impl UnitBuilder {
 
     /// Amplitude, lag and offset from a serpenoid body shape over this unit's joints.
     pub fn serpenoid(self, shape: SerpenoidShape) -> Self {
-        let wave = shape.joint_wave(self.joint_desired.len());
+        let wave = shape.joint_wave(self.joints.len());
         self.amplitude(wave.alpha).lag(wave.lag()).offset(wave.gamma)
     }
 
@@ -935,45 +938,43 @@ impl UnitBuilder {
         self
     }
 
-    /// Override joint `k`'s desired function (ignored if `k` is out of range).
-    pub fn joint_desired(mut self, k: usize, desired: DesiredFunction) -> Self {
-        if let Some(slot) = self.joint_desired.get_mut(k) {
-            *slot = Some(desired);
+    /// Change joint `k`'s overrides (nothing if `k` is out of range).
+    fn with_joint(mut self, k: usize, edit: impl FnOnce(&mut JointOverrides)) -> Self {
+        if let Some(joint) = self.joints.get_mut(k) {
+            edit(joint);
         }
         self
+    }
+
+    /// Override joint `k`'s desired function (ignored if `k` is out of range).
+    pub fn joint_desired(self, k: usize, desired: DesiredFunction) -> Self {
+        self.with_joint(k, |j| j.desired = Some(desired))
     }
 
     /// Override joint `k`'s motoneuron gains.
-    pub fn joint_gains(mut self, k: usize, gains: DmpGains) -> Self {
-        if let Some(slot) = self.joint_gains.get_mut(k) {
-            *slot = Some(gains);
-        }
-        self
+    pub fn joint_gains(self, k: usize, gains: DmpGains) -> Self {
+        self.with_joint(k, |j| j.gains = Some(gains))
     }
 
     /// Override joint `k`'s PGL frequency (Hz).
-    pub fn joint_frequency(mut self, k: usize, hz: f64) -> Self {
-        if let Some(slot) = self.joint_frequency.get_mut(k) {
-            *slot = Some(hz);
-        }
-        self
+    pub fn joint_frequency(self, k: usize, hz: f64) -> Self {
+        self.with_joint(k, |j| j.frequency = Some(hz))
     }
 
     /// Initial phase of joint `k`'s PGL neuron.
-    pub fn joint_initial_phase(mut self, k: usize, phase: f64) -> Self {
-        if let Some(slot) = self.joint_phase.get_mut(k) {
-            *slot = phase;
-        }
-        self
+    pub fn joint_initial_phase(self, k: usize, phase: f64) -> Self {
+        self.with_joint(k, |j| j.initial_phase = phase)
     }
 
     fn into_spec(self) -> UnitSpec {
-        let joints = (0..self.joint_desired.len())
-            .map(|k| JointSpec {
-                frequency: self.joint_frequency[k].unwrap_or(self.frequency),
-                initial_phase: self.joint_phase[k],
-                desired: self.joint_desired[k].clone().unwrap_or_else(|| self.desired.clone()),
-                gains: self.joint_gains[k].unwrap_or(self.gains),
+        let joints = self
+            .joints
+            .iter()
+            .map(|j| JointSpec {
+                frequency: j.frequency.unwrap_or(self.frequency),
+                initial_phase: j.initial_phase,
+                desired: j.desired.clone().unwrap_or_else(|| self.desired.clone()),
+                gains: j.gains.unwrap_or(self.gains),
             })
             .collect();
         UnitSpec {

@@ -27,7 +27,7 @@ use std::fmt;
 use std::path::Path;
 
 use serpens_model::body::{BodyJoint, BodySpec};
-use serpens_model::dmp::{DesiredFunction, DmpGains, Harmonic};
+use serpens_model::dmp::{DesiredFunction, Harmonic};
 use serpens_model::network::{NetworkBuilder, NetworkSpec, UnitBuilder};
 use serpens_model::serpenoid::SerpenoidShape;
 use serpens_model::transition::{Transition, TransitionShape};
@@ -237,10 +237,6 @@ fn harmonics(list: &[HarmonicSettings]) -> Vec<Harmonic> {
     list.iter().map(|h| Harmonic { order: h.order, sin: h.sin, cos: h.cos }).collect()
 }
 
-fn gains(m: &MotoneuronSettings) -> DmpGains {
-    DmpGains { tau: m.tau, alpha: m.alpha, mode: m.mode }
-}
-
 /// Map a validated file onto the network builder.
 fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_model::network::SpecErrors> {
     let mut rng = SplitMix64(file.simulation.seed);
@@ -248,10 +244,7 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
     let mut draw = move || if random { rng.next_phase() } else { 0.0 };
     let rhythm_phases: Vec<f64> =
         file.units.iter().map(|u| u.initial_phase.unwrap_or_else(&mut draw)).collect();
-    let mut builder = NetworkBuilder::new(name).mask(serpens_model::mask::StartupMask {
-        steepness: file.mask.steepness,
-        midpoint: file.mask.midpoint,
-    });
+    let mut builder = NetworkBuilder::new(name).mask(file.mask);
     for (unit, rhythm_phase) in file.units.iter().zip(rhythm_phases) {
         let (amplitude, lag, offset) = match unit.shape {
             Some(s) => {
@@ -266,7 +259,7 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
             .weight(unit.weight)
             .lag(lag)
             .desired(desired.clone())
-            .gains(gains(&unit.motoneuron))
+            .gains(unit.motoneuron)
             .initial_phase(rhythm_phase);
         if unit.drive_weight.is_some() || unit.drive_phase_bias != 0.0 {
             b = b.drive(unit.drive_weight.unwrap_or(unit.weight), unit.drive_phase_bias);
@@ -285,7 +278,7 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
                 },
             );
             if let Some(m) = &o.motoneuron {
-                b = b.joint_gains(k, gains(m));
+                b = b.joint_gains(k, *m);
             }
             if let Some(f) = o.frequency {
                 b = b.joint_frequency(k, f);

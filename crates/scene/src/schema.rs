@@ -3,7 +3,8 @@
 
 use serde::Deserialize;
 use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
-use serpens_model::dmp::DmpMode;
+use serpens_model::dmp::DmpGains;
+use serpens_model::mask::StartupMask;
 use serpens_model::network::{CouplingParameter, JointParameter, UnitParameter};
 
 /// A whole scene file.
@@ -21,9 +22,9 @@ pub struct SceneFile {
     /// RGL couplings between units (default: consecutive units, `w` = 80, `ϕ` = 0).
     #[serde(default)]
     pub couplings: Option<Vec<CouplingSettings>>,
-    /// Start-up mask of the joint commands.
+    /// Start-up mask `(steepness: κ, midpoint: μ)`. Default κ 10 1/s, μ 1 s.
     #[serde(default)]
-    pub mask: MaskSettings,
+    pub mask: StartupMask,
     /// The robot.
     #[serde(default)]
     pub body: BodySettings,
@@ -115,9 +116,9 @@ pub struct UnitSettings {
     /// `θ(s) = a cos(b s) + c s` discretised over this unit's joints.
     #[serde(default)]
     pub shape: Option<SerpenoidSettings>,
-    /// Motoneuron `τ`, `α`, mode.
+    /// Motoneuron `(tau: τ, alpha: α, mode: Tracking | Filter)`. Default τ 1 s, α 8, Tracking.
     #[serde(default)]
-    pub motoneuron: MotoneuronSettings,
+    pub motoneuron: DmpGains,
     /// Initial phase of the RGL neuron (rad); overrides `simulation.initial_phases`.
     #[serde(default)]
     pub initial_phase: Option<f64>,
@@ -161,24 +162,6 @@ pub struct SerpenoidSettings {
     pub c: f64,
 }
 
-/// `motoneuron: (tau: …, alpha: …, mode: …)`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct MotoneuronSettings {
-    /// `τ` (s). Default 1.
-    pub tau: f64,
-    /// `α` (`β = α/4`). Default 8.
-    pub alpha: f64,
-    /// `Tracking` (default) or `Filter`.
-    pub mode: DmpMode,
-}
-
-impl Default for MotoneuronSettings {
-    fn default() -> Self {
-        Self { tau: 1.0, alpha: 8.0, mode: DmpMode::Tracking }
-    }
-}
-
 /// Settings of one joint that differ from its unit's.
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -197,7 +180,7 @@ pub struct JointOverride {
     pub frequency: Option<f64>,
     /// Motoneuron settings.
     #[serde(default)]
-    pub motoneuron: Option<MotoneuronSettings>,
+    pub motoneuron: Option<DmpGains>,
     /// Initial phase of the PGL neuron (rad).
     #[serde(default)]
     pub initial_phase: Option<f64>,
@@ -216,22 +199,6 @@ pub struct CouplingSettings {
     /// `ϕ_ab = −ϕ_ba` (rad). Default 0.
     #[serde(default)]
     pub phase_bias: f64,
-}
-
-/// `mask: (steepness: κ, midpoint: μ)`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct MaskSettings {
-    /// `κ` (1/s). Default 10.
-    pub steepness: f64,
-    /// `μ` (s). Default 1.
-    pub midpoint: f64,
-}
-
-impl Default for MaskSettings {
-    fn default() -> Self {
-        Self { steepness: 10.0, midpoint: 1.0 }
-    }
 }
 
 /// `body: (…)`: the robot the motoneurons drive.

@@ -41,7 +41,7 @@ impl Problems {
         }
     }
 
-    fn motoneuron(&mut self, at: &str, m: &MotoneuronSettings) {
+    fn motoneuron(&mut self, at: &str, m: &serpens_model::dmp::DmpGains) {
         self.positive(format!("{at}.tau"), m.tau, " s");
         self.positive(format!("{at}.alpha"), m.alpha, "");
     }
