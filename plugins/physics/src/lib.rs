@@ -30,7 +30,7 @@ use serpens_cpg::CpgSet;
 
 pub use components::*;
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER};
-pub use robot::spawn_robot;
+pub use robot::{Placement, spawn_robot, spawn_robot_at};
 pub use systems::{
     MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, revolute_angle, step_physics,
     update_metrics, write_back,

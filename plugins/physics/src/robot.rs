@@ -1,8 +1,9 @@
 //! Building the robot: rapier bodies, colliders and joints from a
 //! [`BodySpec`], and an entity for every link and joint.
 //!
-//! The body lies straight along −x from the head (link 0 centred at the
-//! origin), resting on the ground `z = 0`. Joint `i` joins link `i` and
+//! The body lies straight behind the head (link 0 centred at the placement's
+//! origin, pointing along its heading; by default the origin and +x),
+//! resting on the ground `z = 0`. Joint `i` joins link `i` and
 //! `i + 1` at their touching faces, turns about its unit's axis, is limited to
 //! `±joint_limit` and carries a force-based position motor
 //! `τ = k·(u − q) + d·(u̇ − q̇)`, clamped to `±max_torque`. Contacts between
@@ -16,10 +17,26 @@ use serpens_model::body::{BodySpec, JointModel};
 use crate::components::*;
 use crate::world::Physics;
 
-/// Build `body` in the [`Physics`] world, driven by the network rooted at
-/// `network`: each joint's motoneuron (same unit, same index) gets
-/// [`Actuates`]. Returns the robot entity.
+/// Where a robot starts: its head link's centre on the ground plane and the
+/// direction its head points (rad from +x, counter-clockwise).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Placement {
+    /// Head position `(x, y)` (m).
+    pub origin: [f64; 2],
+    /// Heading (rad).
+    pub heading: f64,
+}
+
+/// Build `body` at the origin heading +x; see [`spawn_robot_at`].
 pub fn spawn_robot(world: &mut World, network: Entity, body: &BodySpec) -> Entity {
+    spawn_robot_at(world, network, body, Placement::default())
+}
+
+/// Build `body` in the [`Physics`] world at `placement`, driven by the
+/// network rooted at `network`: each joint's motoneuron (same unit, same
+/// index) gets [`Actuates`]. Several robots may share a world; they collide
+/// with each other like any bodies. Returns the robot entity.
+pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, placement: Placement) -> Entity {
     let robot = world.spawn_empty().id();
     let (links, joints) = {
         let mut physics = world.resource_mut::<Physics>();
@@ -31,8 +48,12 @@ pub fn spawn_robot(world: &mut World, network: Entity, body: &BodySpec) -> Entit
             if body.friction.anisotropic.is_some() { 0.0 } else { body.friction.coefficient as f32 };
         let links: Vec<(RigidBodyHandle, ColliderHandle)> = (0..body.link_count())
             .map(|i| {
+                let (sin, cos) = placement.heading.sin_cos();
+                let back = i as f64 * body.link.length;
+                let (x, y) = (placement.origin[0] - back * cos, placement.origin[1] - back * sin);
                 let rb = RigidBodyBuilder::dynamic()
-                    .translation(Vector::new(-(i as f32) * l, 0.0, 0.5 * h + 1e-3))
+                    .translation(Vector::new(x as f32, y as f32, 0.5 * h + 1e-3))
+                    .rotation(Vector::new(0.0, 0.0, placement.heading as f32))
                     .can_sleep(false);
                 let handle = p.world.bodies.insert(rb);
                 let collider = ColliderBuilder::cuboid(0.5 * l, 0.5 * w, 0.5 * h)
