@@ -11,6 +11,7 @@
 mod csv;
 mod simulation;
 mod summary;
+mod sweep;
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -40,6 +41,8 @@ enum Command {
         /// The scene file (RON).
         scene: PathBuf,
     },
+    /// Run a parameter sweep in parallel; one CSV row per run.
+    Sweep(sweep::SweepArgs),
 }
 
 #[derive(Args, Debug)]
@@ -73,22 +76,22 @@ struct RunArgs {
 }
 
 /// Print to stdout; a closed pipe (e.g. `| head`) is not an error.
-fn emit(text: &str) {
+pub(crate) fn emit(text: &str) {
     use std::io::Write as _;
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }
 
 /// A failure with its exit code.
-struct Failure {
+pub(crate) struct Failure {
     code: u8,
     message: String,
 }
 
-fn bad_input(message: impl Into<String>) -> Failure {
+pub(crate) fn bad_input(message: impl Into<String>) -> Failure {
     Failure { code: 2, message: message.into() }
 }
 
-fn run_failure(message: impl Into<String>) -> Failure {
+pub(crate) fn run_failure(message: impl Into<String>) -> Failure {
     Failure { code: 1, message: message.into() }
 }
 
@@ -104,6 +107,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Check { scene } => check(&scene),
+        Command::Sweep(args) => sweep::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

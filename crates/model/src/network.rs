@@ -459,6 +459,46 @@ impl NetworkSpec {
         out
     }
 
+    /// Set one parameter for the whole run (no transition), as a sweep does:
+    /// a unit parameter on the unit and every joint of it, a joint parameter
+    /// on that joint, a coupling parameter on that coupling. Returns `false`
+    /// if the target names nothing.
+    pub fn set_parameter(&mut self, target: TransitionTarget, value: f64) -> bool {
+        match target {
+            TransitionTarget::Unit { unit, parameter } => {
+                let Some(u) = self.units.get_mut(unit) else { return false };
+                match parameter {
+                    UnitParameter::Frequency => {
+                        u.frequency = value;
+                        u.joints.iter_mut().for_each(|j| j.frequency = value);
+                    }
+                    UnitParameter::Weight => u.weight = value,
+                    UnitParameter::DriveWeight => u.drive_weight = value,
+                    UnitParameter::DrivePhaseBias => u.drive_phase_bias = value,
+                    UnitParameter::Lag => u.lag = value,
+                    other => {
+                        let joint = parameter_of_unit(other);
+                        u.joints.iter_mut().for_each(|j| set_joint(j, joint, value));
+                    }
+                }
+            }
+            TransitionTarget::Joint { unit, joint, parameter } => {
+                let Some(j) = self.units.get_mut(unit).and_then(|u| u.joints.get_mut(joint)) else {
+                    return false;
+                };
+                set_joint(j, parameter, value);
+            }
+            TransitionTarget::Coupling { coupling, parameter } => {
+                let Some(c) = self.rhythm_couplings.get_mut(coupling) else { return false };
+                match parameter {
+                    CouplingParameter::Weight => c.weight = value,
+                    CouplingParameter::PhaseBias => c.phase_bias = value,
+                }
+            }
+        }
+        true
+    }
+
     /// Upper bound on `|λ|` of the CPG's Jacobian (Gershgorin on the phase
     /// couplings, `2·Σ_j |w_ij|`, and the DMP's `α/(2τ)`), over the initial
     /// parameters and every transition target.
@@ -624,6 +664,16 @@ fn parameter_of_unit(parameter: UnitParameter) -> JointParameter {
         UnitParameter::Gain => JointParameter::Gain,
         UnitParameter::Frequency => JointParameter::Frequency,
         _ => unreachable!("not a motoneuron parameter: {parameter:?}"),
+    }
+}
+
+fn set_joint(joint: &mut JointSpec, parameter: JointParameter, value: f64) {
+    match parameter {
+        JointParameter::Frequency => joint.frequency = value,
+        JointParameter::Amplitude => joint.desired.amplitude = value,
+        JointParameter::Offset => joint.desired.offset = value,
+        JointParameter::TimeConstant => joint.gains.tau = value,
+        JointParameter::Gain => joint.gains.alpha = value,
     }
 }
 

@@ -21,6 +21,7 @@
 //! ```
 
 pub mod schema;
+pub mod sweep;
 mod validate;
 
 use std::fmt;
@@ -28,7 +29,7 @@ use std::path::Path;
 
 use serpens_model::body::{BodyJoint, BodySpec};
 use serpens_model::dmp::{DesiredFunction, Harmonic};
-use serpens_model::network::{NetworkBuilder, NetworkSpec, UnitBuilder};
+use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
 use serpens_model::serpenoid::SerpenoidShape;
 use serpens_model::transition::{Transition, TransitionShape};
 
@@ -146,16 +147,7 @@ impl Scene {
                 message: "the file is empty (nothing but blanks and comments): expected a scene `( units: [...], ... )`".into(),
             }]));
         }
-        let options = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .with_recursion_limit(64);
-        let file: SceneFile = options.from_str(text).map_err(|e| {
-            fail(vec![SceneError::Syntax {
-                line: e.span.start.line,
-                column: e.span.start.col,
-                message: e.code.to_string(),
-            }])
-        })?;
+        let file: SceneFile = parse_ron(text).map_err(|e| fail(vec![e]))?;
         let errors = validate::validate(&file);
         if !errors.is_empty() {
             return Err(fail(errors));
@@ -193,6 +185,21 @@ impl Scene {
         &self.file.simulation
     }
 
+    /// This scene with one network parameter set for the whole run (see
+    /// [`NetworkSpec::set_parameter`]), checked like a scene file.
+    pub fn with_parameter(&self, target: TransitionTarget, value: f64) -> Result<Scene, String> {
+        let mut scene = self.clone();
+        if !scene.network.set_parameter(target, value) {
+            return Err(format!("{target:?} names nothing in this scene"));
+        }
+        scene.network.validate().map_err(|e| e.to_string())?;
+        let (dt, max_dt) = (scene.simulation().dt, scene.network.max_stable_dt());
+        if dt > max_dt {
+            return Err(format!("with {value}, dt = {dt} s is unstable (RK4 needs dt ≤ {max_dt:.6} s)"));
+        }
+        Ok(scene)
+    }
+
     /// Settings that are valid but probably not what was meant: a joint whose
     /// desired motion `|γ| + |A| + Σ(|a_m| + |b_m|)` reaches beyond the joint
     /// limit (the motor will push it against its stop). The run goes on; the
@@ -219,18 +226,56 @@ impl Scene {
     }
 }
 
-/// SplitMix64: a small, seedable, portable generator for initial phases.
-struct SplitMix64(u64);
+/// Strict RON with implicit `Some`, as every serpens file is read.
+pub(crate) fn parse_ron<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, SceneError> {
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_recursion_limit(64)
+        .from_str(text)
+        .map_err(|e| SceneError::Syntax {
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+}
+
+/// SplitMix64: a small, seedable, portable generator (initial phases, sweep samples).
+pub(crate) struct SplitMix64(pub(crate) u64);
 
 impl SplitMix64 {
-    fn next_phase(&mut self) -> f64 {
+    /// Uniform in `[0, 1)`.
+    pub(crate) fn next_unit(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
+        (z >> 11) as f64 / (1u64 << 53) as f64
     }
+
+    fn next_phase(&mut self) -> f64 {
+        self.next_unit() * std::f64::consts::TAU
+    }
+}
+
+/// The network parameter a target names, if it exists in `file`.
+pub(crate) fn resolve_target(file: &SceneFile, target: &TargetSettings) -> Option<TransitionTarget> {
+    let unit = |name: &str| file.units.iter().position(|u| u.name == name);
+    Some(match target {
+        TargetSettings::Unit(u, parameter) => {
+            TransitionTarget::Unit { unit: unit(u)?, parameter: *parameter }
+        }
+        TargetSettings::Joint(u, joint, parameter) => {
+            let unit = unit(u)?;
+            (*joint < file.units[unit].joints).then_some(())?;
+            TransitionTarget::Joint { unit, joint: *joint, parameter: *parameter }
+        }
+        TargetSettings::Coupling(a, b, parameter) => {
+            let coupling =
+                validate::couplings(file).iter().position(|c| (&c.between.0, &c.between.1) == (a, b))?;
+            TransitionTarget::Coupling { coupling, parameter: *parameter }
+        }
+    })
 }
 
 fn harmonics(list: &[HarmonicSettings]) -> Vec<Harmonic> {

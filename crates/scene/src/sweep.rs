@@ -1,0 +1,169 @@
+//! Parameter sweeps: a base scene and axes of network parameters, run as
+//! many independent simulations.
+//!
+//! ```ron
+//! (
+//!     scene: "sidewinding.ron",            // relative to the sweep file
+//!     duration: 10.0,                      // s per run; default: the scene's
+//!     axes: [
+//!         (target: Unit("yaw", Amplitude), values: [0.4, 0.5, 0.6]),
+//!         (target: Coupling("pitch", "yaw", PhaseBias), values: [0.5, 0.8]),
+//!     ],
+//! )
+//! ```
+//!
+//! A grid runs every combination (the first axis varies slowest). With
+//! `samples: N`, every axis gives `range: (lo, hi)` instead and `N` runs draw
+//! uniform values from `seed`. Run `i` always gets the same values, whatever
+//! runs in parallel or in which shard.
+
+use std::path::Path;
+
+use serde::Deserialize;
+use serpens_model::network::TransitionTarget;
+
+use crate::{Scene, SceneError, SceneErrors, SplitMix64, TargetSettings, parse_ron, resolve_target};
+
+/// A sweep file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scene, relative to the sweep file.
+    pub scene: String,
+    /// Simulated seconds per run (default: the scene's duration).
+    #[serde(default)]
+    pub duration: Option<f64>,
+    /// Simulate the robot (default: the scene's setting).
+    #[serde(default)]
+    pub physics: Option<bool>,
+    /// The parameters swept.
+    pub axes: Vec<AxisSettings>,
+    /// Random sampling: this many runs instead of a grid.
+    #[serde(default)]
+    pub samples: Option<usize>,
+    /// Seed of the random samples.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// One swept parameter.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSettings {
+    /// The parameter, as in a transition's `target`.
+    pub target: TargetSettings,
+    /// Grid values.
+    #[serde(default)]
+    pub values: Vec<f64>,
+    /// Sampling range `(lo, hi)`.
+    #[serde(default)]
+    pub range: Option<(f64, f64)>,
+}
+
+/// A loaded sweep: the base scene and the values of every run.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The base scene.
+    pub base: Scene,
+    /// Column label and parameter of each axis.
+    pub axes: Vec<(String, TransitionTarget)>,
+    /// Per run, one value per axis.
+    pub runs: Vec<Vec<f64>>,
+    /// Simulated seconds per run.
+    pub duration: f64,
+    /// Whether runs simulate the robot.
+    pub physics: bool,
+}
+
+fn label(target: &TargetSettings) -> String {
+    match target {
+        TargetSettings::Unit(u, p) => format!("{u}.{p:?}"),
+        TargetSettings::Joint(u, k, p) => format!("{u}.{k}.{p:?}"),
+        TargetSettings::Coupling(a, b, p) => format!("{a}-{b}.{p:?}"),
+    }
+}
+
+impl Sweep {
+    /// Read a sweep file and its base scene; every problem is reported.
+    pub fn load(path: impl AsRef<Path>) -> Result<Sweep, SceneErrors> {
+        let path = path.as_ref();
+        let origin = path.display().to_string();
+        let fail = |errors| SceneErrors { origin: origin.clone(), errors };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| fail(vec![SceneError::Io { message: format!("cannot read: {e}") }]))?;
+        let file: SweepFile = parse_ron(&text).map_err(|e| fail(vec![e]))?;
+        let base = Scene::load(path.parent().unwrap_or(Path::new(".")).join(&file.scene))?;
+        let mut errors = Vec::new();
+        let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
+        if file.axes.is_empty() {
+            err("axes".into(), "a sweep needs at least one axis".into());
+        }
+        let mut axes = Vec::new();
+        for (i, axis) in file.axes.iter().enumerate() {
+            match resolve_target(&base.file, &axis.target) {
+                Some(t) => axes.push((label(&axis.target), t)),
+                None => err(
+                    format!("axes[{i}].target"),
+                    format!("{:?} names nothing in {}", axis.target, base.origin),
+                ),
+            }
+            if axis.values.iter().any(|v| !v.is_finite()) {
+                err(format!("axes[{i}].values"), "must be finite numbers".into());
+            }
+            match (file.samples, &axis.range) {
+                (None, _) if axis.values.is_empty() => {
+                    err(format!("axes[{i}].values"), "a grid axis needs values".into())
+                }
+                (Some(_), None) => err(
+                    format!("axes[{i}].range"),
+                    "with `samples`, every axis needs a range (lo, hi)".into(),
+                ),
+                (_, Some((lo, hi))) if !(lo.is_finite() && hi.is_finite() && lo <= hi) => {
+                    err(format!("axes[{i}].range"), format!("must be finite with lo ≤ hi, got ({lo}, {hi})"))
+                }
+                _ => {}
+            }
+        }
+        let duration = file.duration.unwrap_or(base.simulation().duration);
+        if !(duration > 0.0 && duration.is_finite()) {
+            err("duration".into(), format!("must be a number of seconds > 0, got {duration}"));
+        }
+        if file.samples == Some(0) {
+            err("samples".into(), "must be ≥ 1".into());
+        }
+        if !errors.is_empty() {
+            return Err(fail(errors));
+        }
+        let runs = match file.samples {
+            Some(n) => {
+                let mut rng = SplitMix64(file.seed);
+                (0..n)
+                    .map(|_| {
+                        file.axes
+                            .iter()
+                            .map(|a| {
+                                let (lo, hi) = a.range.expect("checked above");
+                                lo + (hi - lo) * rng.next_unit()
+                            })
+                            .collect()
+                    })
+                    .collect()
+            }
+            None => file.axes.iter().fold(vec![Vec::new()], |runs: Vec<Vec<f64>>, axis| {
+                runs.iter()
+                    .flat_map(|run| axis.values.iter().map(move |&v| [run.as_slice(), &[v]].concat()))
+                    .collect()
+            }),
+        };
+        let physics = file.physics.unwrap_or(base.simulation().physics);
+        Ok(Sweep { base, axes, runs, duration, physics })
+    }
+
+    /// The scene of run `i`.
+    pub fn scene(&self, run: usize) -> Result<Scene, String> {
+        self.axes
+            .iter()
+            .zip(&self.runs[run])
+            .try_fold(self.base.clone(), |scene, ((_, target), &value)| scene.with_parameter(*target, value))
+    }
+}
