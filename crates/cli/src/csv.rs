@@ -1,4 +1,5 @@
-//! The CSV of a run (DESIGN §3.3), written atomically: rows go to a hidden
+//! Output files written atomically (the CSV of a run, DESIGN §3.3; the MJCF
+//! export): rows go to a hidden
 //! temporary file beside the target, which is renamed into place only when
 //! the run succeeds. A failed or interrupted run leaves no half-written CSV.
 
@@ -51,6 +52,12 @@ impl CsvSink {
         }
         line.push('\n');
         out.write_all(line.as_bytes()).map_err(|e| format!("{}: write failed: {e}", self.target.display()))
+    }
+
+    /// Write raw bytes (for files other than CSV written the same atomic way).
+    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let out = self.out.as_mut().expect("open until finished");
+        out.write_all(bytes).map_err(|e| format!("{}: write failed: {e}", self.target.display()))
     }
 
     /// Flush, sync and move into place.

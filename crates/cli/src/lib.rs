@@ -9,6 +9,7 @@
 //! output file is left behind.
 
 mod csv;
+pub mod mjcf;
 mod simulation;
 mod summary;
 mod sweep;
@@ -43,6 +44,14 @@ enum Command {
     },
     /// Run a parameter sweep in parallel; one CSV row per run.
     Sweep(sweep::SweepArgs),
+    /// Write a scene's robot as a MuJoCo model (MJCF).
+    ExportMjcf {
+        /// The scene file (RON).
+        scene: PathBuf,
+        /// The MJCF file to write.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -108,6 +117,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run(args),
         Command::Check { scene } => check(&scene),
         Command::Sweep(args) => sweep::run(args),
+        Command::ExportMjcf { scene, output } => export_mjcf(&scene, &output),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -218,6 +228,26 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         }
         emit(&report);
     }
+    Ok(())
+}
+
+fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), Failure> {
+    let scene = load(path, false)?;
+    let mut file = csv::CsvSink::create(output).map_err(bad_input)?;
+    file.write_all(mjcf::mjcf(&scene).as_bytes()).map_err(run_failure)?;
+    file.finish().map_err(run_failure)?;
+    if scene.body().friction.anisotropic.is_some() {
+        eprintln!(
+            "warning: {}: anisotropic friction has no MJCF equivalent; the model uses the isotropic coefficient",
+            scene.origin
+        );
+    }
+    emit(&format!(
+        "{}: {} joints, {} actuators\n",
+        output.display(),
+        scene.body().joints.len(),
+        scene.body().joints.len()
+    ));
     Ok(())
 }
 
