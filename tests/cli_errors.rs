@@ -126,3 +126,36 @@ fn amplitudes_beyond_the_joint_limit_warn_and_run() {
         "{err}"
     );
 }
+
+#[test]
+fn ctrl_c_keeps_a_csv_of_whole_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("long.csv");
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
+        .arg("run")
+        .arg(preset("sidewinding.ron"))
+        .args(["--duration", "100000", "--quiet", "--csv"])
+        .arg(&csv)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let (code, line) = failure(out);
+    assert_eq!(code, 130, "{line}");
+    assert!(
+        line.starts_with("error: interrupted at t = ") && line.contains("holds every row up to then"),
+        "{line}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.ends_with('\n'));
+    let width = text.lines().next().unwrap().split(',').count();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(rows.len() > 10, "{} rows", rows.len());
+    assert!(
+        rows.iter().all(|r| r.split(',').count() == width && r.split(',').all(|v| v.parse::<f64>().is_ok()))
+    );
+    assert_eq!(leftovers(dir.path(), &["long.csv"]), Vec::<String>::new());
+}

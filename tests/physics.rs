@@ -81,7 +81,8 @@ fn the_2d_gaits_move_along_the_body() {
     );
 }
 
-/// Peak |torque| and peak |d²u/dt²| over `[t0, t1]`, and the COM speed before and after.
+/// Peak |torque| over the first second of the transition, peak |d²u/dt²|
+/// over all of it (8.5–12.5 s), and the COM speed before and after.
 fn transition_run(text: &str) -> (f64, f64, f64, f64) {
     let scene = Scene::parse(text, "transition.ron").unwrap();
     let mut sim = Simulation::new(&scene, true).unwrap();
@@ -99,7 +100,12 @@ fn transition_run(text: &str) -> (f64, f64, f64, f64) {
         }
         if (8.5..=12.5).contains(&t) {
             for (k, s) in states.iter().enumerate() {
-                peak_torque = peak_torque.max(s.torque.abs());
+                // The torque the change itself asks for: a Step's transient is
+                // over within a second; later, ground impacts of the new gait
+                // dominate both runs (≈ 13 N·m, chaotic in either).
+                if t <= 9.5 {
+                    peak_torque = peak_torque.max(s.torque.abs());
+                }
                 if history.len() == 3 {
                     let acc = (history[2][k] - 2.0 * history[1][k] + history[0][k]) / (dt * dt);
                     peak_acc = peak_acc.max(acc.abs());
@@ -171,4 +177,26 @@ fn an_exploding_body_stops_the_run_with_time_and_link() {
 
 fn rapier_vec(x: f32) -> serpens::physics::rapier::math::Vector {
     serpens::physics::rapier::math::Vector::new(x, 0.0, 0.0)
+}
+
+#[test]
+fn the_cpg_columns_are_the_same_with_and_without_physics() {
+    // The CPG never reads the robot: its part of every row is bit-identical.
+    let scene = preset("sidewinding");
+    let rows = |physics: bool| {
+        let mut sim = Simulation::new(&scene, physics).unwrap();
+        (0..600)
+            .map(|_| {
+                sim.step().unwrap();
+                let s = sim.snapshot();
+                sim.row(&s)
+            })
+            .collect::<Vec<_>>()
+    };
+    let (with, without) = (rows(true), rows(false));
+    let cpg_columns = without[0].len();
+    assert!(with[0].len() > cpg_columns);
+    for (a, b) in with.iter().zip(&without) {
+        assert!(a[..cpg_columns].iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
 }

@@ -189,9 +189,20 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         summary.record(t, snapshot, &sim.lock_errors());
         Ok(())
     };
+    // Ctrl-C stops the run between two steps: the CSV keeps every whole row
+    // written so far and is moved into place; the exit code is 130.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // Fails only if a handler is already set (e.g. embedded): then Ctrl-C keeps its default.
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
     let started = Instant::now();
     sample(&mut sim, &mut csv)?;
     for step in 1..=steps {
+        if interrupted.load(std::sync::atomic::Ordering::SeqCst) {
+            break;
+        }
         sim.step().map_err(run_failure)?;
         sample(&mut sim, &mut csv)?;
         if let Some(bar) = &progress
@@ -207,6 +218,13 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let wall = started.elapsed().as_secs_f64();
     if let Some(csv) = csv {
         csv.finish().map_err(run_failure)?;
+    }
+    if interrupted.load(std::sync::atomic::Ordering::SeqCst) {
+        let kept = args
+            .csv
+            .as_ref()
+            .map_or(String::new(), |p| format!("; {} holds every row up to then", p.display()));
+        return Err(Failure { code: 130, message: format!("interrupted at t = {:.6} s{kept}", sim.time()) });
     }
     if !args.quiet {
         let t_end = sim.time();
