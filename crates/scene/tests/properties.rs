@@ -67,7 +67,11 @@ proptest! {
         edits in prop::collection::vec((any::<prop::sample::Index>(), 0usize..12, any::<char>(), 0u8..3), 1..6),
     ) {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
-        let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut files: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+            .collect();
         files.sort();
         let mut text: Vec<char> = std::fs::read_to_string(&files[preset % files.len()]).unwrap().chars().collect();
         for (at, len, c, kind) in edits {
