@@ -12,7 +12,7 @@ mod csv;
 pub mod mjcf;
 mod simulation;
 mod summary;
-mod sweep;
+pub mod sweep;
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;

@@ -53,7 +53,7 @@ fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
 }
 
 /// One run: its metrics, or why it failed.
-fn run_one(sweep: &Sweep, run: usize) -> Result<Vec<f64>, String> {
+pub fn run_one(sweep: &Sweep, run: usize) -> Result<Vec<f64>, String> {
     let scene = sweep.scene(run)?;
     let mut sim = Simulation::new(&scene, sweep.physics)?;
     let dt = scene.simulation().dt;
@@ -81,8 +81,31 @@ fn run_one(sweep: &Sweep, run: usize) -> Result<Vec<f64>, String> {
     })
 }
 
-/// Run the sweep.
-pub fn run(args: SweepArgs) -> Result<(), Failure> {
+/// Run `runs` of `sweep` on `threads` worker threads (0: every core); the
+/// results come back in the order of `runs`. `done` is called after each run.
+pub fn run_many(
+    sweep: &Sweep,
+    runs: &[usize],
+    threads: usize,
+    done: impl Fn() + Sync,
+) -> Result<Vec<Result<Vec<f64>, String>>, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start worker threads: {e}"))?;
+    Ok(pool.install(|| {
+        runs.par_iter()
+            .map(|&i| {
+                let r = run_one(sweep, i);
+                done();
+                r
+            })
+            .collect()
+    }))
+}
+
+/// The `serpens sweep` command.
+pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     let sweep = Sweep::load(&args.sweep).map_err(|e| bad_input(e.to_string()))?;
     let (shard, shards) = args.shard.as_deref().map(parse_shard).transpose()?.unwrap_or((0, 1));
     if args.threads == Some(0) {
@@ -90,10 +113,6 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
     }
     let mut out = args.csv.as_deref().map(CsvSink::create).transpose().map_err(bad_input)?;
     let runs: Vec<usize> = (0..sweep.runs.len()).filter(|i| i % shards == shard).collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| run_failure(format!("cannot start worker threads: {e}")))?;
     let progress = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(runs.len() as u64);
         bar.set_style(
@@ -104,17 +123,12 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
         );
         bar
     });
-    let results: Vec<Result<Vec<f64>, String>> = pool.install(|| {
-        runs.par_iter()
-            .map(|&i| {
-                let r = run_one(&sweep, i);
-                if let Some(bar) = &progress {
-                    bar.inc(1);
-                }
-                r
-            })
-            .collect()
-    });
+    let results = run_many(&sweep, &runs, args.threads.unwrap_or(0), || {
+        if let Some(bar) = &progress {
+            bar.inc(1);
+        }
+    })
+    .map_err(run_failure)?;
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
