@@ -68,11 +68,6 @@ impl Simulation {
         self.world.resource::<SimClock>().time()
     }
 
-    /// The unit layout (names and entities).
-    pub fn layout(&self) -> &NetworkLayout {
-        &self.layout
-    }
-
     /// One step; the error says when and where the CPG stopped.
     pub fn step(&mut self) -> Result<(), String> {
         self.schedule.run(&mut self.world);

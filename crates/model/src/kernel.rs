@@ -128,8 +128,7 @@ pub struct CpgSystem {
     pub edge_target: Vec<u32>,
     /// Source neuron of each edge.
     pub edge_source: Vec<u32>,
-    /// `w` per edge.
-    pub weight: Vec<f64>,
+    weight: Vec<f64>,
     weight_rate: Vec<f64>,
     phase_bias: Vec<f64>,
     /// `(sin ϕ, cos ϕ)` per edge, kept with `phase_bias`.
@@ -141,11 +140,12 @@ pub struct CpgSystem {
     pub amplitude: Vec<Moving>,
     /// `γ` (with rates under transition) per motoneuron.
     pub offset: Vec<Moving>,
-    /// Gains per motoneuron.
-    pub gains: Vec<DmpGains>,
+    gains: Vec<DmpGains>,
     /// Extra harmonics per motoneuron.
     pub harmonics: Vec<Vec<Harmonic>>,
     drivers: Vec<(ParameterSlot, TransitionCurve)>,
+    /// [`CpgSystem::stiffness`], kept until a weight, a gain or the drivers change.
+    stiffness_cache: Option<(f64, StateRef)>,
     phase_sin_cos: Vec<(f64, f64)>,
     edge_sin_cos: Vec<(f64, f64)>,
 }
@@ -275,7 +275,7 @@ impl DenseCpg {
     /// stability limit and reports a state that is no longer finite (the
     /// state is then left as it was before the step).
     pub fn step(&mut self, t: f64, dt: f64) -> Result<(), KernelFault> {
-        let (stiffness, stiffest) = self.system.stiffness();
+        let (stiffness, stiffest) = self.system.cached_stiffness();
         if dt * stiffness > RK4_STABILITY_LIMIT {
             return Err(KernelFault::StepTooLarge { dt, max_dt: RK4_STABILITY_LIMIT / stiffness, stiffest });
         }
@@ -360,7 +360,7 @@ impl CpgSystem {
                 self.omega_rate[i] = TAU * p.rate;
             }
             ParameterSlot::Weight(e) => {
-                self.weight[e] = p.value;
+                self.set_weight(e, p.value);
                 self.weight_rate[e] = p.rate;
             }
             ParameterSlot::PhaseBias(e) => {
@@ -369,8 +369,34 @@ impl CpgSystem {
             }
             ParameterSlot::Amplitude(j) => self.amplitude[j] = p,
             ParameterSlot::Offset(j) => self.offset[j] = p,
-            ParameterSlot::TimeConstant(j) => self.gains[j].tau = p.value,
-            ParameterSlot::Gain(j) => self.gains[j].alpha = p.value,
+            ParameterSlot::TimeConstant(j) => self.set_gains(j, DmpGains { tau: p.value, ..self.gains[j] }),
+            ParameterSlot::Gain(j) => self.set_gains(j, DmpGains { alpha: p.value, ..self.gains[j] }),
+        }
+    }
+
+    /// `w` of edge `e`.
+    pub fn weight(&self, e: usize) -> f64 {
+        self.weight[e]
+    }
+
+    /// Set `w` of edge `e`.
+    pub fn set_weight(&mut self, e: usize, weight: f64) {
+        if self.weight[e] != weight {
+            self.weight[e] = weight;
+            self.stiffness_cache = None;
+        }
+    }
+
+    /// Gains of motoneuron `j`.
+    pub fn gains(&self, j: usize) -> DmpGains {
+        self.gains[j]
+    }
+
+    /// Set the gains of motoneuron `j`.
+    pub fn set_gains(&mut self, j: usize, gains: DmpGains) {
+        if self.gains[j] != gains {
+            self.gains[j] = gains;
+            self.stiffness_cache = None;
         }
     }
 
@@ -384,6 +410,23 @@ impl CpgSystem {
             self.write(slot, Moving::at_rest(value));
         }
         self.drivers.extend(drivers);
+        // The bound counts transitions at their larger end.
+        if !self.drivers.is_empty() {
+            self.stiffness_cache = None;
+        }
+    }
+
+    /// [`Self::stiffness`], computed again only after a weight, a gain or
+    /// the set of transitions changed.
+    pub fn cached_stiffness(&mut self) -> (f64, StateRef) {
+        match self.stiffness_cache {
+            Some(cached) => cached,
+            None => {
+                let fresh = self.stiffness();
+                self.stiffness_cache = Some(fresh);
+                fresh
+            }
+        }
     }
 
     /// Upper bound on `|λ|` of the Jacobian (Gershgorin: `2·Σ_j |w_ij|` per

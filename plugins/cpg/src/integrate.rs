@@ -314,7 +314,7 @@ fn gather(
                 if kernel.neurons[sys.edge_source[e] as usize] != c.source {
                     return false;
                 }
-                sys.weight[e] = c.weight;
+                sys.set_weight(e, c.weight);
                 sys.set_phase_bias(e, c.phase_bias);
             }
         }
@@ -336,7 +336,7 @@ fn gather(
             }
         }
         if gains.is_changed() {
-            sys.gains[j] = gains.0;
+            sys.set_gains(j, gains.0);
         }
     }
     true
