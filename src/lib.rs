@@ -12,7 +12,12 @@
 //! | [`cpg`] | `serpens_cpg` | the CPG as entities, components and ordered system sets |
 //! | [`scene`] | `serpens_scene` | the RON scene format (feature `scene`, on by default) |
 //! | [`physics`] | `serpens_physics` | the rapier3d robot and gait metrics (feature `physics`, on by default) |
+//! | [`feedback`] | `serpens_feedback` | sensors and feedback controllers around the CPG (feature `physics`) |
+//! | [`telemetry`] | `serpens_telemetry` | Rerun recordings and live viewing (feature `telemetry`, with `cli`) |
 //! | [`cli`] | `serpens_cli` | the command line and its scene runner (feature `cli`, on by default) |
+//!
+//! An app that embeds only the CPG (and the physics) builds without the
+//! Rerun SDK: `serpens = { default-features = false, features = ["physics"] }`.
 //!
 //! ```
 //! use serpens::prelude::*;
@@ -32,11 +37,15 @@
 #[cfg(feature = "cli")]
 pub use serpens_cli as cli;
 pub use serpens_cpg as cpg;
+#[cfg(feature = "physics")]
+pub use serpens_feedback as feedback;
 pub use serpens_model as model;
 #[cfg(feature = "physics")]
 pub use serpens_physics as physics;
 #[cfg(feature = "scene")]
 pub use serpens_scene as scene;
+#[cfg(feature = "telemetry")]
+pub use serpens_telemetry as telemetry;
 
 /// The model's types, the CPG plugin and `bevy_ecs`'s own prelude.
 pub mod prelude {

@@ -7,8 +7,14 @@ use std::path::{Path, PathBuf};
 use assert_cmd::Command;
 use serpens::scene::Scene;
 
+/// The binary, run in a scratch directory: the default recording
+/// (`runs/<scene>.rrd`) lands there, not in the repository.
 fn serpens() -> Command {
-    Command::cargo_bin("serpens").unwrap()
+    let scratch = std::env::temp_dir().join(format!("serpens-cli-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).unwrap();
+    let mut cmd = Command::cargo_bin("serpens").unwrap();
+    cmd.current_dir(scratch);
+    cmd
 }
 
 fn scene(name: &str) -> PathBuf {
@@ -116,12 +122,6 @@ fn quiet_prints_nothing() {
         0,
     );
     assert!(!out.contains("mean velocity"), "{out}");
-}
-
-#[test]
-fn telemetry_flags_are_refused_until_available() {
-    let (_, err) = expect(serpens().arg("run").arg(scene("figure8.ron")).args(["--rrd", "x.rrd"]), 2);
-    assert!(err.contains("telemetry"), "{err}");
 }
 
 #[test]

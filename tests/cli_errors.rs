@@ -88,17 +88,22 @@ fn the_error_table() {
         assert_eq!(got, code, "{args:?}: {line}");
         assert!(line.contains(message), "{args:?}:\n  expected `{message}`\n  got `{line}`");
     }
-    assert_eq!(leftovers(d, &["latin1.ron", "empty.ron", "diverges.ron", "adir.ron"]), Vec::<String>::new());
+    // `runs/` holds the recording of the run that diverged (kept on purpose).
+    assert_eq!(
+        leftovers(d, &["latin1.ron", "empty.ron", "diverges.ron", "adir.ron", "runs"]),
+        Vec::<String>::new()
+    );
+    assert_eq!(leftovers(&d.join("runs"), &[]), ["diverges.rrd"]);
 }
 
-#[test]
-fn a_full_disk_fails_the_run_and_leaves_no_csv() {
-    // RLIMIT_FSIZE stands in for a full disk: writes beyond 8 KiB fail with
-    // EFBIG (SIGXFSZ ignored, as the shell passes it on).
+/// Run `serpens run sidewinding.ron ARGS` with an 8 KiB file-size limit (a
+/// full disk: writes beyond it fail with EFBIG, SIGXFSZ ignored as the shell
+/// passes it on) and check it fails with `OUTPUT: write failed`, leaving nothing.
+fn fails_on_a_full_disk(args: &str, output: &str) {
     let dir = tempfile::tempdir().unwrap();
     let bin = assert_cmd::cargo::cargo_bin("serpens");
     let script = format!(
-        "trap '' XFSZ; ulimit -f 16; exec '{}' run '{}' --csv out.csv --no-physics --quiet",
+        "trap '' XFSZ; ulimit -f 16; exec '{}' run '{}' {args} --no-physics --quiet",
         bin.display(),
         preset("sidewinding.ron").display()
     );
@@ -106,8 +111,18 @@ fn a_full_disk_fails_the_run_and_leaves_no_csv() {
         std::process::Command::new("sh").arg("-c").arg(script).current_dir(dir.path()).output().unwrap();
     let (code, line) = failure(out);
     assert_eq!(code, 1, "{line}");
-    assert!(line.contains("out.csv: write failed"), "{line}");
+    assert!(line.contains(&format!("{output}: write failed")), "{line}");
     assert_eq!(leftovers(dir.path(), &[]), Vec::<String>::new());
+}
+
+#[test]
+fn a_full_disk_fails_the_run_and_leaves_no_csv() {
+    fails_on_a_full_disk("--csv out.csv --no-rrd", "out.csv");
+}
+
+#[test]
+fn a_full_disk_fails_the_recording_and_leaves_no_rrd() {
+    fails_on_a_full_disk("--rrd out.rrd", "out.rrd");
 }
 
 #[test]
@@ -134,7 +149,7 @@ fn ctrl_c_keeps_a_csv_of_whole_rows() {
     let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
         .arg("run")
         .arg(preset("sidewinding.ron"))
-        .args(["--duration", "100000", "--quiet", "--csv"])
+        .args(["--duration", "100000", "--quiet", "--no-rrd", "--csv"])
         .arg(&csv)
         .stderr(std::process::Stdio::piped())
         .spawn()

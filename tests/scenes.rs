@@ -50,6 +50,8 @@ fn every_preset_loads_and_spawns_its_network() {
         ("rolling_to_sidewinding", (2, 12, 12, 12 + 20 + 2), 12),
         ("sidewinding", (2, 12, 12, 0), 12),
         ("sidewinding_2x10", (2, 20, 20, 0), 20),
+        ("sidewinding_heading_hold", (2, 12, 12, 0), 12),
+        ("sidewinding_to_target", (2, 12, 12, 0), 12),
         ("spinning", (2, 12, 12, 0), 12),
         ("three_units", (3, 12, 12, 0), 12),
         ("vertical_undulation", (2, 12, 12, 0), 12),

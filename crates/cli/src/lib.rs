@@ -1,15 +1,17 @@
 //! The `serpens` command line (DESIGN §3.2).
 //!
-//! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--no-physics] [--quiet]`
+//! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
+//!   [--connect [URL]] [--spawn] [--no-physics] [--quiet]`
 //! - `serpens check SCENE`
+//! - `serpens plot RUN.csv -o FIG.png [--width W] [--height H]`
 //!
 //! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
 //! that failed (the CPG diverged or could not step). Errors are one line per
 //! problem on stderr, starting with `error:`; nothing panics and no partial
 //! output file is left behind.
 
-mod csv;
 pub mod mjcf;
+mod output;
 mod simulation;
 mod summary;
 pub mod sweep;
@@ -44,6 +46,20 @@ enum Command {
     },
     /// Run a parameter sweep in parallel; one CSV row per run.
     Sweep(sweep::SweepArgs),
+    /// Draw a run's CSV as a PNG: CPG outputs, joint torques, COM path.
+    Plot {
+        /// The CSV of a run (`serpens run SCENE --csv RUN.csv`).
+        csv: PathBuf,
+        /// The PNG to write.
+        #[arg(short, long, value_name = "FIG.png")]
+        output: PathBuf,
+        /// Width in pixels.
+        #[arg(long, default_value_t = 1600)]
+        width: u32,
+        /// Height in pixels.
+        #[arg(long, default_value_t = 1000)]
+        height: u32,
+    },
     /// Write a scene's robot as a MuJoCo model (MJCF).
     ExportMjcf {
         /// The scene file (RON).
@@ -67,13 +83,17 @@ struct RunArgs {
     /// Samples per simulated second in the CSV.
     #[arg(long, value_name = "HZ", default_value_t = 100.0, allow_negative_numbers = true)]
     sample_hz: f64,
-    /// Record telemetry to a Rerun `.rrd` file.
+    /// Record telemetry to this Rerun `.rrd` file [default: runs/<scene>.rrd,
+    /// unless streaming to a viewer].
     #[arg(long, value_name = "FILE")]
     rrd: Option<PathBuf>,
-    /// Stream telemetry to a running Rerun viewer.
-    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+    /// Do not write the default recording runs/<scene>.rrd.
+    #[arg(long, conflicts_with = "rrd")]
+    no_rrd: bool,
+    /// Stream telemetry live to a running Rerun viewer (start one with `rerun`).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = serpens_telemetry::DEFAULT_VIEWER_URL)]
     connect: Option<String>,
-    /// Start a Rerun viewer and stream to it.
+    /// Start a Rerun viewer (`rerun` on PATH) and stream to it.
     #[arg(long)]
     spawn: bool,
     /// Run the CPG alone, without the robot's physics.
@@ -118,6 +138,7 @@ pub fn main() -> ExitCode {
         Command::Check { scene } => check(&scene),
         Command::Sweep(args) => sweep::run(args),
         Command::ExportMjcf { scene, output } => export_mjcf(&scene, &output),
+        Command::Plot { csv, output, width, height } => plot(&csv, &output, width, height),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -142,6 +163,16 @@ fn load(path: &std::path::Path, quiet: bool) -> Result<Scene, Failure> {
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
+    // Ctrl-C stops the run between two steps: the CSV keeps every whole row
+    // written so far and the recording every sample; both are moved into
+    // place; the exit code is 130. Installed first, so that no moment of the
+    // run is left to the default handler (which would leave temporary files).
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // Fails only if a handler is already set (e.g. embedded): then Ctrl-C keeps its default.
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
     if !(args.sample_hz > 0.0 && args.sample_hz.is_finite()) {
         return Err(bad_input(format!("--sample-hz must be a number > 0, got {}", args.sample_hz)));
     }
@@ -150,20 +181,39 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     {
         return Err(bad_input(format!("--duration must be a number of seconds > 0, got {d}")));
     }
-    if args.rrd.is_some() || args.connect.is_some() || args.spawn {
-        return Err(bad_input(
-            "telemetry (--rrd, --connect, --spawn) is not available in this version of serpens",
-        ));
-    }
     let scene = load(&args.scene, args.quiet)?;
     let sim_settings = scene.simulation();
     let physics = sim_settings.physics && !args.no_physics;
-    let mut csv = args.csv.as_deref().map(csv::CsvSink::create).transpose().map_err(bad_input)?;
+    let mut csv = args.csv.as_deref().map(output::OutputFile::create).transpose().map_err(bad_input)?;
     let dt = sim_settings.dt;
     let duration = args.duration.unwrap_or(sim_settings.duration);
     let steps = (duration / dt - 1e-9).ceil().max(1.0) as u64;
 
+    if !physics && !scene.feedback().is_empty() && !args.quiet {
+        eprintln!(
+            "warning: {}: --no-physics: the feedback controllers have no sensors and are left out",
+            scene.origin
+        );
+    }
     let mut sim = Simulation::new(&scene, physics).map_err(bad_input)?;
+    let recording = open_recording(&args, &scene)?;
+    let warn = |progress: Option<&indicatif::ProgressBar>, warnings: Vec<String>| {
+        for w in warnings.into_iter().filter(|_| !args.quiet) {
+            match progress {
+                Some(bar) => bar.println(format!("warning: {w}")),
+                None => eprintln!("warning: {w}"),
+            }
+        }
+    };
+    if let Some(recording) = recording {
+        // Long runs send longer batches: the file's manifest keeps ~1 kB per chunk.
+        let flush = if duration > LONG_RUN { 30.0 } else { serpens_telemetry::FLUSH_SECONDS };
+        sim.record_to(
+            recording,
+            serpens_telemetry::TelemetryPlugin::new(args.sample_hz).with_flush_seconds(flush),
+        );
+    }
+    warn(None, sim.telemetry_warnings());
     if let Some(csv) = csv.as_mut() {
         csv.row(sim.columns()).map_err(run_failure)?;
     }
@@ -177,7 +227,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     });
     let mut summary = summary::Summary::default();
     let mut sampler = serpens_cpg::Sampler::new(args.sample_hz);
-    let mut sample = |sim: &mut Simulation, csv: &mut Option<csv::CsvSink>| -> Result<(), Failure> {
+    let mut sample = |sim: &mut Simulation, csv: &mut Option<output::OutputFile>| -> Result<(), Failure> {
         let t = sim.time();
         if !sampler.take(t, dt) {
             return Ok(());
@@ -189,41 +239,47 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         summary.record(t, snapshot, &sim.lock_errors());
         Ok(())
     };
-    // Ctrl-C stops the run between two steps: the CSV keeps every whole row
-    // written so far and is moved into place; the exit code is 130.
-    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // Fails only if a handler is already set (e.g. embedded): then Ctrl-C keeps its default.
-        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
-    }
     let started = Instant::now();
     sample(&mut sim, &mut csv)?;
     for step in 1..=steps {
         if interrupted.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
-        sim.step().map_err(run_failure)?;
+        if let Err(e) = sim.step() {
+            // The recording of a run that diverged shows how it did: keep it.
+            let kept = sim.finish_recording().ok().and_then(|f| f.file);
+            let kept =
+                kept.map_or(String::new(), |p| format!("; the recording up to then is in {}", p.display()));
+            return Err(run_failure(format!("{e}{kept}")));
+        }
         sample(&mut sim, &mut csv)?;
-        if let Some(bar) = &progress
-            && step % 64 == 0
-        {
-            bar.set_position(step);
-            bar.set_message(format!("{:.1} s / {duration:.1} s", sim.time()));
+        if step % 64 == 0 {
+            warn(progress.as_ref(), sim.telemetry_warnings());
+            if let Some(bar) = &progress {
+                bar.set_position(step);
+                bar.set_message(format!("{:.1} s / {duration:.1} s", sim.time()));
+            }
         }
     }
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
     let wall = started.elapsed().as_secs_f64();
+    warn(None, sim.telemetry_warnings());
+    let finished = sim.finish_recording().map_err(|e| run_failure(e.0))?;
+    warn(None, finished.warnings);
+    let recorded = finished.file;
     if let Some(csv) = csv {
         csv.finish().map_err(run_failure)?;
     }
     if interrupted.load(std::sync::atomic::Ordering::SeqCst) {
-        let kept = args
+        let kept: Vec<String> = args
             .csv
-            .as_ref()
-            .map_or(String::new(), |p| format!("; {} holds every row up to then", p.display()));
+            .iter()
+            .map(|p| format!("{} holds every row up to then", p.display()))
+            .chain(recorded.iter().map(|p| format!("{} is a complete recording up to then", p.display())))
+            .collect();
+        let kept = if kept.is_empty() { String::new() } else { format!("; {}", kept.join("; ")) };
         return Err(Failure { code: 130, message: format!("interrupted at t = {:.6} s{kept}", sim.time()) });
     }
     if !args.quiet {
@@ -244,14 +300,71 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         if let Some(path) = &args.csv {
             let _ = writeln!(report, "\nCSV: {}", path.display());
         }
+        if let Some(path) = &recorded {
+            let _ =
+                writeln!(report, "recording: {} (open it with `rerun {}`)", path.display(), path.display());
+        }
         emit(&report);
     }
     Ok(())
 }
 
+/// Runs longer than this (simulated s) send their telemetry in 30 s batches.
+const LONG_RUN: f64 = 600.0;
+
+/// The recording `run` writes: `--rrd FILE`, a viewer (`--connect`,
+/// `--spawn`), or by default `runs/<scene file stem>.rrd`; `None` with
+/// `--no-rrd` and no viewer.
+fn open_recording(args: &RunArgs, scene: &Scene) -> Result<Option<serpens_telemetry::Recording>, Failure> {
+    let viewer = args.connect.is_some() || args.spawn;
+    let default_file = (!args.no_rrd).then(|| {
+        let stem = args.scene.file_stem().map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("runs").join(format!("{stem}.rrd"))
+    });
+    let (file, fallback_file) = match (&args.rrd, viewer) {
+        (Some(path), _) => (Some(path.clone()), None),
+        (None, true) => (None, default_file),
+        (None, false) => (default_file, None),
+    };
+    if file.is_none() && !viewer {
+        return Ok(None);
+    }
+    let options = serpens_telemetry::RecordingOptions {
+        name: scene.name.clone(),
+        file,
+        connect: args.connect.clone(),
+        spawn: args.spawn,
+        fallback_file,
+        create_dirs: args.rrd.is_none(),
+        no_footer: false,
+    };
+    serpens_telemetry::Recording::open(&options).map(Some).map_err(|e| bad_input(e.to_string()))
+}
+
+fn plot(csv: &std::path::Path, output: &std::path::Path, width: u32, height: u32) -> Result<(), Failure> {
+    let text = std::fs::read(csv).map_err(|e| bad_input(format!("{}: cannot read: {e}", csv.display())))?;
+    let text = String::from_utf8(text)
+        .map_err(|_| bad_input(format!("{}: not a UTF-8 text file", csv.display())))?;
+    let table =
+        serpens_plot::RunTable::parse(&text).map_err(|e| bad_input(format!("{}: {e}", csv.display())))?;
+    let title = csv.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let png =
+        serpens_plot::render_png(&table, &title, width, height).map_err(|e| bad_input(e.to_string()))?;
+    let mut file = output::OutputFile::create(output).map_err(bad_input)?;
+    file.write_all(&png).map_err(run_failure)?;
+    file.finish().map_err(run_failure)?;
+    emit(&format!(
+        "{}: {width}×{height} PNG, {} rows of {}\n",
+        output.display(),
+        table.time().len(),
+        csv.display()
+    ));
+    Ok(())
+}
+
 fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), Failure> {
     let scene = load(path, false)?;
-    let mut file = csv::CsvSink::create(output).map_err(bad_input)?;
+    let mut file = output::OutputFile::create(output).map_err(bad_input)?;
     file.write_all(mjcf::mjcf(&scene).as_bytes()).map_err(run_failure)?;
     file.finish().map_err(run_failure)?;
     if scene.body().friction.anisotropic.is_some() {

@@ -6,6 +6,7 @@ use serpens_cpg::CpgErrorKind;
 use serpens_cpg::prelude::*;
 use serpens_physics::{Actuates, JointState, MetricsSummary, PhysicsFault, PhysicsPlugin, RobotMetrics};
 use serpens_scene::Scene;
+use serpens_telemetry::{FinishedRecording, Recording, Telemetry, TelemetryError, TelemetryPlugin};
 
 /// A scene's world and schedule.
 pub struct Simulation {
@@ -18,7 +19,8 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Spawn the scene's network (and, with `physics`, its robot) in a new world.
+    /// Spawn the scene's network (and, with `physics`, its robot and its
+    /// feedback controllers) in a new world.
     pub fn new(scene: &Scene, physics: bool) -> Result<Self, String> {
         let mut world = World::new();
         let mut schedule = Schedule::default();
@@ -28,6 +30,7 @@ impl Simulation {
         let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
         let robot = physics.then(|| {
             PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
+            serpens_feedback::FeedbackPlugin.add_to(&mut schedule);
             let robot = serpens_physics::spawn_robot(&mut world, root, scene.body());
             let joints = layout
                 .units
@@ -38,7 +41,38 @@ impl Simulation {
                 .collect();
             (robot, joints)
         });
+        if let Some((robot, _)) = &robot {
+            for spec in scene.feedback() {
+                serpens_feedback::spawn_controller(&mut world, root, scene.network(), *robot, spec)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
         Ok(Self { world, schedule, root, layout, robot })
+    }
+
+    /// Record telemetry to `recording` as `plugin` says (sample rate, batch
+    /// length) from now on; the current instant is the first sample.
+    pub fn record_to(&mut self, recording: Recording, plugin: TelemetryPlugin) {
+        plugin.add_to(&mut self.world, &mut self.schedule, recording);
+        serpens_telemetry::record_telemetry(&mut self.world);
+    }
+
+    /// Telemetry warnings not yet reported (a viewer that is missing or went away).
+    pub fn telemetry_warnings(&mut self) -> Vec<String> {
+        self.world
+            .get_resource_mut::<Telemetry>()
+            .map_or_else(Vec::new, |mut t| t.recording_mut().take_warnings())
+    }
+
+    /// Send the rest of the recording and close it: the `.rrd` written, if
+    /// any, and warnings not reported yet.
+    pub fn finish_recording(&mut self) -> Result<FinishedRecording, TelemetryError> {
+        serpens_telemetry::finish_telemetry(&mut self.world)
+    }
+
+    /// The robot entity (with physics).
+    pub fn robot(&self) -> Option<Entity> {
+        self.robot.as_ref().map(|(r, _)| *r)
     }
 
     /// Every joint's state (with physics), in unit order then joint order.

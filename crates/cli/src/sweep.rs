@@ -9,7 +9,7 @@ use clap::Args;
 use rayon::prelude::*;
 use serpens_scene::sweep::Sweep;
 
-use crate::{Failure, Simulation, bad_input, csv::CsvSink, emit, run_failure};
+use crate::{Failure, Simulation, bad_input, emit, output::OutputFile, run_failure};
 
 /// `serpens sweep` arguments.
 #[derive(Args, Debug)]
@@ -111,7 +111,7 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be ≥ 1"));
     }
-    let mut out = args.csv.as_deref().map(CsvSink::create).transpose().map_err(bad_input)?;
+    let mut out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
     let runs: Vec<usize> = (0..sweep.runs.len()).filter(|i| i % shards == shard).collect();
     let progress = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(runs.len() as u64);

@@ -21,6 +21,7 @@
 
 pub mod body;
 pub mod dmp;
+pub mod feedback;
 pub mod flat;
 pub mod kernel;
 pub mod kuramoto;

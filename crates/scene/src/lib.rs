@@ -29,6 +29,7 @@ use std::path::Path;
 
 use serpens_model::body::{BodyJoint, BodySpec};
 use serpens_model::dmp::{DesiredFunction, Harmonic};
+use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PiLaw};
 use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
 use serpens_model::serpenoid::SerpenoidShape;
 use serpens_model::transition::{Transition, TransitionShape};
@@ -46,6 +47,7 @@ pub struct Scene {
     pub file: SceneFile,
     network: NetworkSpec,
     body: BodySpec,
+    feedback: Vec<FeedbackSpec>,
 }
 
 /// One problem with a scene.
@@ -167,7 +169,8 @@ impl Scene {
             }]));
         }
         let body = resolve_body(&file);
-        Ok(Scene { name, origin: origin.to_string(), file, network, body })
+        let feedback = resolve_feedback(&file);
+        Ok(Scene { name, origin: origin.to_string(), file, network, body, feedback })
     }
 
     /// The CPG network the scene describes.
@@ -178,6 +181,11 @@ impl Scene {
     /// The robot, resolved: joint order, axes, links, motors, friction.
     pub fn body(&self) -> &BodySpec {
         &self.body
+    }
+
+    /// The feedback controllers, resolved (empty for an open-loop scene).
+    pub fn feedback(&self) -> &[FeedbackSpec] {
+        &self.feedback
     }
 
     /// Simulation settings.
@@ -352,6 +360,34 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
         };
     }
     builder.build()
+}
+
+/// The controllers of a validated file.
+fn resolve_feedback(file: &SceneFile) -> Vec<FeedbackSpec> {
+    file.feedback
+        .iter()
+        .enumerate()
+        .filter_map(|(i, f)| {
+            Some(FeedbackSpec {
+                name: validate::feedback_name(file, i),
+                signal: match f.signal {
+                    SignalSettings::HoldHeading => FeedbackSignal::Heading { target: None },
+                    SignalSettings::Heading(h) => FeedbackSignal::Heading { target: Some(h) },
+                    SignalSettings::Target(x, y) => FeedbackSignal::Target { point: [x, y] },
+                },
+                law: PiLaw {
+                    kp: f.kp,
+                    ki: f.ki,
+                    min: f.min,
+                    max: f.max,
+                    max_rate: f.max_rate.unwrap_or(f64::INFINITY),
+                },
+                output: resolve_target(file, &f.output)?,
+                period: f.period,
+                start: f.start,
+            })
+        })
+        .collect()
 }
 
 /// Joint order, axes and the rest of the body.

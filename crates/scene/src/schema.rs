@@ -31,6 +31,55 @@ pub struct SceneFile {
     /// Scheduled parameter transitions.
     #[serde(default)]
     pub transitions: Vec<TransitionSettings>,
+    /// Feedback controllers closing the loop from the robot's sensors (needs physics).
+    #[serde(default)]
+    pub feedback: Vec<FeedbackSettings>,
+}
+
+/// `feedback: [(…)]`: a PI controller moving one parameter from a sensor signal.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FeedbackSettings {
+    /// Name for telemetry (default `feedback<i>`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// What it measures.
+    pub signal: SignalSettings,
+    /// The parameter it moves, named like a transition's target.
+    pub output: TargetSettings,
+    /// Proportional gain (parameter units per rad of error).
+    pub kp: f64,
+    /// Integral gain (per rad·s). Default 0.
+    #[serde(default)]
+    pub ki: f64,
+    /// Lowest correction, added to the parameter's scene value.
+    pub min: f64,
+    /// Highest correction.
+    pub max: f64,
+    /// Largest change of the correction per second. Default: unlimited.
+    #[serde(default)]
+    pub max_rate: Option<f64>,
+    /// Time between updates (s); each moves the parameter over one period. Default 1.
+    #[serde(default = "one_second")]
+    pub period: f64,
+    /// When control starts (s). Default 0 (it waits for one gait cycle of sensing).
+    #[serde(default)]
+    pub start: f64,
+}
+
+fn one_second() -> f64 {
+    1.0
+}
+
+/// What a feedback controller measures.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+pub enum SignalSettings {
+    /// Hold the heading the robot has when control starts.
+    HoldHeading,
+    /// Hold this heading (rad, world frame).
+    Heading(f64),
+    /// Steer the course at this point `(x, y)` (m).
+    Target(f64, f64),
 }
 
 /// `simulation: (…)`.

@@ -294,47 +294,8 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
                 p.add(format!("{at}.steepness"), "only a Sigmoid transition has a steepness");
             }
         }
-        let (positive, non_negative) = match &t.target {
-            TargetSettings::Unit(name, parameter) => {
-                if !known(name) {
-                    p.add(format!("{at}.target"), format!("unknown unit `{name}`"));
-                }
-                (
-                    matches!(parameter, UnitParameter::TimeConstant | UnitParameter::Gain),
-                    matches!(
-                        parameter,
-                        UnitParameter::Frequency | UnitParameter::Weight | UnitParameter::DriveWeight
-                    ),
-                )
-            }
-            TargetSettings::Joint(name, k, parameter) => {
-                match unit_index.get(name.as_str()) {
-                    None => p.add(format!("{at}.target"), format!("unknown unit `{name}`")),
-                    Some(&u) if *k >= file.units[u].joints => p.add(
-                        format!("{at}.target"),
-                        format!("unit `{name}` has no joint {k} (it has {} joints)", file.units[u].joints),
-                    ),
-                    Some(_) => {}
-                }
-                (
-                    matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
-                    matches!(parameter, JointParameter::Frequency),
-                )
-            }
-            TargetSettings::Coupling(a, b, parameter) => {
-                let exists = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (a, b));
-                if !exists {
-                    let reversed = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (b, a));
-                    let hint = if reversed {
-                        format!(" (there is one between (\"{b}\", \"{a}\"): name it in that order)")
-                    } else {
-                        String::new()
-                    };
-                    p.add(format!("{at}.target"), format!("no coupling between (\"{a}\", \"{b}\"){hint}"));
-                }
-                (false, matches!(parameter, serpens_model::network::CouplingParameter::Weight))
-            }
-        };
+        let (positive, non_negative) =
+            check_target(&mut p, &format!("{at}.target"), &t.target, file, &unit_index, &couplings);
         if t.to.is_finite() {
             if positive && t.to <= 0.0 {
                 p.add(format!("{at}.to"), format!("τ and α must stay > 0, got {}", t.to));
@@ -344,5 +305,104 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             }
         }
     }
+    for (i, f) in file.feedback.iter().enumerate() {
+        let at = format!("feedback[{i}]");
+        if !file.simulation.physics {
+            p.add(&at, "feedback needs the robot's sensors: simulation.physics is false");
+        }
+        check_target(&mut p, &format!("{at}.output"), &f.output, file, &unit_index, &couplings);
+        for (field, value) in [("kp", f.kp), ("ki", f.ki), ("min", f.min), ("max", f.max)] {
+            p.finite(format!("{at}.{field}"), value);
+        }
+        if f.min.is_finite() && f.max.is_finite() && f.min >= f.max {
+            p.add(format!("{at}.max"), format!("must be greater than min ({}), got {}", f.min, f.max));
+        }
+        if let Some(rate) = f.max_rate {
+            p.positive(format!("{at}.max_rate"), rate, " per s");
+        }
+        p.positive(format!("{at}.period"), f.period, " s");
+        if f.period.is_finite() && f.period > 0.0 && f.period < file.simulation.dt {
+            p.add(
+                format!("{at}.period"),
+                format!("must be at least one step (dt = {} s)", file.simulation.dt),
+            );
+        }
+        p.non_negative(format!("{at}.start"), f.start, " s");
+        match f.signal {
+            SignalSettings::HoldHeading => {}
+            SignalSettings::Heading(h) => {
+                p.finite(format!("{at}.signal"), h);
+            }
+            SignalSettings::Target(x, y) => {
+                if !(x.is_finite() && y.is_finite()) {
+                    p.add(format!("{at}.signal"), format!("the target point must be finite, got ({x}, {y})"));
+                }
+            }
+        }
+        let name = feedback_name(file, i);
+        if file.feedback.iter().enumerate().any(|(j, _)| j < i && feedback_name(file, j) == name) {
+            p.add(format!("{at}.name"), format!("`{name}` names another controller already"));
+        }
+    }
     p.0
+}
+
+/// A controller's name: its own, or `feedback<i>`.
+pub(crate) fn feedback_name(file: &SceneFile, i: usize) -> String {
+    file.feedback[i].name.clone().unwrap_or_else(|| format!("feedback{i}"))
+}
+
+/// Check that a transition's or a controller's target names a unit, joint or
+/// coupling of the file (errors at `field`); returns whether its values
+/// must be `> 0` (τ, α) and whether `≥ 0` (frequencies, weights).
+fn check_target(
+    p: &mut Problems,
+    field: &str,
+    target: &TargetSettings,
+    file: &SceneFile,
+    unit_index: &BTreeMap<&str, usize>,
+    couplings: &[CouplingSettings],
+) -> (bool, bool) {
+    let known = |name: &str| unit_index.contains_key(name);
+    match target {
+        TargetSettings::Unit(name, parameter) => {
+            if !known(name) {
+                p.add(field.to_string(), format!("unknown unit `{name}`"));
+            }
+            (
+                matches!(parameter, UnitParameter::TimeConstant | UnitParameter::Gain),
+                matches!(
+                    parameter,
+                    UnitParameter::Frequency | UnitParameter::Weight | UnitParameter::DriveWeight
+                ),
+            )
+        }
+        TargetSettings::Joint(name, k, parameter) => {
+            match unit_index.get(name.as_str()) {
+                None => p.add(field.to_string(), format!("unknown unit `{name}`")),
+                Some(&u) if *k >= file.units[u].joints => p.add(
+                    field.to_string(),
+                    format!("unit `{name}` has no joint {k} (it has {} joints)", file.units[u].joints),
+                ),
+                Some(_) => {}
+            }
+            (
+                matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
+                matches!(parameter, JointParameter::Frequency),
+            )
+        }
+        TargetSettings::Coupling(a, b, parameter) => {
+            let exists = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (a, b));
+            if !exists {
+                let reversed = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (b, a));
+                let hint = if reversed {
+                    format!(" (there is one between (\"{b}\", \"{a}\"): name it in that order)")
+                } else {
+                    String::new()
+                };
+                p.add(field.to_string(), format!("no coupling between (\"{a}\", \"{b}\"){hint}"));
+            }
+            (false, matches!(parameter, serpens_model::network::CouplingParameter::Weight))
+        }
+    }
 }

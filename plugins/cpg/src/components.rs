@@ -2,7 +2,7 @@
 //!
 //! | entity | components |
 //! |---|---|
-//! | network root | [`CpgNetwork`], [`NetworkMask`], [`NetworkLayout`], [`NetworkMembers`] |
+//! | network root | [`CpgNetwork`], [`NetworkMask`], [`NetworkLayout`], [`NetworkIndex`], [`NetworkMembers`] |
 //! | RGL interneuron | [`RhythmNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
 //! | PGL interneuron | [`PatternNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
 //! | MNL motoneuron | [`Motoneuron`], [`DrivenBy`], [`DesiredOutput`], [`MotoneuronGains`], [`MotoneuronState`], [`MotorCommand`], [`InNetwork`] |
@@ -39,6 +39,17 @@ pub struct NetworkMask(pub StartupMask);
 pub struct NetworkLayout {
     /// One entry per functional unit, in order.
     pub units: Vec<UnitLayout>,
+}
+
+/// The entities of a network in its spec's graph order: how a
+/// [`ParameterRef`](serpens_model::network::ParameterRef) of that spec names
+/// an entity (see [`NetworkIndex::resolve`](crate::transitions)).
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct NetworkIndex {
+    /// Interneurons, by graph neuron index.
+    pub neurons: Vec<Entity>,
+    /// Motoneurons, by graph motoneuron index.
+    pub motoneurons: Vec<Entity>,
 }
 
 /// The entities of one functional unit.

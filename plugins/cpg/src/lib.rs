@@ -59,7 +59,9 @@ pub use components::*;
 pub use integrate::{CpgError, CpgErrorKind, CpgFault, CpgKernel, apply_startup_mask, integrate_cpg};
 pub use snapshot::{NetworkSnapshot, UnitSnapshot};
 pub use spawn::{SpawnNetwork, despawn_network, spawn_network};
-pub use transitions::{NeuronParameter, ParameterTransition, TransitionState, advance_transitions};
+pub use transitions::{
+    NeuronParameter, ParameterTransition, TransitionState, advance_transitions, read_parameter,
+};
 
 /// The CPG's system sets, run in this order every step.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]

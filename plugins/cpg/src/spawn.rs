@@ -17,11 +17,11 @@
 //! ```
 
 use bevy_ecs::prelude::*;
-use serpens_model::network::{NetworkSpec, NeuronRole, ParameterRef, SpecErrors};
+use serpens_model::network::{NetworkSpec, NeuronRole, SpecErrors};
 
 use crate::clock::SimClock;
 use crate::components::*;
-use crate::transitions::{NeuronParameter, ParameterTransition};
+use crate::transitions::ParameterTransition;
 
 /// Spawn every neuron, motoneuron and transition of `spec` under a new
 /// network root, and return the root. The network's start-up mask and its
@@ -69,29 +69,15 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
                 .id()
         })
         .collect();
+    let index = NetworkIndex { neurons, motoneurons };
     for scheduled in &spec.transitions {
         for (parameter, mut transition) in spec.expand_transition(scheduled) {
             transition.start += now;
-            let (target, parameter) = match parameter {
-                ParameterRef::Frequency { neuron } => (neurons[neuron], NeuronParameter::Frequency),
-                ParameterRef::CouplingWeight { neuron, source } => {
-                    (neurons[neuron], NeuronParameter::CouplingWeight { source: neurons[source] })
-                }
-                ParameterRef::CouplingPhaseBias { neuron, source } => {
-                    (neurons[neuron], NeuronParameter::CouplingPhaseBias { source: neurons[source] })
-                }
-                ParameterRef::Amplitude { motoneuron } => {
-                    (motoneurons[motoneuron], NeuronParameter::Amplitude)
-                }
-                ParameterRef::Offset { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Offset),
-                ParameterRef::TimeConstant { motoneuron } => {
-                    (motoneurons[motoneuron], NeuronParameter::TimeConstant)
-                }
-                ParameterRef::Gain { motoneuron } => (motoneurons[motoneuron], NeuronParameter::Gain),
-            };
+            let (target, parameter) = index.resolve(parameter);
             world.spawn((ParameterTransition::new(target, parameter, transition), InNetwork(root)));
         }
     }
+    let (neurons, motoneurons) = (&index.neurons, &index.motoneurons);
     let units = spec
         .units
         .iter()
@@ -103,7 +89,7 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
             motoneurons: (0..unit.joints.len()).map(|k| motoneurons[spec.motoneuron_index(u, k)]).collect(),
         })
         .collect();
-    world.entity_mut(root).insert(NetworkLayout { units });
+    world.entity_mut(root).insert((NetworkLayout { units }, index));
     Ok(root)
 }
 

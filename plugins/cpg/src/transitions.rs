@@ -16,7 +16,9 @@ use bevy_ecs::prelude::*;
 use serpens_model::transition::{Transition, TransitionCurve};
 
 use crate::clock::SimClock;
-use crate::components::{Couplings, DesiredOutput, IntrinsicFrequency, MotoneuronGains};
+use serpens_model::network::ParameterRef;
+
+use crate::components::{Couplings, DesiredOutput, IntrinsicFrequency, MotoneuronGains, NetworkIndex};
 
 /// Which parameter of its target entity a transition moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -79,6 +81,45 @@ impl ParameterTransition {
             TransitionState::Running(curve) => Some(curve),
             _ => None,
         }
+    }
+}
+
+impl NetworkIndex {
+    /// The entity and parameter a spec's [`ParameterRef`] names.
+    pub fn resolve(&self, parameter: ParameterRef) -> (Entity, NeuronParameter) {
+        let (n, m) = (&self.neurons, &self.motoneurons);
+        match parameter {
+            ParameterRef::Frequency { neuron } => (n[neuron], NeuronParameter::Frequency),
+            ParameterRef::CouplingWeight { neuron, source } => {
+                (n[neuron], NeuronParameter::CouplingWeight { source: n[source] })
+            }
+            ParameterRef::CouplingPhaseBias { neuron, source } => {
+                (n[neuron], NeuronParameter::CouplingPhaseBias { source: n[source] })
+            }
+            ParameterRef::Amplitude { motoneuron } => (m[motoneuron], NeuronParameter::Amplitude),
+            ParameterRef::Offset { motoneuron } => (m[motoneuron], NeuronParameter::Offset),
+            ParameterRef::TimeConstant { motoneuron } => (m[motoneuron], NeuronParameter::TimeConstant),
+            ParameterRef::Gain { motoneuron } => (m[motoneuron], NeuronParameter::Gain),
+        }
+    }
+}
+
+/// The current value of `parameter` of `target`; `None` if the entity does
+/// not have it.
+pub fn read_parameter(world: &World, target: Entity, parameter: NeuronParameter) -> Option<f64> {
+    let entity = world.get_entity(target).ok()?;
+    match parameter {
+        NeuronParameter::Frequency => entity.get::<IntrinsicFrequency>().map(|f| f.0),
+        NeuronParameter::CouplingWeight { source } => {
+            entity.get::<Couplings>()?.from_source(source).map(|c| c.weight)
+        }
+        NeuronParameter::CouplingPhaseBias { source } => {
+            entity.get::<Couplings>()?.from_source(source).map(|c| c.phase_bias)
+        }
+        NeuronParameter::Amplitude => entity.get::<DesiredOutput>().map(|d| d.0.amplitude),
+        NeuronParameter::Offset => entity.get::<DesiredOutput>().map(|d| d.0.offset),
+        NeuronParameter::TimeConstant => entity.get::<MotoneuronGains>().map(|g| g.0.tau),
+        NeuronParameter::Gain => entity.get::<MotoneuronGains>().map(|g| g.0.alpha),
     }
 }
 

@@ -32,7 +32,7 @@ pub use components::*;
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER};
 pub use robot::{Placement, spawn_robot, spawn_robot_at};
 pub use systems::{
-    MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, revolute_angle, step_physics,
+    MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, link_pose, revolute_angle, step_physics,
     update_metrics, write_back,
 };
 pub use world::{Physics, PhysicsError, PhysicsFault};

@@ -15,6 +15,8 @@ use serpens_cpg::NetworkLayout;
 use serpens_model::body::{BodySpec, JointModel};
 
 use crate::components::*;
+use crate::metrics::RobotMetrics;
+use crate::systems::link_pose;
 use crate::world::Physics;
 
 /// Where a robot starts: its head link's centre on the ground plane and the
@@ -96,13 +98,29 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
             .collect();
         (links, joints)
     };
+    // Poses and metrics start from the placed body, not from the origin.
+    let poses: Vec<LinkPose> = {
+        let bodies = &world.resource::<Physics>().world.bodies;
+        links.iter().map(|&(body, _)| bodies.get(body).map(link_pose).unwrap_or_default()).collect()
+    };
     let link_entities: Vec<Entity> = links
         .iter()
+        .zip(&poses)
         .enumerate()
-        .map(|(index, &(body, collider))| {
-            world.spawn((Link { robot, index, body, collider }, LinkPose::default())).id()
+        .map(|(index, (&(body, collider), &pose))| {
+            world.spawn((Link { robot, index, body, collider }, pose)).id()
         })
         .collect();
+    if let (Some(head), Some(tail)) = (poses.first(), poses.last()) {
+        let n = poses.len() as f64;
+        let com = poses.iter().fold([0.0; 3], |c, p| {
+            [c[0] + p.translation[0] / n, c[1] + p.translation[1] / n, c[2] + p.translation[2] / n]
+        });
+        let heading = crate::metrics::unwrapped_heading(head.translation, tail.translation, 0.0);
+        let mut metrics = RobotMetrics::default();
+        (metrics.com, metrics.heading) = (com, heading);
+        world.entity_mut(robot).insert(metrics);
+    }
     let joint_entities: Vec<Entity> = joints
         .into_iter()
         .enumerate()

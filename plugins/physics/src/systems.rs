@@ -133,6 +133,17 @@ pub fn step_physics(mut physics: ResMut<Physics>, fault: Res<PhysicsFault>, cpg:
     }
 }
 
+/// A rapier body's pose and velocity as a [`LinkPose`].
+pub fn link_pose(rb: &RigidBody) -> LinkPose {
+    let (t, r, v, w) = (rb.translation(), rb.rotation(), rb.linvel(), rb.angvel());
+    LinkPose {
+        translation: [t.x as f64, t.y as f64, t.z as f64],
+        rotation: [r.x as f64, r.y as f64, r.z as f64, r.w as f64],
+        linear_velocity: [v.x as f64, v.y as f64, v.z as f64],
+        angular_velocity: [w.x as f64, w.y as f64, w.z as f64],
+    }
+}
+
 /// Read the new state into the components; stop on a link that is no longer
 /// finite or faster than [`MAX_LINK_SPEED`].
 pub fn write_back(
@@ -150,13 +161,8 @@ pub fn write_back(
     let mut worst: Option<(f64, usize, bool)> = None;
     for (link, mut pose) in &mut links {
         let Some(rb) = bodies.get(link.body) else { continue };
-        let (t, r, v, w) = (rb.translation(), rb.rotation(), rb.linvel(), rb.angvel());
-        *pose = LinkPose {
-            translation: [t.x as f64, t.y as f64, t.z as f64],
-            rotation: [r.x as f64, r.y as f64, r.z as f64, r.w as f64],
-            linear_velocity: [v.x as f64, v.y as f64, v.z as f64],
-            angular_velocity: [w.x as f64, w.y as f64, w.z as f64],
-        };
+        *pose = link_pose(rb);
+        let v = rb.linvel();
         let finite = pose.translation.iter().chain(&pose.linear_velocity).all(|x| x.is_finite());
         let speed = if finite { v.length() as f64 } else { f64::INFINITY };
         if speed > MAX_LINK_SPEED && worst.is_none_or(|(s, _, _)| speed > s) {

@@ -1,20 +1,20 @@
 //! Output files written atomically (the CSV of a run, DESIGN §3.3; the MJCF
-//! export): rows go to a hidden
-//! temporary file beside the target, which is renamed into place only when
-//! the run succeeds. A failed or interrupted run leaves no half-written CSV.
+//! export; the PNG of `plot`): bytes go to a hidden temporary file beside the
+//! target, which is renamed into place only when the command succeeds. A
+//! failed run leaves no half-written file.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// An open CSV being written.
-pub struct CsvSink {
+/// An output file being written.
+pub struct OutputFile {
     target: PathBuf,
     partial: PathBuf,
     out: Option<BufWriter<File>>,
 }
 
-impl CsvSink {
+impl OutputFile {
     /// Open the temporary file now, so an unwritable path fails before the run.
     pub fn create(target: &Path) -> Result<Self, String> {
         if target.is_dir() {
@@ -70,7 +70,7 @@ impl CsvSink {
     }
 }
 
-impl Drop for CsvSink {
+impl Drop for OutputFile {
     fn drop(&mut self) {
         if self.out.take().is_some() {
             let _ = std::fs::remove_file(&self.partial);

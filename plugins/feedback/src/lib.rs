@@ -1,0 +1,99 @@
+//! Sensory feedback around the CPG: sensors as components, controllers as
+//! entities that move network parameters through the transition machinery.
+//!
+//! # Schedule
+//!
+//! | set | after | systems |
+//! |---|---|---|
+//! | [`FeedbackSet::Sense`] | `PhysicsSet::Metrics` | [`sense_bodies`], [`sense_contacts`] |
+//! | [`FeedbackSet::Control`] | [`FeedbackSet::Sense`] | [`run_controllers`] |
+//!
+//! The transitions a controller spawns at the end of step `n` start at the
+//! beginning of step `n + 1` (`CpgSet::Transitions`), from the current value.
+//!
+//! # Example: hold the heading of a sidewinder
+//!
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use serpens_cpg::prelude::*;
+//! use serpens_feedback::{FeedbackPlugin, spawn_controller};
+//! use serpens_model::body::{BodyJoint, BodySpec, FrictionSpec, JointModel, LinkSpec, MotorSpec};
+//! use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PiLaw};
+//! use serpens_model::network::{TransitionTarget, UnitParameter};
+//! use serpens_model::prelude::*;
+//! use serpens_physics::PhysicsPlugin;
+//!
+//! let spec = NetworkBuilder::new("snake")
+//!     .unit(UnitBuilder::new("pitch", 3).amplitude(0.3).lag(1.0))
+//!     .unit(UnitBuilder::new("yaw", 3).amplitude(0.6).lag(1.0))
+//!     .rhythm_coupling("pitch", "yaw", 80.0, 0.8)
+//!     .build()
+//!     .unwrap();
+//! let (mut world, mut schedule, dt) = (World::new(), Schedule::default(), 1.0 / 240.0);
+//! CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
+//! PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
+//! FeedbackPlugin.add_to(&mut schedule);
+//! let root = spawn_network(&mut world, &spec).unwrap();
+//! // Pitch and yaw joints alternate along the body.
+//! let joints = (0..6)
+//!     .map(|i| BodyJoint { unit: i % 2, index: i / 2, axis: [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][i % 2] })
+//!     .collect();
+//! let body = BodySpec {
+//!     joints,
+//!     link: LinkSpec::default(),
+//!     motor: MotorSpec::default(),
+//!     joint_limit: 1.57,
+//!     friction: FrictionSpec::default(),
+//!     joint_model: JointModel::Impulse,
+//!     solver_iterations: 4,
+//! };
+//! let robot = serpens_physics::spawn_robot(&mut world, root, &body);
+//! let hold = FeedbackSpec {
+//!     name: "heading".into(),
+//!     signal: FeedbackSignal::Heading { target: None },
+//!     law: PiLaw { kp: -1.0, ki: -0.1, min: -0.2, max: 0.2, max_rate: 0.1 },
+//!     output: TransitionTarget::Unit { unit: 1, parameter: UnitParameter::Offset },
+//!     period: 1.0,
+//!     start: 2.0,
+//! };
+//! spawn_controller(&mut world, root, &spec, robot, &hold).unwrap();
+//! for _ in 0..(6.0 / dt) as usize {
+//!     schedule.run(&mut world);
+//! }
+//! let state = world.query::<&serpens_feedback::FeedbackState>().single(&world).unwrap();
+//! assert!(state.updates >= 2, "updated once a second after the sensors settled");
+//! ```
+
+pub mod controller;
+pub mod sensors;
+
+use bevy_ecs::prelude::*;
+use serpens_physics::PhysicsSet;
+
+pub use controller::{FeedbackController, FeedbackError, FeedbackState, run_controllers, spawn_controller};
+pub use sensors::{BodySensors, GroundContact, sense_bodies, sense_contacts};
+
+/// The feedback sets, in this order after `PhysicsSet::Metrics`.
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FeedbackSet {
+    /// Sensors read the state the physics wrote back.
+    Sense,
+    /// Controllers update and spawn their transitions.
+    Control,
+}
+
+/// Adds the sensors and the controllers.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FeedbackPlugin;
+
+impl FeedbackPlugin {
+    /// Add the systems to a plain schedule (after the physics plugin's).
+    pub fn add_to(&self, schedule: &mut Schedule) {
+        schedule
+            .configure_sets((FeedbackSet::Sense, FeedbackSet::Control).chain().after(PhysicsSet::Metrics));
+        schedule.add_systems((
+            (sense_bodies, sense_contacts).in_set(FeedbackSet::Sense),
+            run_controllers.in_set(FeedbackSet::Control),
+        ));
+    }
+}

@@ -1,0 +1,104 @@
+//! The entity paths of a recording (DESIGN §3.4), in one place.
+//!
+//! | path | archetype | what |
+//! |---|---|---|
+//! | `cpg/rgl/U/theta` | `Scalars` | RGL phase `θ_R` of unit `U` (rad, unwrapped) |
+//! | `cpg/rgl/U/output` | `Scalars` | RGL output `ψ_R = sin θ_R` |
+//! | `cpg/pgl/U/k/output` | `Scalars` | PGL output `ψ_P = sin θ_P` of joint `k` of `U` |
+//! | `cpg/mnl/U/k/y` | `Scalars` | motoneuron output `y` (rad) |
+//! | `cpg/out/U/k` | `Scalars` | masked joint command `u` (rad) |
+//! | `cpg/transitions` | `TextLog` | a line when a transition starts and when it ends |
+//! | `robot/links/i` | `Boxes3D` (static) + `Transform3D` | link `i` from the head: its box, its pose |
+//! | `robot/com` | `Points3D` + `LineStrips3D` | centre of mass, and its trail so far |
+//! | `robot/joints/U/k/angle` | `Scalars` | measured joint angle `q` (rad) |
+//! | `robot/joints/U/k/torque` | `Scalars` | motor torque (N·m) |
+//! | `metrics/speed` | `Scalars` | COM speed in the ground plane (m/s) |
+//! | `metrics/heading` | `Scalars` | heading (deg, unwrapped) |
+//! | `metrics/energy` | `Scalars` | mechanical energy so far (J) |
+//! | `feedback/sensors/mean_heading` | `Scalars` | heading averaged over one gait cycle (deg), with feedback |
+//! | `feedback/sensors/course` | `Scalars` | direction of the COM's motion over one cycle (deg), with feedback |
+//! | `feedback/NAME/error` | `Scalars` | controller `NAME`'s error at its last update (deg) |
+//! | `feedback/NAME/correction` | `Scalars` | its correction of the parameter it moves |
+//! | `ground` | `Boxes3D` (static) | the ground plane `z = 0` |
+//!
+//! With more than one network in the world, each network's paths start with
+//! its name (`<network>/cpg/…`, `<network>/robot/…`, `<network>/metrics/…`).
+//! Names are single path parts: a unit called `a/b` stays one part.
+
+use rerun::{EntityPath, EntityPathPart};
+
+/// A path from its parts, each taken literally (no `/` splitting).
+pub fn path<S: AsRef<str>>(prefix: &[String], parts: &[S]) -> EntityPath {
+    EntityPath::new(
+        prefix
+            .iter()
+            .map(|p| EntityPathPart::new(p.as_str()))
+            .chain(parts.iter().map(|p| EntityPathPart::new(p.as_ref())))
+            .collect(),
+    )
+}
+
+/// `cpg/rgl/U/theta`.
+pub fn rgl_theta(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["cpg", "rgl", unit, "theta"])
+}
+
+/// `cpg/rgl/U/output`.
+pub fn rgl_output(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["cpg", "rgl", unit, "output"])
+}
+
+/// `cpg/pgl/U/k/output`.
+pub fn pgl_output(prefix: &[String], unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["cpg", "pgl", unit, &k.to_string(), "output"])
+}
+
+/// `cpg/mnl/U/k/y`.
+pub fn mnl_y(prefix: &[String], unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["cpg", "mnl", unit, &k.to_string(), "y"])
+}
+
+/// `cpg/out/U/k`.
+pub fn command(prefix: &[String], unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["cpg", "out", unit, &k.to_string()])
+}
+
+/// `cpg/transitions`.
+pub fn transitions(prefix: &[String]) -> EntityPath {
+    path(prefix, &["cpg", "transitions"])
+}
+
+/// `robot/links/i`.
+pub fn link(prefix: &[String], index: usize) -> EntityPath {
+    path(prefix, &["robot", "links", &index.to_string()])
+}
+
+/// `robot/com`.
+pub fn com(prefix: &[String]) -> EntityPath {
+    path(prefix, &["robot", "com"])
+}
+
+/// `robot/joints/U/k/angle`.
+pub fn joint_angle(prefix: &[String], unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["robot", "joints", unit, &k.to_string(), "angle"])
+}
+
+/// `robot/joints/U/k/torque`.
+pub fn joint_torque(prefix: &[String], unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["robot", "joints", unit, &k.to_string(), "torque"])
+}
+
+/// `metrics/NAME`.
+pub fn metric(prefix: &[String], name: &str) -> EntityPath {
+    path(prefix, &["metrics", name])
+}
+
+/// `feedback/sensors/NAME`.
+pub fn sensor(prefix: &[String], name: &str) -> EntityPath {
+    path(prefix, &["feedback", "sensors", name])
+}
+
+/// `feedback/CONTROLLER/NAME`.
+pub fn feedback(prefix: &[String], controller: &str, name: &str) -> EntityPath {
+    path(prefix, &["feedback", controller, name])
+}

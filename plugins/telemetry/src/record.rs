@@ -1,0 +1,670 @@
+//! Sampling the world into columns and sending them to the recording.
+//!
+//! Each sample (the [`Sampler`] at the plugin's rate, on the `sim_time`
+//! timeline) appends one value per series to in-memory columns; every
+//! `flush_every` samples the columns go out as one chunk per entity path
+//! (`send_columns`), so the per-step cost is a few pushes, not a log call
+//! per scalar. Static data — link boxes, the ground, the view's up axis,
+//! series names, the blueprint — is logged once, when a network is first seen.
+
+use std::collections::HashMap;
+
+use bevy_ecs::prelude::*;
+use rerun::{EntityPath, RecordingStream, TimeColumn};
+use serpens_cpg::prelude::*;
+use serpens_feedback::{BodySensors, FeedbackController, FeedbackState};
+use serpens_physics::{JointState, LinkPose, Robot, RobotMetrics};
+
+use crate::paths;
+use crate::recording::{FinishedRecording, Recording, TelemetryError};
+
+/// The timeline every sample is on (seconds of simulated time).
+pub const TIMELINE: &str = "sim_time";
+
+/// Columns are sent every this many simulated seconds by default (at 30×
+/// real time, about every 150 ms of wall time: still live in the viewer).
+/// Each chunk costs tens of microseconds whatever its length, and about 1 kB
+/// of the file writer's memory for the footer's manifest until the recording
+/// ends, so fewer, longer chunks keep both small.
+pub const FLUSH_SECONDS: f64 = 5.0;
+
+/// COM trail: at most this many points (the most recent), so that a long
+/// run's trail costs the same per batch as a short one's.
+const TRAIL_POINTS: usize = 2000;
+
+/// COM trail: one point every this many samples.
+const TRAIL_STRIDE: usize = 5;
+
+/// The filter that finds network roots.
+type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
+
+/// The recording and the columns not yet sent.
+#[derive(Resource)]
+pub struct Telemetry {
+    recording: Recording,
+    sampler: Sampler,
+    flush_every: usize,
+    blueprint_sent: bool,
+    send_blueprint: bool,
+    networks: Vec<NetworkRecorder>,
+    /// Scheduled transitions: entity → its description.
+    running: HashMap<Entity, TransitionLabel>,
+    error: Option<TelemetryError>,
+    samples: u64,
+    /// Cached queries (made on first use): no per-step query building.
+    roots: Option<QueryState<Entity, NetworkRoots>>,
+    scheduled: Option<QueryState<(Entity, &'static ParameterTransition)>>,
+}
+
+/// What a transition moves, for its log line.
+#[derive(Clone, Debug, PartialEq)]
+struct TransitionLabel {
+    prefix: Vec<String>,
+    unit: String,
+    neuron: String,
+    parameter: String,
+    to: f64,
+    /// Nominal duration `D` (0 for a step).
+    duration: f64,
+    /// Nominal start `t1` (s).
+    start: f64,
+}
+
+/// Where a scalar series reads its value.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    Phase(Entity),
+    PhaseSine(Entity),
+    Output(Entity),
+    Command(Entity),
+    JointAngle(Entity),
+    JointTorque(Entity),
+    HeadingDegrees(Entity),
+    Energy(Entity),
+    MeanHeadingDegrees(Entity),
+    CourseDegrees(Entity),
+    FeedbackErrorDegrees(Entity),
+    FeedbackCorrection(Entity),
+}
+
+impl Source {
+    fn read(self, world: &World) -> f64 {
+        let get = |e: Entity, f: &dyn Fn(&World, Entity) -> Option<f64>| f(world, e).unwrap_or(f64::NAN);
+        match self {
+            Source::Phase(e) => get(e, &|w, e| w.get::<Phase>(e).map(|p| p.0)),
+            Source::PhaseSine(e) => get(e, &|w, e| w.get::<Phase>(e).map(|p| p.0.sin())),
+            Source::Output(e) => get(e, &|w, e| w.get::<MotoneuronState>(e).map(|s| s.y)),
+            Source::Command(e) => get(e, &|w, e| w.get::<MotorCommand>(e).map(|c| c.position)),
+            Source::JointAngle(e) => get(e, &|w, e| w.get::<JointState>(e).map(|s| s.angle)),
+            Source::JointTorque(e) => get(e, &|w, e| w.get::<JointState>(e).map(|s| s.torque)),
+            Source::HeadingDegrees(e) => {
+                get(e, &|w, e| w.get::<RobotMetrics>(e).map(|m| m.heading.to_degrees()))
+            }
+            Source::Energy(e) => get(e, &|w, e| w.get::<RobotMetrics>(e).map(|m| m.energy)),
+            Source::MeanHeadingDegrees(e) => {
+                get(e, &|w, e| w.get::<BodySensors>(e).map(|s| s.mean_heading.to_degrees()))
+            }
+            Source::CourseDegrees(e) => {
+                get(e, &|w, e| w.get::<BodySensors>(e).map(|s| s.course.to_degrees()))
+            }
+            Source::FeedbackErrorDegrees(e) => {
+                get(e, &|w, e| w.get::<FeedbackState>(e).map(|s| s.error.to_degrees()))
+            }
+            Source::FeedbackCorrection(e) => get(e, &|w, e| w.get::<FeedbackState>(e).map(|s| s.correction)),
+        }
+    }
+}
+
+/// One scalar entity path and its unsent values.
+struct Series {
+    path: EntityPath,
+    source: Source,
+    values: Vec<f64>,
+}
+
+/// One link's pose column.
+struct LinkSeries {
+    path: EntityPath,
+    entity: Entity,
+    translations: Vec<[f32; 3]>,
+    rotations: Vec<rerun::Quaternion>,
+}
+
+/// The robot a network drives: links, COM and its speed.
+struct RobotRecorder {
+    entity: Entity,
+    links: Vec<LinkSeries>,
+    com_path: EntityPath,
+    com: Vec<[f32; 3]>,
+    trail: std::collections::VecDeque<[f32; 3]>,
+    speed_path: EntityPath,
+    speed: Vec<f64>,
+    last_com: Option<(f64, [f64; 3])>,
+}
+
+/// Everything recorded of one network.
+struct NetworkRecorder {
+    root: Entity,
+    prefix: Vec<String>,
+    /// Neuron or motoneuron → (unit name, its name for log lines).
+    names: HashMap<Entity, (String, String)>,
+    times: Vec<f64>,
+    scalars: Vec<Series>,
+    robot: Option<RobotRecorder>,
+}
+
+impl Telemetry {
+    /// Record to `recording`, sampling `sample_hz` times per simulated second,
+    /// sending every `flush_seconds` simulated seconds.
+    pub fn new(recording: Recording, sample_hz: f64, flush_seconds: f64) -> Self {
+        Self {
+            recording,
+            sampler: Sampler::new(sample_hz),
+            flush_every: ((sample_hz * flush_seconds).round() as usize).clamp(1, 100_000),
+            blueprint_sent: false,
+            send_blueprint: true,
+            networks: Vec::new(),
+            running: HashMap::new(),
+            error: None,
+            samples: 0,
+            roots: None,
+            scheduled: None,
+        }
+    }
+
+    /// Whether to send the default blueprint (3D view beside the time series).
+    pub fn with_blueprint(mut self, send: bool) -> Self {
+        self.send_blueprint = send;
+        self
+    }
+
+    /// The recording (its file, its viewer, its warnings).
+    pub fn recording_mut(&mut self) -> &mut Recording {
+        &mut self.recording
+    }
+
+    /// Samples taken so far.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// The first error sending the recording hit, if any (the run goes on).
+    pub fn error(&self) -> Option<&TelemetryError> {
+        self.error.as_ref()
+    }
+
+    fn note<E: std::fmt::Display>(&mut self, result: Result<(), E>) {
+        if let Err(e) = result
+            && self.error.is_none()
+        {
+            self.error = Some(TelemetryError(format!("telemetry: {e}")));
+        }
+    }
+
+    /// Send every buffered column now.
+    pub fn flush(&mut self) {
+        let stream = self.recording.stream().clone();
+        let mut results = Vec::new();
+        for network in &mut self.networks {
+            results.push(network.flush(&stream));
+        }
+        for r in results {
+            self.note(r);
+        }
+    }
+
+    /// Log the transitions whose nominal start `t1` or end `t1 + D` falls in
+    /// the step ending at `t` (the sigmoid moves its parameter, by less than
+    /// 1e-15 of the change, somewhat before and after: the scene's times are
+    /// the ones a reader looks for).
+    fn log_transitions(&mut self, world: &mut World, t: f64, dt: f64) {
+        let query = self.scheduled.get_or_insert_with(|| world.query::<(Entity, &ParameterTransition)>());
+        for (entity, transition) in query.iter(world) {
+            if self.running.contains_key(&entity) {
+                continue;
+            }
+            let Some(network) = self.networks.iter().find(|n| n.names.contains_key(&transition.target))
+            else {
+                continue;
+            };
+            let (unit, neuron) = network.names[&transition.target].clone();
+            let tr = &transition.transition;
+            let instant = matches!(tr.shape, serpens_model::transition::TransitionShape::Step);
+            let label = TransitionLabel {
+                prefix: network.prefix.clone(),
+                unit,
+                neuron,
+                parameter: parameter_name(transition.parameter, &network.names),
+                to: tr.to,
+                duration: if instant { 0.0 } else { tr.duration },
+                start: tr.start,
+            };
+            self.running.insert(entity, label);
+        }
+        let crossed = |instant: f64| t - dt < instant - 1e-9 * dt && instant <= t + 1e-9 * dt;
+        if !self.running.values().any(|l| crossed(l.start) || crossed(l.start + l.duration)) {
+            return;
+        }
+        let started: Vec<&TransitionLabel> = self.running.values().filter(|l| crossed(l.start)).collect();
+        let ended: Vec<&TransitionLabel> =
+            self.running.values().filter(|l| crossed(l.start + l.duration)).collect();
+        let lines: Vec<(Vec<String>, String, rerun::TextLogLevel)> = group_lines(&started, "starts")
+            .into_iter()
+            .map(|(p, l)| (p, l, rerun::TextLogLevel::INFO.into()))
+            .chain(
+                group_lines(&ended, "ends")
+                    .into_iter()
+                    .map(|(p, l)| (p, l, rerun::TextLogLevel::INFO.into())),
+            )
+            .collect();
+        if lines.is_empty() {
+            return;
+        }
+        let stream = self.recording.stream().clone();
+        stream.set_duration_secs(TIMELINE, t);
+        for (prefix, line, level) in lines {
+            let r = stream.log(paths::transitions(&prefix), &rerun::TextLog::new(line).with_level(level));
+            self.note(r);
+        }
+    }
+}
+
+impl Drop for Telemetry {
+    /// Columns still buffered when the world goes away are sent, not lost.
+    fn drop(&mut self) {
+        self.flush();
+    }
+}
+
+/// `"amplitude"`, `"coupling weight from pgl.yaw.2"`, …
+fn parameter_name(parameter: NeuronParameter, names: &HashMap<Entity, (String, String)>) -> String {
+    let source = |e: &Entity| names.get(e).map_or_else(|| format!("{e}"), |(_, n)| n.clone());
+    match parameter {
+        NeuronParameter::Frequency => "frequency".into(),
+        NeuronParameter::CouplingWeight { source: s } => format!("coupling weight from {}", source(&s)),
+        NeuronParameter::CouplingPhaseBias { source: s } => format!("phase bias from {}", source(&s)),
+        NeuronParameter::Amplitude => "amplitude".into(),
+        NeuronParameter::Offset => "offset".into(),
+        NeuronParameter::TimeConstant => "time constant".into(),
+        NeuronParameter::Gain => "gain".into(),
+    }
+}
+
+/// One line per (unit, parameter, target, duration): the neurons it moves
+/// counted, not listed one by one.
+fn group_lines(labels: &[&TransitionLabel], verb: &str) -> Vec<(Vec<String>, String)> {
+    let mut groups: Vec<(&TransitionLabel, Vec<&str>)> = Vec::new();
+    for l in labels {
+        let same = |g: &&TransitionLabel| {
+            g.prefix == l.prefix
+                && g.unit == l.unit
+                && g.parameter == l.parameter
+                && g.to.to_bits() == l.to.to_bits()
+                && g.duration.to_bits() == l.duration.to_bits()
+        };
+        match groups.iter_mut().find(|(g, _)| same(g)) {
+            Some((_, neurons)) => neurons.push(&l.neuron),
+            None => groups.push((l, vec![&l.neuron])),
+        }
+    }
+    let mut lines: Vec<(Vec<String>, String)> = groups
+        .into_iter()
+        .map(|(l, mut neurons)| {
+            neurons.sort_unstable();
+            let who = match neurons.as_slice() {
+                [one] => one.to_string(),
+                many => format!(
+                    "{} neurons of unit {} ({} … {})",
+                    many.len(),
+                    l.unit,
+                    many[0],
+                    many[many.len() - 1]
+                ),
+            };
+            (
+                l.prefix.clone(),
+                format!("transition {verb}: {} of {who} → {} over {} s", l.parameter, l.to, l.duration),
+            )
+        })
+        .collect();
+    lines.sort();
+    lines
+}
+
+impl NetworkRecorder {
+    /// Series for the network at `root` (and the robot it drives, if any).
+    fn new(world: &mut World, root: Entity, prefix: Vec<String>) -> Option<Self> {
+        let layout = world.get::<NetworkLayout>(root)?.clone();
+        let mut names = HashMap::new();
+        let mut scalars = Vec::new();
+        let mut series =
+            |path: EntityPath, source: Source| scalars.push(Series { path, source, values: vec![] });
+        for u in &layout.units {
+            names.insert(u.rhythm, (u.name.clone(), format!("rgl.{}", u.name)));
+            series(paths::rgl_theta(&prefix, &u.name), Source::Phase(u.rhythm));
+            series(paths::rgl_output(&prefix, &u.name), Source::PhaseSine(u.rhythm));
+        }
+        for u in &layout.units {
+            for (k, (&p, &m)) in u.pattern.iter().zip(&u.motoneurons).enumerate() {
+                names.insert(p, (u.name.clone(), format!("pgl.{}.{k}", u.name)));
+                names.insert(m, (u.name.clone(), format!("mnl.{}.{k}", u.name)));
+                series(paths::pgl_output(&prefix, &u.name, k), Source::PhaseSine(p));
+                series(paths::mnl_y(&prefix, &u.name, k), Source::Output(m));
+                series(paths::command(&prefix, &u.name, k), Source::Command(m));
+            }
+        }
+        let mut robots = world.query::<(Entity, &Robot)>();
+        let robot = robots.iter(world).find(|(_, r)| r.network == root).map(|(e, r)| (e, r.clone()));
+        let robot = robot.map(|(entity, robot)| {
+            for u in &layout.units {
+                for (k, &m) in u.motoneurons.iter().enumerate() {
+                    let Some(joint) = world.get::<serpens_physics::Actuates>(m).map(|a| a.0) else {
+                        continue;
+                    };
+                    series(paths::joint_angle(&prefix, &u.name, k), Source::JointAngle(joint));
+                    series(paths::joint_torque(&prefix, &u.name, k), Source::JointTorque(joint));
+                }
+            }
+            series(paths::metric(&prefix, "heading"), Source::HeadingDegrees(entity));
+            series(paths::metric(&prefix, "energy"), Source::Energy(entity));
+            if world.get::<BodySensors>(entity).is_some() {
+                series(paths::sensor(&prefix, "mean_heading"), Source::MeanHeadingDegrees(entity));
+                series(paths::sensor(&prefix, "course"), Source::CourseDegrees(entity));
+            }
+            RobotRecorder {
+                entity,
+                links: robot
+                    .links
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &e)| LinkSeries {
+                        path: paths::link(&prefix, i),
+                        entity: e,
+                        translations: vec![],
+                        rotations: vec![],
+                    })
+                    .collect(),
+                com_path: paths::com(&prefix),
+                com: vec![],
+                trail: Default::default(),
+                speed_path: paths::metric(&prefix, "speed"),
+                speed: vec![],
+                last_com: None,
+            }
+        });
+        let mut controllers = world.query::<(Entity, &FeedbackController, &InNetwork)>();
+        for (entity, controller, _) in controllers.iter(world).filter(|(_, _, n)| n.0 == root) {
+            let name = &controller.spec.name;
+            scalars.push(Series {
+                path: paths::feedback(&prefix, name, "error"),
+                source: Source::FeedbackErrorDegrees(entity),
+                values: vec![],
+            });
+            scalars.push(Series {
+                path: paths::feedback(&prefix, name, "correction"),
+                source: Source::FeedbackCorrection(entity),
+                values: vec![],
+            });
+        }
+        Some(Self { root, prefix, names, times: vec![], scalars, robot })
+    }
+
+    /// Static data: series names, link boxes, COM style.
+    fn log_static(&self, world: &World, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+        for s in &self.scalars {
+            let name = s.path.iter().map(|p| p.unescaped_str().to_string()).collect::<Vec<_>>().join(" ");
+            stream.log_static(s.path.clone(), &rerun::SeriesLines::new().with_names([name]))?;
+        }
+        if let Some(robot) = &self.robot {
+            stream.log_static(
+                robot.speed_path.clone(),
+                &rerun::SeriesLines::new().with_names(["COM speed (m/s)"]),
+            )?;
+            stream.log_static(
+                robot.com_path.clone(),
+                &rerun::Points3D::update_fields()
+                    .with_radii([0.02])
+                    .with_colors([rerun::Color::from_rgb(240, 200, 60)]),
+            )?;
+            if let Some(r) = world.get::<Robot>(robot.entity) {
+                let l = &r.body.link;
+                let half = [l.length as f32 / 2.0, l.width as f32 / 2.0, l.height as f32 / 2.0];
+                for (i, link) in robot.links.iter().enumerate() {
+                    let shade = if i == 0 { [230, 120, 40] } else { [70, 140, 200] };
+                    stream.log_static(
+                        link.path.clone(),
+                        &rerun::Boxes3D::from_half_sizes([half])
+                            .with_colors([rerun::Color::from_rgb(shade[0], shade[1], shade[2])])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Append one sample at `t`.
+    fn sample(&mut self, world: &World, t: f64) {
+        self.times.push(t);
+        for s in &mut self.scalars {
+            s.values.push(s.source.read(world));
+        }
+        let Some(robot) = &mut self.robot else { return };
+        for link in &mut robot.links {
+            let pose = world.get::<LinkPose>(link.entity).copied().unwrap_or_default();
+            link.translations.push(pose.translation.map(|x| x as f32));
+            link.rotations.push(rerun::Quaternion::from_xyzw(pose.rotation.map(|x| x as f32)));
+        }
+        let com = world.get::<RobotMetrics>(robot.entity).map_or([f64::NAN; 3], |m| m.com);
+        let speed = robot.last_com.map_or(0.0, |(t0, c0)| {
+            let dt = t - t0;
+            if dt > 0.0 { (com[0] - c0[0]).hypot(com[1] - c0[1]) / dt } else { 0.0 }
+        });
+        robot.last_com = Some((t, com));
+        robot.speed.push(speed);
+        let point = com.map(|x| x as f32);
+        robot.com.push(point);
+        if self.times.len() % TRAIL_STRIDE == 1 || TRAIL_STRIDE == 1 {
+            if robot.trail.len() == TRAIL_POINTS {
+                robot.trail.pop_front();
+            }
+            robot.trail.push_back(point);
+        }
+    }
+
+    /// Send the buffered columns as one chunk per path.
+    fn flush(&mut self, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+        if self.times.is_empty() {
+            return Ok(());
+        }
+        let times = std::mem::take(&mut self.times);
+        let time = || TimeColumn::new_duration_secs(TIMELINE, times.iter().copied());
+        for s in &mut self.scalars {
+            let values = std::mem::take(&mut s.values);
+            stream.send_columns(
+                s.path.clone(),
+                [time()],
+                rerun::Scalars::new(values).columns_of_unit_batches()?,
+            )?;
+        }
+        let Some(robot) = &mut self.robot else { return Ok(()) };
+        for link in &mut robot.links {
+            let translations = std::mem::take(&mut link.translations);
+            let rotations = std::mem::take(&mut link.rotations);
+            stream.send_columns(
+                link.path.clone(),
+                [time()],
+                rerun::Transform3D::update_fields()
+                    .with_many_translation(translations)
+                    .with_many_quaternion(rotations)
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        let com = std::mem::take(&mut robot.com);
+        stream.send_columns(
+            robot.com_path.clone(),
+            [time()],
+            rerun::Points3D::new(com).columns_of_unit_batches()?,
+        )?;
+        stream.send_columns(
+            robot.speed_path.clone(),
+            [time()],
+            rerun::Scalars::new(std::mem::take(&mut robot.speed)).columns_of_unit_batches()?,
+        )?;
+        // The trail so far, as of the last sample of this batch.
+        if let Some(&last) = times.last() {
+            stream.set_duration_secs(TIMELINE, last);
+            stream.log(
+                robot.com_path.clone(),
+                &rerun::LineStrips3D::new([robot.trail.iter().copied().collect::<Vec<_>>()]),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The default layout: the robot in 3D beside time series of each layer's
+/// outputs, the joint torques and the metrics.
+fn blueprint(networks: &[NetworkRecorder]) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
+    let contents = |pick: &dyn Fn(&EntityPath) -> bool| -> Vec<String> {
+        networks
+            .iter()
+            .flat_map(|n| n.scalars.iter().map(|s| &s.path))
+            .filter(|p| pick(p))
+            .map(|p| format!("+ {p}"))
+            .collect()
+    };
+    let ends_with = |p: &EntityPath, layer: &str, leaf: &str| {
+        let parts: Vec<&str> = p.iter().map(|x| x.unescaped_str()).collect();
+        parts.contains(&layer) && parts.last() == Some(&leaf)
+    };
+    let view = |name: &str, pick: &dyn Fn(&EntityPath) -> bool| -> ContainerLike {
+        TimeSeriesView::new(name).with_origin("/").with_contents(contents(pick)).into()
+    };
+    let has_robot = networks.iter().any(|n| n.robot.is_some());
+    let mut series = vec![
+        view("RGL outputs ψ = sin θ", &|p| ends_with(p, "rgl", "output")),
+        view("PGL outputs ψ = sin θ", &|p| ends_with(p, "pgl", "output")),
+        view("MNL outputs y (rad)", &|p| ends_with(p, "mnl", "y")),
+    ];
+    if has_robot {
+        series.push(view("joint torques (N·m)", &|p| ends_with(p, "joints", "torque")));
+    }
+    let has_feedback = networks
+        .iter()
+        .any(|n| n.scalars.iter().any(|s| s.path.iter().any(|p| p.unescaped_str() == "feedback")));
+    if has_feedback {
+        series.push(view("feedback (deg; correction in parameter units)", &|p| {
+            p.iter().any(|x| x.unescaped_str() == "feedback")
+        }));
+    }
+    let mut root: Vec<ContainerLike> = Vec::new();
+    if has_robot {
+        let mut spatial = vec!["+ /ground".to_string()];
+        for n in networks {
+            spatial.push(format!("+ {}/**", paths::path::<&str>(&n.prefix, &["robot"])));
+        }
+        root.push(Spatial3DView::new("robot").with_origin("/").with_contents(spatial).into());
+    }
+    root.push(Vertical::new(series).into());
+    Blueprint::new(Horizontal::new(root)).with_auto_views(false)
+}
+
+/// Sample every network into the columns (when the sampler says so), log
+/// transition starts and ends, and send full columns. Runs in
+/// [`crate::TelemetrySet::Record`]; call it once before the first step to
+/// record `t = 0` as well.
+pub fn record_telemetry(world: &mut World) {
+    if world.contains_resource::<Telemetry>() {
+        world.resource_scope(|world, mut telemetry: Mut<Telemetry>| telemetry.record(world));
+    }
+}
+
+impl Telemetry {
+    /// One step's work (see [`record_telemetry`]).
+    fn record(&mut self, world: &mut World) {
+        let (t, dt) = world.get_resource::<SimClock>().map_or((0.0, 1.0), |c| (c.time(), c.dt()));
+        let sample = self.sampler.take(t, dt);
+        if sample || self.networks.is_empty() {
+            self.discover_networks(world);
+        }
+        self.log_transitions(world, t, dt);
+        if !sample {
+            return;
+        }
+        // Transitions that are gone (over, superseded, despawned) are forgotten.
+        self.running.retain(|&e, _| world.get_entity(e).is_ok());
+        self.samples += 1;
+        let mut full = false;
+        for n in &mut self.networks {
+            n.sample(world, t);
+            full |= n.times.len() >= self.flush_every;
+        }
+        if full {
+            self.flush();
+        }
+    }
+
+    /// Start recording networks spawned since the last look; forget despawned ones.
+    fn discover_networks(&mut self, world: &mut World) {
+        let query = self.roots.get_or_insert_with(|| world.query_filtered());
+        let roots: Vec<Entity> = query.iter(world).collect();
+        self.networks.retain(|n| roots.contains(&n.root));
+        let several = roots.len() > 1;
+        let stream = self.recording.stream().clone();
+        let mut added = false;
+        for root in roots {
+            if self.networks.iter().any(|n| n.root == root) {
+                continue;
+            }
+            let prefix = if several {
+                vec![world.get::<CpgNetwork>(root).map_or_else(|| format!("{root}"), |n| n.name.clone())]
+            } else {
+                vec![]
+            };
+            let Some(recorder) = NetworkRecorder::new(world, root, prefix) else { continue };
+            let r = recorder.log_static(world, &stream);
+            self.note(r);
+            self.networks.push(recorder);
+            added = true;
+        }
+        if added && !self.blueprint_sent {
+            let send_blueprint = self.send_blueprint;
+            let r = (|| -> rerun::RecordingStreamResult<()> {
+                stream.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+                stream.log_static(
+                    "ground",
+                    &rerun::Boxes3D::from_centers_and_half_sizes([[0.0, 0.0, -0.005]], [[5.0, 5.0, 0.005]])
+                        .with_colors([rerun::Color::from_rgb(90, 90, 90)])
+                        .with_fill_mode(rerun::FillMode::Solid),
+                )?;
+                if send_blueprint {
+                    blueprint(&self.networks)
+                        .send(&stream, rerun::blueprint::BlueprintActivation::default())?;
+                }
+                Ok(())
+            })();
+            self.note(r);
+            self.blueprint_sent = true;
+        }
+    }
+}
+
+/// Send what is buffered, close the recording (footer, file moved into
+/// place) and say what it left. Call at the end of a run.
+pub fn finish_telemetry(world: &mut World) -> Result<FinishedRecording, TelemetryError> {
+    let Some(mut telemetry) = world.remove_resource::<Telemetry>() else {
+        return Ok(FinishedRecording::default());
+    };
+    telemetry.flush();
+    let error = telemetry.error.take();
+    let placeholder = Recording::from_stream(RecordingStream::disabled());
+    let recording = std::mem::replace(&mut telemetry.recording, placeholder);
+    drop(telemetry);
+    let written = recording.finish()?;
+    match error {
+        Some(e) => Err(e),
+        None => Ok(written),
+    }
+}

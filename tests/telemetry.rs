@@ -1,0 +1,388 @@
+//! Telemetry (DESIGN §3.4): the entity paths and their row counts, in memory
+//! and in a saved `.rrd`; transition lines; a recording cut by Ctrl-C; a
+//! viewer that goes away; `serpens plot`.
+
+use std::collections::BTreeMap;
+use std::os::unix::process::CommandExt as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serpens::cli::Simulation;
+use serpens::scene::Scene;
+use serpens::telemetry::rerun::StoreKind;
+use serpens::telemetry::rerun::log::{Chunk, LogMsg};
+use serpens::telemetry::{Recording, TIMELINE, TelemetryPlugin};
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+}
+
+fn serpens() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_serpens"))
+}
+
+/// Per entity path and archetype field: temporal rows, and whether static
+/// data was logged there. Only the recording store (not the blueprint).
+#[derive(Debug, Default, PartialEq)]
+struct Contents {
+    rows: BTreeMap<(String, String), usize>,
+    statics: BTreeMap<(String, String), usize>,
+    /// `sim_time` of every row of the transition log.
+    transition_times: Vec<f64>,
+}
+
+fn contents(messages: impl IntoIterator<Item = LogMsg>) -> Contents {
+    let mut c = Contents::default();
+    for msg in messages {
+        let LogMsg::ArrowMsg(store, arrow) = msg else { continue };
+        if store.kind() != StoreKind::Recording {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).expect("a chunk decodes");
+        let path = chunk.entity_path().to_string();
+        if path.starts_with("/__") {
+            continue; // recording properties
+        }
+        for descriptor in chunk.component_descriptors() {
+            let key = (path.clone(), descriptor.component.to_string());
+            let into = if chunk.is_static() { &mut c.statics } else { &mut c.rows };
+            *into.entry(key).or_default() += chunk.num_rows();
+        }
+        if path == "/cpg/transitions" {
+            let times = chunk.timelines().get(&TIMELINE.into()).expect("on sim_time");
+            c.transition_times.extend(times.times_raw().iter().map(|&ns| ns as f64 * 1e-9));
+        }
+    }
+    c.transition_times.sort_by(f64::total_cmp);
+    c
+}
+
+fn memory_run(name: &str, duration: f64, sample_hz: f64) -> Contents {
+    let scene = Scene::load(scene(name)).unwrap();
+    let mut sim = Simulation::new(&scene, scene.simulation().physics).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    sim.record_to(recording, TelemetryPlugin::new(sample_hz));
+    let steps = (duration / scene.simulation().dt).round() as u64;
+    for _ in 0..steps {
+        sim.step().unwrap();
+    }
+    sim.finish_recording().unwrap();
+    contents(storage.take())
+}
+
+fn rows(c: &Contents, path: &str, field: &str) -> usize {
+    c.rows.get(&(path.to_string(), field.to_string())).copied().unwrap_or(0)
+}
+
+#[test]
+fn a_short_run_holds_every_entity_path_with_one_row_per_sample() {
+    // 6 s at 50 Hz: t = 0, 0.02, …, 6 → 301 samples, sent in two batches
+    // (every 5 simulated seconds, and the rest at the end).
+    let c = memory_run("sidewinding.ron", 6.0, 50.0);
+    let n = 301;
+    for unit in ["pitch", "yaw"] {
+        assert_eq!(rows(&c, &format!("/cpg/rgl/{unit}/theta"), "Scalars:scalars"), n);
+        assert_eq!(rows(&c, &format!("/cpg/rgl/{unit}/output"), "Scalars:scalars"), n);
+        for k in 0..6 {
+            for path in [
+                format!("/cpg/pgl/{unit}/{k}/output"),
+                format!("/cpg/mnl/{unit}/{k}/y"),
+                format!("/cpg/out/{unit}/{k}"),
+                format!("/robot/joints/{unit}/{k}/angle"),
+                format!("/robot/joints/{unit}/{k}/torque"),
+            ] {
+                assert_eq!(rows(&c, &path, "Scalars:scalars"), n, "{path}");
+            }
+        }
+    }
+    for i in 0..13 {
+        let path = format!("/robot/links/{i}");
+        assert_eq!(rows(&c, &path, "Transform3D:translation"), n, "{path}");
+        assert_eq!(rows(&c, &path, "Transform3D:quaternion"), n, "{path}");
+        assert_eq!(c.statics.get(&(path.clone(), "Boxes3D:half_sizes".into())), Some(&1), "{path}");
+    }
+    assert!(!c.rows.contains_key(&("/robot/links/13".into(), "Transform3D:translation".into())));
+    assert_eq!(rows(&c, "/robot/com", "Points3D:positions"), n);
+    assert_eq!(rows(&c, "/robot/com", "LineStrips3D:strips"), 2, "the trail once per batch");
+    for metric in ["speed", "heading", "energy"] {
+        assert_eq!(rows(&c, &format!("/metrics/{metric}"), "Scalars:scalars"), n, "{metric}");
+    }
+    assert!(c.statics.contains_key(&("/ground".into(), "Boxes3D:half_sizes".into())));
+    assert!(c.transition_times.is_empty(), "sidewinding has no transitions");
+}
+
+#[test]
+fn without_physics_only_the_cpg_is_recorded() {
+    let c = memory_run("figure8.ron", 1.0, 10.0);
+    assert_eq!(rows(&c, "/cpg/rgl/unit1/theta", "Scalars:scalars"), 11);
+    assert_eq!(rows(&c, "/cpg/out/unit2/1", "Scalars:scalars"), 11);
+    assert!(c.rows.keys().all(|(p, _)| p.starts_with("/cpg/")), "{:?}", c.rows.keys());
+}
+
+#[test]
+fn transitions_log_a_line_when_they_start_and_when_they_end() {
+    let scene = Scene::load(scene("rolling_to_sidewinding.ron")).unwrap();
+    let t = &scene.file.transitions;
+    let (start, end) = (t[0].start, t[0].start + t[0].duration);
+    let c = memory_run("rolling_to_sidewinding.ron", end + 0.5, 10.0);
+    assert!(!c.transition_times.is_empty());
+    let dt = scene.simulation().dt;
+    assert!((c.transition_times[0] - start).abs() <= dt + 1e-9, "first line at {}", c.transition_times[0]);
+    let last = *c.transition_times.last().unwrap();
+    assert!((last - end).abs() <= dt + 1e-9, "last line at {last}, the transition ends at {end}");
+}
+
+#[test]
+fn a_saved_rrd_decodes_to_what_memory_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("sw.rrd");
+    let out = serpens()
+        .arg("run")
+        .arg(scene("sidewinding.ron"))
+        .args(["--duration", "1.5", "--sample-hz", "50", "--rrd"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains(&format!("recording: {}", rrd.display())), "{stdout}");
+    let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
+    let messages: Vec<LogMsg> = re_log_encoding::DecoderApp::decode_eager(file)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .expect("the file decodes to the end");
+    let from_file = contents(messages);
+    let from_memory = memory_run("sidewinding.ron", 1.5, 50.0);
+    assert_eq!(from_file.rows, from_memory.rows);
+    assert_eq!(from_file.statics.keys().collect::<Vec<_>>(), from_memory.statics.keys().collect::<Vec<_>>());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(leftovers, ["sw.rrd"], "no temporary file is left");
+}
+
+/// `rerun rrd verify FILE`, when the viewer's CLI is installed.
+fn rerun_verify(path: &Path) -> Option<bool> {
+    let out = Command::new("rerun").args(["rrd", "verify"]).arg(path).output().ok()?;
+    if !out.status.success() {
+        eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    }
+    Some(out.status.success())
+}
+
+/// Start a long recorded run, interrupt it after `delay`, and check what it left.
+fn interrupt_after(delay: std::time::Duration) {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("cut.rrd");
+    let csv = dir.path().join("cut.csv");
+    let child = serpens()
+        .arg("run")
+        .arg(scene("sidewinding.ron"))
+        .args(["--duration", "100000", "--quiet", "--rrd"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(delay);
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    if out.status.code().is_none() {
+        // Interrupted before the process could install its handler: it wrote nothing.
+        assert!(left.is_empty(), "after {delay:?}: {left:?}");
+        return;
+    }
+    assert_eq!(out.status.code(), Some(130), "after {delay:?}: {err}");
+    assert!(err.contains("cut.rrd is a complete recording up to then"), "{err}");
+    assert_eq!(left.len(), 2, "the CSV and the recording, no temporary files: {left:?}");
+    let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
+    let messages: Vec<LogMsg> =
+        re_log_encoding::DecoderApp::decode_eager(file).unwrap().collect::<Result<_, _>>().unwrap();
+    let c = contents(messages);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.ends_with('\n'), "the CSV ends on a whole row");
+    let csv_rows = text.lines().count() - 1;
+    // Every CSV row is a sample of the recording too (both at 100 Hz).
+    assert_eq!(rows(&c, "/cpg/rgl/pitch/theta", "Scalars:scalars"), csv_rows, "after {delay:?}");
+    assert!(csv_rows >= 1, "the t = 0 row at least");
+    if let Some(ok) = rerun_verify(&rrd) {
+        assert!(ok, "rerun rrd verify accepts the file cut after {delay:?}");
+    }
+}
+
+#[test]
+fn ctrl_c_at_any_moment_leaves_a_complete_recording_and_csv() {
+    // While starting up, within the first batch, and after several batches.
+    for ms in [40, 300, 2500] {
+        interrupt_after(std::time::Duration::from_millis(ms));
+    }
+}
+
+#[test]
+fn by_default_a_run_writes_runs_scene_rrd_and_says_how_to_open_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = serpens()
+        .current_dir(dir.path())
+        .arg("run")
+        .arg(scene("figure8.ron"))
+        .args(["--duration", "0.5"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("recording: runs/figure8.rrd (open it with `rerun runs/figure8.rrd`)"),
+        "{stdout}"
+    );
+    assert!(dir.path().join("runs/figure8.rrd").metadata().unwrap().len() > 0);
+    // --no-rrd: nothing written.
+    let other = tempfile::tempdir().unwrap();
+    let out = serpens()
+        .current_dir(other.path())
+        .arg("run")
+        .arg(scene("figure8.ron"))
+        .args(["--duration", "0.5", "--no-rrd"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(std::fs::read_dir(other.path()).unwrap().next().is_none(), "--no-rrd writes nothing");
+}
+
+#[test]
+fn a_missing_viewer_costs_one_warning_and_the_run_is_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = serpens()
+        .current_dir(dir.path())
+        .arg("run")
+        .arg(scene("figure8.ron"))
+        .args(["--duration", "0.5", "--connect", "rerun+http://127.0.0.1:9/proxy"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert_eq!(
+        warnings,
+        [
+            "warning: no Rerun viewer is listening at rerun+http://127.0.0.1:9/proxy (start one with `rerun`)",
+            "warning: recording to runs/figure8.rrd instead"
+        ]
+    );
+    assert!(dir.path().join("runs/figure8.rrd").exists());
+}
+
+#[test]
+fn bad_recording_targets_exit_2_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expected) in [
+        (vec!["--rrd", "/no/such/dir/x.rrd"], "error: /no/such/dir/x.rrd: cannot write"),
+        (vec!["--rrd", "."], "error: .: is a directory"),
+        (vec!["--connect", "http://localhost:9876"], "error: http://localhost:9876: not a viewer URL"),
+    ] {
+        let out = serpens()
+            .current_dir(dir.path())
+            .arg("run")
+            .arg(scene("figure8.ron"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with(expected), "{args:?}: {err}");
+    }
+    assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none(), "nothing written");
+}
+
+/// A headless Rerun gRPC server (`rerun --serve-grpc`) on a free port, when
+/// the viewer's CLI is installed.
+fn rerun_server() -> Option<(std::process::Child, String)> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0").ok()?.local_addr().ok()?.port();
+    // Its own process group: `rerun` from pip is a launcher with the server as its child.
+    let child = Command::new("rerun")
+        .process_group(0)
+        .args(["--serve-grpc", "--port", &port.to_string()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .ok()?;
+    let socket = format!("127.0.0.1:{port}");
+    for _ in 0..100 {
+        if std::net::TcpStream::connect(&socket).is_ok() {
+            return Some((child, format!("rerun+http://{socket}/proxy")));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    None
+}
+
+#[test]
+fn a_viewer_that_goes_away_mid_run_costs_one_warning() {
+    let Some((mut server, url)) = rerun_server() else {
+        eprintln!("skipped: no `rerun` executable (pip install rerun-sdk==0.36.3)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("run.csv");
+    let child = serpens()
+        .current_dir(dir.path())
+        .arg("run")
+        .arg(scene("sidewinding.ron"))
+        .args(["--duration", "40", "--connect", &url, "--csv"])
+        .arg(&csv)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let group = format!("-{}", server.id());
+    assert!(Command::new("kill").args(["-KILL", "--", &group]).status().unwrap().success());
+    server.wait().unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    assert!(warnings[0].contains("went away; the run goes on without it"), "{err}");
+    // The results are kept: the whole CSV and the summary.
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 1 + 4001);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("mean velocity"));
+}
+
+#[test]
+fn plot_draws_a_png_of_the_requested_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sw.csv");
+    let png = dir.path().join("sw.png");
+    let out = serpens()
+        .arg("run")
+        .arg(scene("sidewinding.ron"))
+        .args(["--duration", "4", "--quiet", "--no-rrd", "--csv"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let out = serpens()
+        .arg("plot")
+        .arg(&csv)
+        .arg("-o")
+        .arg(&png)
+        .args(["--width", "1200", "--height", "800"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let size = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    assert_eq!((size(16), size(20)), (1200, 800), "IHDR width and height");
+    assert!(bytes.len() > 20_000, "a drawn figure, not a blank one: {} bytes", bytes.len());
+    // A file that is not a run's CSV: exit 2, where and what, no PNG.
+    std::fs::write(dir.path().join("bad.csv"), "t,a\n0,1\n1,x\n").unwrap();
+    let bad_png = dir.path().join("bad.png");
+    let out = serpens().arg("plot").arg(dir.path().join("bad.csv")).arg("-o").arg(&bad_png).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(err.contains("bad.csv: line 3, column 2 (`a`): `x` is not a number"), "{err}");
+    assert!(!bad_png.exists());
+}
