@@ -112,6 +112,21 @@ fn a_short_run_holds_every_entity_path_with_one_row_per_sample() {
 }
 
 #[test]
+fn feedback_signals_are_recorded_next_to_the_cpg() {
+    // 8 s at 10 Hz: 81 samples of the sensors and of the controller.
+    let c = memory_run("sidewinding_heading_hold.ron", 8.0, 10.0);
+    for path in [
+        "/feedback/sensors/mean_heading",
+        "/feedback/sensors/course",
+        "/feedback/heading/error",
+        "/feedback/heading/correction",
+        "/cpg/out/yaw/0",
+    ] {
+        assert_eq!(rows(&c, path, "Scalars:scalars"), 81, "{path}");
+    }
+}
+
+#[test]
 fn without_physics_only_the_cpg_is_recorded() {
     let c = memory_run("figure8.ron", 1.0, 10.0);
     assert_eq!(rows(&c, "/cpg/rgl/unit1/theta", "Scalars:scalars"), 11);
