@@ -88,30 +88,23 @@ enum Source {
 }
 
 impl Source {
+    /// The value now; NaN if the entity or its component is gone.
     fn read(self, world: &World) -> f64 {
-        let get = |e: Entity, f: &dyn Fn(&World, Entity) -> Option<f64>| f(world, e).unwrap_or(f64::NAN);
         match self {
-            Source::Phase(e) => get(e, &|w, e| w.get::<Phase>(e).map(|p| p.0)),
-            Source::PhaseSine(e) => get(e, &|w, e| w.get::<Phase>(e).map(|p| p.0.sin())),
-            Source::Output(e) => get(e, &|w, e| w.get::<MotoneuronState>(e).map(|s| s.y)),
-            Source::Command(e) => get(e, &|w, e| w.get::<MotorCommand>(e).map(|c| c.position)),
-            Source::JointAngle(e) => get(e, &|w, e| w.get::<JointState>(e).map(|s| s.angle)),
-            Source::JointTorque(e) => get(e, &|w, e| w.get::<JointState>(e).map(|s| s.torque)),
-            Source::HeadingDegrees(e) => {
-                get(e, &|w, e| w.get::<RobotMetrics>(e).map(|m| m.heading.to_degrees()))
-            }
-            Source::Energy(e) => get(e, &|w, e| w.get::<RobotMetrics>(e).map(|m| m.energy)),
-            Source::MeanHeadingDegrees(e) => {
-                get(e, &|w, e| w.get::<BodySensors>(e).map(|s| s.mean_heading.to_degrees()))
-            }
-            Source::CourseDegrees(e) => {
-                get(e, &|w, e| w.get::<BodySensors>(e).map(|s| s.course.to_degrees()))
-            }
-            Source::FeedbackErrorDegrees(e) => {
-                get(e, &|w, e| w.get::<FeedbackState>(e).map(|s| s.error.to_degrees()))
-            }
-            Source::FeedbackCorrection(e) => get(e, &|w, e| w.get::<FeedbackState>(e).map(|s| s.correction)),
+            Source::Phase(e) => world.get::<Phase>(e).map(|p| p.0),
+            Source::PhaseSine(e) => world.get::<Phase>(e).map(|p| p.0.sin()),
+            Source::Output(e) => world.get::<MotoneuronState>(e).map(|s| s.y),
+            Source::Command(e) => world.get::<MotorCommand>(e).map(|c| c.position),
+            Source::JointAngle(e) => world.get::<JointState>(e).map(|s| s.angle),
+            Source::JointTorque(e) => world.get::<JointState>(e).map(|s| s.torque),
+            Source::HeadingDegrees(e) => world.get::<RobotMetrics>(e).map(|m| m.heading.to_degrees()),
+            Source::Energy(e) => world.get::<RobotMetrics>(e).map(|m| m.energy),
+            Source::MeanHeadingDegrees(e) => world.get::<BodySensors>(e).map(|s| s.mean_heading.to_degrees()),
+            Source::CourseDegrees(e) => world.get::<BodySensors>(e).map(|s| s.course.to_degrees()),
+            Source::FeedbackErrorDegrees(e) => world.get::<FeedbackState>(e).map(|s| s.error.to_degrees()),
+            Source::FeedbackCorrection(e) => world.get::<FeedbackState>(e).map(|s| s.correction),
         }
+        .unwrap_or(f64::NAN)
     }
 }
 
@@ -464,7 +457,7 @@ impl NetworkRecorder {
         robot.speed.push(speed);
         let point = com.map(|x| x as f32);
         robot.com.push(point);
-        if self.times.len() % TRAIL_STRIDE == 1 || TRAIL_STRIDE == 1 {
+        if (self.times.len() - 1).is_multiple_of(TRAIL_STRIDE) {
             if robot.trail.len() == TRAIL_POINTS {
                 robot.trail.pop_front();
             }

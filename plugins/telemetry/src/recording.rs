@@ -180,8 +180,6 @@ impl Recording {
     /// Open the sinks `options` names. Errors are bad output paths or URLs;
     /// an unreachable viewer is a warning (and the fallback file, if any).
     pub fn open(options: &RecordingOptions) -> Result<Self, TelemetryError> {
-        let builder =
-            || RecordingStreamBuilder::new(APPLICATION_ID).recording_name(options.name.clone()).enabled(true);
         let mut warnings = Vec::new();
         let mut viewer = None;
         if options.connect.is_some() || options.spawn {
@@ -228,29 +226,15 @@ impl Recording {
         }
         let stream = match sinks.len() {
             0 => RecordingStream::disabled(),
-            _ => builder()
-                .set_sinks(sinks)
-                .map_err(|e| TelemetryError(format!("cannot start the recording: {e}")))?,
+            _ => builder(&options.name).set_sinks(sinks).map_err(cannot_start)?,
         };
         Ok(Self { stream, file, viewer_lost, viewer_warned: false, warnings, viewer })
     }
 
     /// A recording kept in memory (tests, embedders that post-process).
     pub fn memory(name: &str) -> Result<(Self, MemorySinkStorage), TelemetryError> {
-        let (stream, storage) = RecordingStreamBuilder::new(APPLICATION_ID)
-            .recording_name(name)
-            .enabled(true)
-            .memory()
-            .map_err(|e| TelemetryError(format!("cannot start the recording: {e}")))?;
-        let recording = Self {
-            stream,
-            file: None,
-            viewer_lost: None,
-            viewer_warned: false,
-            warnings: vec![],
-            viewer: None,
-        };
-        Ok((recording, storage))
+        let (stream, storage) = builder(name).memory().map_err(cannot_start)?;
+        Ok((Self::from_stream(stream), storage))
     }
 
     /// A recording on an existing stream (an embedder's own sinks).
@@ -313,6 +297,15 @@ pub struct FinishedRecording {
     pub file: Option<PathBuf>,
     /// Warnings not reported before (a viewer that went away at the end).
     pub warnings: Vec<String>,
+}
+
+/// A serpens recording named `name`, enabled whatever `RERUN` says.
+fn builder(name: &str) -> RecordingStreamBuilder {
+    RecordingStreamBuilder::new(APPLICATION_ID).recording_name(name).enabled(true)
+}
+
+fn cannot_start(e: rerun::RecordingStreamError) -> TelemetryError {
+    TelemetryError(format!("cannot start the recording: {e}"))
 }
 
 /// Start `rerun` in the background and wait until it listens at `socket`.
