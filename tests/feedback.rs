@@ -1,12 +1,17 @@
-//! Closed loop: sensors and feedback controllers (heading hold, steering to
-//! a point) keep the joint commands smooth and do what their presets say.
+//! Closed loop: sensors, feedback controllers (heading hold, steering to a
+//! point) and sensory phase modulation keep the joint commands smooth and do
+//! what their presets say.
 
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
 use serpens::cli::Simulation;
-use serpens::cpg::{CpgPlugin, spawn_network};
-use serpens::feedback::{BodySensors, FeedbackPlugin, FeedbackState, spawn_controller};
+use serpens::cpg::{Couplings, CpgPlugin, IntrinsicFrequency, Phase, PhaseInput, spawn_network};
+use serpens::feedback::{
+    BodySensors, FeedbackPlugin, FeedbackState, PhaseFeedback, PhaseFeedbackState, PhaseSensor,
+    spawn_controller,
+};
+use serpens::physics::JointState;
 use serpens::physics::{PhysicsPlugin, Placement, RobotMetrics, spawn_robot_at};
 use serpens::scene::Scene;
 
@@ -83,9 +88,79 @@ fn feedback_never_steps_a_joint_command() {
         let m = sim.world().get::<RobotMetrics>(sim.robot().unwrap()).unwrap().clone();
         m.peak_command_acceleration.iter().copied().fold(0.0, f64::max)
     };
-    let (closed, open) = (peak("sidewinding_heading_hold"), peak("sidewinding"));
     // The second difference of u stays the gait's own: no step, no kink.
-    assert!(closed < 1.5 * open, "peak |d²u/dt²| {closed:.2} with feedback vs {open:.2} without");
+    for (closed, open) in [
+        ("sidewinding_heading_hold", "sidewinding"),
+        ("lateral_undulation_torque_feedback", "lateral_undulation"),
+    ] {
+        let (closed, open) = (peak(closed), peak(open));
+        assert!(closed < 1.5 * open, "peak |d²u/dt²| {closed:.2} with feedback vs {open:.2} without");
+    }
+}
+
+/// A lone interneuron with a constant sensory input `s` runs at Adler's
+/// `√(ω² − s²)`; removing the input gives back `ω`.
+#[test]
+fn a_sensory_input_slows_a_neuron_as_adlers_equation_says() {
+    let dt = 1.0 / 240.0;
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
+    let omega = std::f64::consts::TAU * 0.5;
+    let s = 0.8 * omega;
+    let neuron = world.spawn((Phase(0.0), IntrinsicFrequency(0.5), Couplings::default(), PhaseInput(s))).id();
+    let mut rate_over = |world: &mut World, seconds: f64| {
+        let before = world.get::<Phase>(neuron).unwrap().0;
+        for _ in 0..(seconds / dt).round() as usize {
+            schedule.run(world);
+        }
+        (world.get::<Phase>(neuron).unwrap().0 - before) / seconds
+    };
+    // 30 s holds whole slow periods of 3.33 s, so the mean rate is exact up to RK4.
+    let slowed = rate_over(&mut world, 30.0);
+    let adler = (omega * omega - s * s).sqrt();
+    assert!((slowed - adler).abs() / adler < 1e-3, "{slowed} rad/s vs Adler's {adler}");
+    world.entity_mut(neuron).remove::<PhaseInput>();
+    let free = rate_over(&mut world, 4.0);
+    assert!((free - omega).abs() < 1e-9, "without its input the neuron runs at ω again: {free}");
+}
+
+#[test]
+fn phase_feedback_feeds_each_joints_torque_into_its_neuron() {
+    let closed = scene("lateral_undulation_torque_feedback");
+    let (_, sim) = run(&closed, 6.0);
+    let world = sim.world();
+    let spec = &closed.phase_feedback()[0];
+    let feedbacks: Vec<(&PhaseFeedback, &PhaseFeedbackState)> = world
+        .iter_entities()
+        .filter_map(|e| Some((e.get::<PhaseFeedback>()?, e.get::<PhaseFeedbackState>()?)))
+        .collect();
+    assert_eq!(feedbacks.len(), 6, "one per yaw joint");
+    for (feedback, state) in feedbacks {
+        let PhaseSensor::JointTorque(joint) = feedback.sensor else { panic!("a torque feedback") };
+        let torque = world.get::<JointState>(joint).unwrap().torque;
+        let input = world.get::<PhaseInput>(feedback.neuron).unwrap().0;
+        assert_eq!(input, spec.sigma * state.signal, "the neuron gets σ·F̄");
+        assert!(state.signal.abs() > 0.01, "joint {:?} senses its torque", feedback.joint);
+        // 50 ms of low-pass: the filtered torque follows the torque of a 0.3 Hz gait closely.
+        assert!((state.signal - torque).abs() < 0.25, "F̄ {} vs τ {torque}", state.signal);
+    }
+    // The loop acts on the gait: the yaw phases leave the open-loop ones;
+    // with σ = 0 the run is the open loop to the bit.
+    let phases = |scene: &Scene| {
+        let (_, sim) = run(scene, 6.0);
+        sim.layout().units[1]
+            .pattern
+            .iter()
+            .map(|&p| sim.world().get::<Phase>(p).unwrap().0)
+            .collect::<Vec<_>>()
+    };
+    let text = std::fs::read_to_string(&closed.origin).unwrap();
+    let silent = Scene::parse(&text.replace("sigma: 5.0", "sigma: 0.0"), "silent.ron").unwrap();
+    let open = phases(&scene("lateral_undulation"));
+    assert_eq!(phases(&silent), open, "σ = 0 changes no bit");
+    let moved = phases(&closed).iter().zip(&open).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(moved > 0.01, "the yaw phases moved by {moved} rad");
 }
 
 #[test]

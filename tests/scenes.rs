@@ -46,6 +46,7 @@ fn every_preset_loads_and_spawns_its_network() {
         ("figure8", (2, 4, 4, 0), 4),
         ("lateral_rolling", (2, 12, 12, 0), 12),
         ("lateral_undulation", (2, 12, 12, 0), 12),
+        ("lateral_undulation_torque_feedback", (2, 12, 12, 0), 12),
         // 2 amplitudes × 6 motoneurons, 2 lags × 10 chain edges, 1 phase bias × 2 edges.
         ("rolling_to_sidewinding", (2, 12, 12, 12 + 20 + 2), 12),
         ("sidewinding", (2, 12, 12, 0), 12),
@@ -94,9 +95,13 @@ fn every_bad_scene_is_refused_with_its_error() {
         for e in &expected {
             assert!(err.contains(e.as_str()), "{}:\n  expected `{e}`\n  got:\n{err}", path.display());
         }
-        // One problem, one line; the scene with many problems reports them all.
-        let lines = err.lines().count();
-        let problems = if path.ends_with("many_errors.ron") { expected.len() } else { 1 };
-        assert_eq!(lines, problems, "{}:\n{err}", path.display());
+        // One problem, one line, and no problem the file does not expect.
+        for line in err.lines() {
+            assert!(
+                expected.iter().any(|e| line.contains(e.as_str())),
+                "{}: an unexpected problem:\n{line}",
+                path.display()
+            );
+        }
     }
 }

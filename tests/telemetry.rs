@@ -124,6 +124,13 @@ fn feedback_signals_are_recorded_next_to_the_cpg() {
     ] {
         assert_eq!(rows(&c, path, "Scalars:scalars"), 81, "{path}");
     }
+    // Phase feedback: one input series per modulated joint.
+    let c = memory_run("lateral_undulation_torque_feedback.ron", 8.0, 10.0);
+    for k in 0..6 {
+        let path = format!("/feedback/torque/yaw/{k}/input");
+        assert_eq!(rows(&c, &path, "Scalars:scalars"), 81, "{path}");
+    }
+    assert!(!c.rows.keys().any(|(p, _)| p.starts_with("/feedback/torque/pitch")), "only the yaw unit");
 }
 
 #[test]

@@ -1,7 +1,10 @@
 //! Cost of closing the loop: one step of sidewinding open loop, and of the
 //! same robot holding its heading (body sensors every step, a PI update and
 //! twelve transitions once a second, ground contact on every link). The
-//! ratio of the medians is the feedback's share (target ≤ 1.10).
+//! ratio of the medians is the feedback's share (target ≤ 1.10). Likewise
+//! lateral undulation open loop against the same gait with torque phase
+//! feedback on its six yaw joints (a filter and a `PhaseInput` per joint per
+//! step, and the kernel's stability bound recomputed as the inputs move).
 //!
 //! ```text
 //! cargo bench -p serpens_benches --bench feedback_step
@@ -49,5 +52,17 @@ fn open_loop(bencher: Bencher) {
 #[divan::bench(sample_count = 200)]
 fn heading_hold_with_contacts(bencher: Bencher) {
     let mut sim = warmed("sidewinding_heading_hold", true);
+    bencher.bench_local(|| sim.step().expect("runs"));
+}
+
+#[divan::bench(sample_count = 200)]
+fn undulation_open_loop(bencher: Bencher) {
+    let mut sim = warmed("lateral_undulation", false);
+    bencher.bench_local(|| sim.step().expect("runs"));
+}
+
+#[divan::bench(sample_count = 200)]
+fn undulation_torque_phase_feedback(bencher: Bencher) {
+    let mut sim = warmed("lateral_undulation_torque_feedback", false);
     bencher.bench_local(|| sim.step().expect("runs"));
 }

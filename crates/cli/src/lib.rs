@@ -189,11 +189,8 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let duration = args.duration.unwrap_or(sim_settings.duration);
     let steps = (duration / dt - 1e-9).ceil().max(1.0) as u64;
 
-    if !physics && !scene.feedback().is_empty() && !args.quiet {
-        eprintln!(
-            "warning: {}: --no-physics: the feedback controllers have no sensors and are left out",
-            scene.origin
-        );
+    if !physics && scene.has_feedback() && !args.quiet {
+        eprintln!("warning: {}: --no-physics: the feedback has no sensors and is left out", scene.origin);
     }
     let mut sim = Simulation::new(&scene, physics).map_err(bad_input)?;
     let recording = open_recording(&args, &scene)?;

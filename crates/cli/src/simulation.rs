@@ -19,8 +19,8 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Spawn the scene's network (and, with `physics`, its robot and its
-    /// feedback controllers) in a new world.
+    /// Spawn the scene's network (and, with `physics`, its robot, its
+    /// feedback controllers and its phase feedback) in a new world.
     pub fn new(scene: &Scene, physics: bool) -> Result<Self, String> {
         let mut world = World::new();
         let mut schedule = Schedule::default();
@@ -46,6 +46,10 @@ impl Simulation {
                 serpens_feedback::spawn_controller(&mut world, root, scene.network(), *robot, spec)
                     .map_err(|e| e.to_string())?;
             }
+            for spec in scene.phase_feedback() {
+                serpens_feedback::spawn_phase_feedback(&mut world, root, *robot, spec)
+                    .map_err(|e| e.to_string())?;
+            }
         }
         Ok(Self { world, schedule, root, layout, robot })
     }
@@ -68,6 +72,11 @@ impl Simulation {
     /// any, and warnings not reported yet.
     pub fn finish_recording(&mut self) -> Result<FinishedRecording, TelemetryError> {
         serpens_telemetry::finish_telemetry(&mut self.world)
+    }
+
+    /// The network's units and their entities.
+    pub fn layout(&self) -> &NetworkLayout {
+        &self.layout
     }
 
     /// The robot entity (with physics).

@@ -11,6 +11,17 @@
 //! the motoneurons' `ẏ_des`, `ÿ_des` stay continuous and no joint command
 //! ever steps. The integral is frozen while the output saturates
 //! (anti-windup).
+//!
+//! A [`PhaseFeedbackSpec`] is the other kind: sensory phase modulation.
+//! Each PGL neuron `i` of its units gets the input
+//!
+//! `s_i = σ·F̄_i`, with `F̄_i ← F̄_i + (F_i − F̄_i)·(1 − e^(−dt/τ_F))` each step,
+//!
+//! a low-pass of its joint's sensor signal `F_i`, which adds `s_i·cos θ_i`
+//! to `θ̇_i` ([`crate::kuramoto`]): the neuron slows or hurries where its
+//! joint meets resistance. The filter starts from zero at `start`, so the
+//! term fades in; the phase stays continuous, and the joint command
+//! (the DMP's output) stays C¹.
 
 use crate::network::TransitionTarget;
 use crate::transition::{Transition, TransitionShape};
@@ -63,6 +74,39 @@ pub struct FeedbackSpec {
     pub period: f64,
     /// When control starts (s from the start of the run).
     pub start: f64,
+}
+
+/// What a phase feedback senses at each joint of its units.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+pub enum PhaseSignal {
+    /// The joint's motor torque (N·m).
+    JointTorque,
+    /// The ground's normal force on the link behind (tail side of) the joint (N).
+    GroundContact,
+}
+
+/// Sensory phase modulation of the PGL neurons of some units (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseFeedbackSpec {
+    /// Name for telemetry and errors.
+    pub name: String,
+    /// What each joint senses.
+    pub signal: PhaseSignal,
+    /// The units whose PGL neurons it modulates (indices; empty: every unit).
+    pub units: Vec<usize>,
+    /// Gain `σ` (rad/s per N·m or per N).
+    pub sigma: f64,
+    /// Time constant `τ_F` of the signal's low-pass (s, `> 0`).
+    pub time_constant: f64,
+    /// When it starts (s from the start of the run).
+    pub start: f64,
+}
+
+/// Weight of a new reading in a first-order low-pass of time constant
+/// `τ_F` sampled every `dt`: `1 − e^(−dt/τ_F)` (exact for a signal held over the step).
+pub fn low_pass_gain(dt: f64, time_constant: f64) -> f64 {
+    -(-dt / time_constant).exp_m1()
 }
 
 /// The running state of a PI law.
@@ -140,6 +184,18 @@ mod tests {
         let mut s = PiState::default();
         assert!((slow.update(&mut s, 0.4, 0.5) - 0.025).abs() < 1e-12);
         assert!((slow.update(&mut s, 0.4, 0.5) - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_low_pass_settles_with_its_time_constant() {
+        // After τ_F of a unit step the filtered signal is 1 − 1/e, whatever dt.
+        for dt in [1e-3f64, 1.0 / 240.0, 0.01] {
+            let mut filtered = 0.0;
+            for _ in 0..(0.1 / dt).round() as usize {
+                filtered += (1.0 - filtered) * low_pass_gain(dt, 0.1);
+            }
+            assert!((filtered - (1.0 - (-1.0f64).exp())).abs() < 1e-9, "dt {dt}: {filtered}");
+        }
     }
 
     #[test]

@@ -11,7 +11,8 @@
 //!    `sin/cos(θ_j − θ_i − ϕ_ij)` from those and the cached `sin/cos ϕ_ij`
 //!    ([`crate::kuramoto::coupling_sin_cos`]) — the sine of each PGL phase is
 //!    reused by its motoneuron;
-//! 3. sums `θ̇_i = ω_i + Σ w_ij sin(·)` in each neuron's coupling order;
+//! 3. sums `θ̇_i = ω_i + Σ w_ij sin(·) + s_i cos θ_i` in each neuron's
+//!    coupling order (`s_i`: the sensory input, zero without feedback);
 //! 4. for each motoneuron, the analytic `θ̈` of its driving neuron
 //!    ([`crate::kuramoto`]), its desired motion and its DMP ([`crate::dmp`]).
 //!
@@ -22,7 +23,9 @@ use std::f64::consts::TAU;
 use std::fmt;
 
 use crate::dmp::{DesiredFunction, DmpGains, Harmonic, Moving, desired_motion, transformation_rhs};
-use crate::kuramoto::{coupling_acceleration, coupling_rate, coupling_sin_cos};
+use crate::kuramoto::{
+    coupling_acceleration, coupling_rate, coupling_sin_cos, sensory_acceleration, sensory_rate,
+};
 use crate::network::{CouplingEdge, NetworkGraph, ParameterRef, RK4_STABILITY_LIMIT};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::transition::TransitionCurve;
@@ -122,6 +125,8 @@ pub struct CpgSystem {
     /// `ω_i = 2π f_i` per neuron.
     pub omega: Vec<f64>,
     omega_rate: Vec<f64>,
+    /// Sensory input `s_i = σ·F` per neuron, held over a step ([`crate::kuramoto`]).
+    phase_input: Vec<f64>,
     /// Neuron `i`'s incoming edges are `edge_offsets[i]..edge_offsets[i+1]`.
     pub edge_offsets: Vec<u32>,
     /// Receiving neuron of each edge.
@@ -194,6 +199,7 @@ impl DenseCpg {
         }
         let (n, e) = (s.omega.len(), s.edge_target.len());
         s.omega_rate = vec![0.0; n];
+        s.phase_input = vec![0.0; n];
         s.weight_rate = vec![0.0; e];
         s.phase_bias_rate = vec![0.0; e];
         s.phase_sin_cos = vec![(0.0, 1.0); n];
@@ -374,6 +380,20 @@ impl CpgSystem {
         }
     }
 
+    /// Sensory input `s_i` of neuron `i` (rad/s).
+    pub fn phase_input(&self, i: usize) -> f64 {
+        self.phase_input[i]
+    }
+
+    /// Set the sensory input `s_i` of neuron `i`, which adds `s_i·cos θ_i`
+    /// to `θ̇_i` until it is set again.
+    pub fn set_phase_input(&mut self, i: usize, input: f64) {
+        if self.phase_input[i] != input {
+            self.phase_input[i] = input;
+            self.stiffness_cache = None;
+        }
+    }
+
     /// `w` of edge `e`.
     pub fn weight(&self, e: usize) -> f64 {
         self.weight[e]
@@ -429,8 +449,8 @@ impl CpgSystem {
         }
     }
 
-    /// Upper bound on `|λ|` of the Jacobian (Gershgorin: `2·Σ_j |w_ij|` per
-    /// neuron, `α/(2τ)` per motoneuron), counting transitions at their
+    /// Upper bound on `|λ|` of the Jacobian (Gershgorin: `2·Σ_j |w_ij| + |s_i|`
+    /// per neuron, `α/(2τ)` per motoneuron), counting transitions at their
     /// larger end, and the state variable that attains it.
     pub fn stiffness(&self) -> (f64, StateRef) {
         let driven = |slot: ParameterSlot, value: f64| {
@@ -443,8 +463,9 @@ impl CpgSystem {
         for i in 0..self.omega.len() {
             let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
             let sum: f64 = range.map(|e| driven(ParameterSlot::Weight(e), self.weight[e].abs())).sum();
-            if 2.0 * sum > best.0 {
-                best = (2.0 * sum, StateRef::Phase(i));
+            let bound = 2.0 * sum + self.phase_input[i].abs();
+            if bound > best.0 {
+                best = (bound, StateRef::Phase(i));
             }
         }
         for (j, g) in self.gains.iter().enumerate() {
@@ -477,17 +498,22 @@ impl OdeSystem for CpgSystem {
         let (dy, dz) = dmotor.split_at_mut(m);
 
         // One sin_cos per neuron; every coupling's sin/cos from the identities,
-        // summed into θ̇ in each neuron's coupling order. (Zipped slices keep
-        // the loops free of bounds checks but for the source look-ups.)
+        // summed into θ̇ in each neuron's coupling order after the sensory
+        // term. (Zipped slices keep the loops free of bounds checks but for
+        // the source look-ups.)
         for (sc, th) in self.phase_sin_cos.iter_mut().zip(theta) {
             *sc = th.sin_cos();
         }
         let phase_sc = &self.phase_sin_cos[..];
-        for (((rate_out, &omega), &own), bounds) in
-            dtheta.iter_mut().zip(&self.omega).zip(phase_sc).zip(self.edge_offsets.windows(2))
+        for ((((rate_out, &omega), &own), &input), bounds) in dtheta
+            .iter_mut()
+            .zip(&self.omega)
+            .zip(phase_sc)
+            .zip(&self.phase_input)
+            .zip(self.edge_offsets.windows(2))
         {
             let edges = bounds[0] as usize..bounds[1] as usize;
-            let mut rate = omega;
+            let mut rate = omega + sensory_rate(input, own.1);
             for (((sc_out, &source), &bias), &w) in self.edge_sin_cos[edges.clone()]
                 .iter_mut()
                 .zip(&self.edge_source[edges.clone()])
@@ -509,12 +535,12 @@ impl OdeSystem for CpgSystem {
         let (gains, harmonics) = (&self.gains[..m], &self.harmonics[..m]);
         let (y, z, dy, dz) = (&y[..m], &z[..m], &mut dy[..m], &mut dz[..m]);
         let phase_sc = &phase_sc[..n];
-        let (omega_rate, theta) = (&self.omega_rate[..n], &theta[..n]);
+        let (omega_rate, theta, phase_input) = (&self.omega_rate[..n], &theta[..n], &self.phase_input[..n]);
         for j in 0..m {
             let d = driver[j] as usize;
             let own = theta_rate[d];
             let edges = self.edge_offsets[d] as usize..self.edge_offsets[d + 1] as usize;
-            let mut acceleration = omega_rate[d];
+            let mut acceleration = omega_rate[d] + sensory_acceleration(phase_input[d], phase_sc[d].0, own);
             for ((((&(s, c), &source), &w), &w_rate), &bias_rate) in self.edge_sin_cos[edges.clone()]
                 .iter()
                 .zip(&self.edge_source[edges.clone()])
@@ -559,6 +585,64 @@ mod tests {
                 - cpg.system.phase_bias(e);
             let (s, c) = cpg.system.edge_sin_cos[e];
             assert!((s - arg.sin()).abs() < 1e-15 && (c - arg.cos()).abs() < 1e-15, "edge {e}");
+        }
+    }
+
+    /// A free neuron with a constant sensory input `s` follows Adler's
+    /// equation: it runs at `√(ω² − s²)/2π` for `|s| < ω` and stops at
+    /// `cos θ = −ω/s` for `|s| > ω`.
+    #[test]
+    fn a_sensory_input_follows_adlers_equation() {
+        let run = |input: f64, seconds: f64| {
+            let mut cpg = DenseCpg::new([KernelNeuron { frequency: 0.5, phase: 0.0, couplings: &[] }], []);
+            cpg.system.set_phase_input(0, input);
+            let dt = 1e-3;
+            for k in 0..(seconds / dt) as usize {
+                cpg.step(k as f64 * dt, dt).unwrap();
+            }
+            cpg.phases()[0]
+        };
+        let omega = TAU * 0.5;
+        let s = 0.6 * omega;
+        // Time for whole turns: phase advanced over 40 s ≈ 40 · √(ω² − s²).
+        let measured = run(s, 40.0) / 40.0;
+        let expected = (omega * omega - s * s).sqrt();
+        assert!((measured - expected).abs() / expected < 2e-3, "{measured} vs {expected}");
+        // Too strong: the neuron stops where ω + s cos θ = 0, on the stable branch.
+        let s = 2.0 * omega;
+        let stopped = run(s, 20.0);
+        assert!((omega + s * stopped.cos()).abs() < 1e-9, "θ = {stopped}");
+        assert!(-s * stopped.sin() < 0.0, "stable fixed point");
+    }
+
+    #[test]
+    fn the_sensory_term_enters_rate_and_acceleration() {
+        // θ̇ gains exactly s·cos θ.
+        let graph = figure8().graph();
+        let mut cpg = DenseCpg::from_graph(&graph);
+        let input = |i: usize| 0.8 + 0.1 * i as f64;
+        let open = cpg.clone();
+        for i in 0..cpg.neuron_count() {
+            cpg.system.set_phase_input(i, input(i));
+        }
+        let x: Vec<f64> = (0..cpg.state.len()).map(|k| 0.3 * k as f64).collect();
+        let (mut with, mut without) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        cpg.system.rhs(0.0, &x, &mut with);
+        open.clone().system.rhs(0.0, &x, &mut without);
+        for i in 0..cpg.neuron_count() {
+            assert!((with[i] - without[i] - input(i) * x[i].cos()).abs() < 1e-12, "neuron {i}");
+        }
+        // Tracking mode makes y follow y_des exactly only if ÿ_des holds the
+        // true θ̈, sensory term included: 20 s with the inputs on.
+        let dt = 1.0 / 240.0;
+        for k in 0..4800 {
+            cpg.step(k as f64 * dt, dt).unwrap();
+        }
+        for (j, m) in graph.motoneurons.iter().enumerate() {
+            let theta = cpg.phases()[m.driver];
+            let y_des = m.desired.offset + m.desired.amplitude * theta.sin();
+            let (y, _) = cpg.motoneuron_state(j);
+            assert!((y - y_des).abs() < 1e-6, "motoneuron {j}: y {y} vs y_des {y_des}");
         }
     }
 

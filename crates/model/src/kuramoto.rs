@@ -15,6 +15,19 @@
 //! transition) gives the analytic phase acceleration
 //!
 //! `θ̈_i = 2π·ḟ_i + Σ_j [ẇ_ij·sin(·) + w_ij·cos(·)·(θ̇_j − θ̇_i − ϕ̇_ij)]`.
+//!
+//! # Sensory phase modulation
+//!
+//! A neuron may also receive a sensory input `s_i = σ·F` (a gain `σ` times
+//! a sensor signal `F`, e.g. a joint torque), which adds the phase-resetting
+//! term of the CPG literature:
+//!
+//! `θ̇_i = 2π·f_i + Σ_j w_ij·sin(θ_j − θ_i − ϕ_ij) + s_i·cos θ_i`.
+//!
+//! A free neuron with constant `s` follows Adler's equation: for `|s| < ω`
+//! it runs at `√(ω² − s²)/2π` Hz, slowing where `s·cos θ < 0`; for `|s| ≥ ω`
+//! it stops where `cos θ = −ω/s`. Inputs are held over a step, so the term
+//! adds `−s_i·sin θ_i·θ̇_i` to `θ̈_i`.
 
 use std::f64::consts::TAU;
 
@@ -94,6 +107,19 @@ pub fn phase_acceleration(frequency_rate: f64, phase: f64, rate: f64, inputs: &[
     })
 }
 
+/// Contribution of a sensory input `s = σ·F` to `θ̇`: `s·cos θ`, given `cos θ`.
+#[inline]
+pub fn sensory_rate(input: f64, cos_phase: f64) -> f64 {
+    input * cos_phase
+}
+
+/// Contribution of a sensory input held over the step to `θ̈`:
+/// `d/dt (s·cos θ) = −s·sin θ·θ̇`, given `sin θ` and the neuron's `θ̇`.
+#[inline]
+pub fn sensory_acceleration(input: f64, sin_phase: f64, rate: f64) -> f64 {
+    -input * sin_phase * rate
+}
+
 /// Interneuron output `ψ = sin θ`.
 #[inline]
 pub fn output(phase: f64) -> f64 {
@@ -124,6 +150,16 @@ mod tests {
         // Source leads by exactly the bias: the coupling term vanishes.
         let input = CouplingInput { weight: 80.0, phase_bias: 0.4, source_phase: 1.4, ..Default::default() };
         assert!((phase_rate(0.3, 1.0, &[input]) - TAU * 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sensory_acceleration_is_the_time_derivative_of_the_term() {
+        // θ(t) = 0.7 + 2.3 t with s fixed: d/dt (s cos θ) by central difference.
+        let (s, rate, h) = (1.7, 2.3, 1e-6);
+        let term = |t: f64| sensory_rate(s, (0.7 + rate * t).cos());
+        let numeric = (term(0.4 + h) - term(0.4 - h)) / (2.0 * h);
+        let analytic = sensory_acceleration(s, (0.7 + rate * 0.4).sin(), rate);
+        assert!((numeric - analytic).abs() < 1e-7, "{numeric} vs {analytic}");
     }
 
     #[test]

@@ -29,7 +29,7 @@ use std::path::Path;
 
 use serpens_model::body::{BodyJoint, BodySpec};
 use serpens_model::dmp::{DesiredFunction, Harmonic};
-use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PiLaw};
+use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PiLaw};
 use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
 use serpens_model::serpenoid::SerpenoidShape;
 use serpens_model::transition::{Transition, TransitionShape};
@@ -48,6 +48,7 @@ pub struct Scene {
     network: NetworkSpec,
     body: BodySpec,
     feedback: Vec<FeedbackSpec>,
+    phase_feedback: Vec<PhaseFeedbackSpec>,
 }
 
 /// One problem with a scene.
@@ -169,8 +170,8 @@ impl Scene {
             }]));
         }
         let body = resolve_body(&file);
-        let feedback = resolve_feedback(&file);
-        Ok(Scene { name, origin: origin.to_string(), file, network, body, feedback })
+        let (feedback, phase_feedback) = resolve_feedback(&file);
+        Ok(Scene { name, origin: origin.to_string(), file, network, body, feedback, phase_feedback })
     }
 
     /// The CPG network the scene describes.
@@ -186,6 +187,16 @@ impl Scene {
     /// The feedback controllers, resolved (empty for an open-loop scene).
     pub fn feedback(&self) -> &[FeedbackSpec] {
         &self.feedback
+    }
+
+    /// The sensory phase modulations, resolved (empty for an open-loop scene).
+    pub fn phase_feedback(&self) -> &[PhaseFeedbackSpec] {
+        &self.phase_feedback
+    }
+
+    /// Whether the scene closes any loop (controllers or phase feedback).
+    pub fn has_feedback(&self) -> bool {
+        !self.feedback.is_empty() || !self.phase_feedback.is_empty()
     }
 
     /// Simulation settings.
@@ -362,14 +373,16 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
     builder.build()
 }
 
-/// The controllers of a validated file.
-fn resolve_feedback(file: &SceneFile) -> Vec<FeedbackSpec> {
-    file.feedback
+/// The controllers and phase feedbacks of a validated file.
+fn resolve_feedback(file: &SceneFile) -> (Vec<FeedbackSpec>, Vec<PhaseFeedbackSpec>) {
+    let mut names = validate::feedback_names(file).into_iter().map(|(name, _)| name);
+    let controllers = file
+        .feedback
         .iter()
-        .enumerate()
-        .filter_map(|(i, f)| {
+        .zip(names.by_ref())
+        .filter_map(|(f, name)| {
             Some(FeedbackSpec {
-                name: validate::feedback_name(file, i),
+                name,
                 signal: match f.signal {
                     SignalSettings::HoldHeading => FeedbackSignal::Heading { target: None },
                     SignalSettings::Heading(h) => FeedbackSignal::Heading { target: Some(h) },
@@ -387,7 +400,26 @@ fn resolve_feedback(file: &SceneFile) -> Vec<FeedbackSpec> {
                 start: f.start,
             })
         })
-        .collect()
+        .collect();
+    let phase = file
+        .phase_feedback
+        .iter()
+        .zip(names)
+        .map(|(f, name)| PhaseFeedbackSpec {
+            name,
+            signal: f.signal,
+            units: f
+                .units
+                .iter()
+                .flatten()
+                .filter_map(|n| file.units.iter().position(|u| &u.name == n))
+                .collect(),
+            sigma: f.sigma,
+            time_constant: f.time_constant,
+            start: f.start,
+        })
+        .collect();
+    (controllers, phase)
 }
 
 /// Joint order, axes and the rest of the body.

@@ -4,6 +4,7 @@
 use serde::Deserialize;
 use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
 use serpens_model::dmp::DmpGains;
+pub use serpens_model::feedback::PhaseSignal;
 use serpens_model::mask::StartupMask;
 use serpens_model::network::{CouplingParameter, JointParameter, UnitParameter};
 
@@ -34,6 +35,36 @@ pub struct SceneFile {
     /// Feedback controllers closing the loop from the robot's sensors (needs physics).
     #[serde(default)]
     pub feedback: Vec<FeedbackSettings>,
+    /// Sensory phase modulation of PGL neurons from joint sensors (needs physics).
+    #[serde(default)]
+    pub phase_feedback: Vec<PhaseFeedbackSettings>,
+}
+
+/// `phase_feedback: [(…)]`: adds `σ·F̄·cos θ` to the `θ̇` of each PGL neuron
+/// of some units, `F̄` a low-pass of its joint's sensor signal.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseFeedbackSettings {
+    /// Name for telemetry (default `phase<i>`); unique among all feedback.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// `JointTorque` (N·m) or `GroundContact` (normal force on the link behind the joint, N).
+    pub signal: PhaseSignal,
+    /// Units whose PGL neurons it modulates. Default: every unit.
+    #[serde(default)]
+    pub units: Option<Vec<String>>,
+    /// Gain `σ` (rad/s per N·m, or per N).
+    pub sigma: f64,
+    /// Time constant of the signal's low-pass (s). Default 0.05.
+    #[serde(default = "fifty_milliseconds")]
+    pub time_constant: f64,
+    /// When it starts (s). Default 0.
+    #[serde(default)]
+    pub start: f64,
+}
+
+fn fifty_milliseconds() -> f64 {
+    0.05
 }
 
 /// `feedback: [(…)]`: a PI controller moving one parameter from a sensor signal.

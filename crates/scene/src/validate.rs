@@ -339,17 +339,46 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
                 }
             }
         }
-        let name = feedback_name(file, i);
-        if file.feedback.iter().enumerate().any(|(j, _)| j < i && feedback_name(file, j) == name) {
-            p.add(format!("{at}.name"), format!("`{name}` names another controller already"));
+    }
+    for (i, f) in file.phase_feedback.iter().enumerate() {
+        let at = format!("phase_feedback[{i}]");
+        if !file.simulation.physics {
+            p.add(&at, "phase feedback needs the robot's sensors: simulation.physics is false");
+        }
+        for (k, name) in f.units.iter().flatten().enumerate() {
+            if !unit_index.contains_key(name.as_str()) {
+                p.add(format!("{at}.units[{k}]"), format!("unknown unit `{name}`"));
+            } else if f.units.iter().flatten().take(k).any(|n| n == name) {
+                p.add(format!("{at}.units[{k}]"), format!("unit `{name}` is listed twice"));
+            }
+        }
+        if f.units.as_ref().is_some_and(|u| u.is_empty()) {
+            p.add(format!("{at}.units"), "must name at least one unit (leave it out for every unit)");
+        }
+        p.finite(format!("{at}.sigma"), f.sigma);
+        p.positive(format!("{at}.time_constant"), f.time_constant, " s");
+        p.non_negative(format!("{at}.start"), f.start, " s");
+    }
+    let names = feedback_names(file);
+    for (k, (name, at)) in names.iter().enumerate() {
+        if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
+            p.add(format!("{at}.name"), format!("`{name}` names {first} already"));
         }
     }
     p.0
 }
 
-/// A controller's name: its own, or `feedback<i>`.
-pub(crate) fn feedback_name(file: &SceneFile, i: usize) -> String {
-    file.feedback[i].name.clone().unwrap_or_else(|| format!("feedback{i}"))
+/// Every feedback's name (its own, else `feedback<i>` or `phase<i>`) and
+/// its field path, controllers first.
+pub(crate) fn feedback_names(file: &SceneFile) -> Vec<(String, String)> {
+    let controllers =
+        file.feedback.iter().enumerate().map(|(i, f)| {
+            (f.name.clone().unwrap_or_else(|| format!("feedback{i}")), format!("feedback[{i}]"))
+        });
+    let phase = file.phase_feedback.iter().enumerate().map(|(i, f)| {
+        (f.name.clone().unwrap_or_else(|| format!("phase{i}")), format!("phase_feedback[{i}]"))
+    });
+    controllers.chain(phase).collect()
 }
 
 /// Check that a transition's or a controller's target names a unit, joint or

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | network root | [`CpgNetwork`], [`NetworkMask`], [`NetworkLayout`], [`NetworkIndex`], [`NetworkMembers`] |
 //! | RGL interneuron | [`RhythmNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
-//! | PGL interneuron | [`PatternNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
+//! | PGL interneuron | [`PatternNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`], optionally [`PhaseInput`] |
 //! | MNL motoneuron | [`Motoneuron`], [`DrivenBy`], [`DesiredOutput`], [`MotoneuronGains`], [`MotoneuronState`], [`MotorCommand`], [`InNetwork`] |
 //! | transition | [`crate::ParameterTransition`], [`InNetwork`] |
 //!
@@ -115,6 +115,14 @@ pub struct Phase(pub f64);
 /// Intrinsic frequency `f` (Hz) of an interneuron: `θ̇ = 2πf + …`.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct IntrinsicFrequency(pub f64);
+
+/// Sensory input `s = σ·F` of an interneuron (rad/s): adds `s·cos θ` to
+/// `θ̇` ([`serpens_model::kuramoto`]). Written by feedback systems; read
+/// into the kernel when it changes, held over each step. Removing it
+/// removes the term.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+#[component(on_remove = topology_changed)]
+pub struct PhaseInput(pub f64);
 
 /// One incoming coupling: adds `weight·sin(θ_source − θ − phase_bias)` to `θ̇`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -9,7 +9,8 @@
 //!    every entity gets its [`NeuronSlot`] / [`MotoneuronSlot`], couplings are
 //!    translated from entities to slots, the current state is read in;
 //! 2. **gather** whatever components changed since the last step (phases set
-//!    by hand, frequencies, couplings, desired functions, gains);
+//!    by hand, frequencies, couplings, desired functions, gains, sensory
+//!    [`PhaseInput`]s);
 //! 3. hand the running [`ParameterTransition`]s to the kernel, which
 //!    evaluates them exactly at each RK4 stage;
 //! 4. take **one RK4 step** of `dt` over all `θ, y, z` ([`serpens_model::kernel`]);
@@ -353,6 +354,7 @@ pub fn integrate_cpg(
     networks: Query<(Entity, &CpgNetwork, &NetworkMask)>,
     transitions: Query<&ParameterTransition>,
     changed_masks: Query<(), Changed<NetworkMask>>,
+    phase_inputs: Query<(Entity, Ref<PhaseInput>)>,
     mut motor_slots: Local<EntityHashMap<u32>>,
 ) {
     if fault.0.is_some() {
@@ -373,6 +375,15 @@ pub fn integrate_cpg(
         match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
             Ok(slots) => *motor_slots = slots,
             Err(kind) => return fault.0 = fail(kind),
+        }
+        fresh = true;
+    }
+    // A rebuilt kernel starts without inputs: read them all in.
+    for (entity, input) in &phase_inputs {
+        if (fresh || input.is_changed())
+            && let Some(&i) = kernel.neuron_slots.get(&entity)
+        {
+            kernel.cpg.system.set_phase_input(i as usize, input.0);
         }
     }
     let drivers: Vec<_> = transitions

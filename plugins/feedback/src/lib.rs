@@ -6,10 +6,20 @@
 //! | set | after | systems |
 //! |---|---|---|
 //! | [`FeedbackSet::Sense`] | `PhysicsSet::Metrics` | [`sense_bodies`], [`sense_contacts`] |
-//! | [`FeedbackSet::Control`] | [`FeedbackSet::Sense`] | [`run_controllers`] |
+//! | [`FeedbackSet::Control`] | [`FeedbackSet::Sense`] | [`run_controllers`], [`run_phase_feedback`] |
 //!
 //! The transitions a controller spawns at the end of step `n` start at the
-//! beginning of step `n + 1` (`CpgSet::Transitions`), from the current value.
+//! beginning of step `n + 1` (`CpgSet::Transitions`), from the current value;
+//! the [`PhaseInput`](serpens_cpg::PhaseInput)s a phase feedback writes
+//! enter the RK4 step of step `n + 1`.
+//!
+//! Two kinds of feedback ([`serpens_model::feedback`]):
+//! - a [`FeedbackController`] (PI law on the heading or the course to a
+//!   point) moves a unit, joint or coupling parameter through smootherstep
+//!   transitions ([`spawn_controller`]);
+//! - a [`PhaseFeedback`] per joint adds the sensory term `σ·F̄·cos θ` to its
+//!   PGL neuron's `θ̇`, from the joint's torque or its link's ground contact
+//!   ([`spawn_phase_feedback`]).
 //!
 //! # Example: hold the heading of a sidewinder
 //!
@@ -65,12 +75,14 @@
 //! ```
 
 pub mod controller;
+pub mod phase;
 pub mod sensors;
 
 use bevy_ecs::prelude::*;
 use serpens_physics::PhysicsSet;
 
 pub use controller::{FeedbackController, FeedbackError, FeedbackState, run_controllers, spawn_controller};
+pub use phase::{PhaseFeedback, PhaseFeedbackState, PhaseSensor, run_phase_feedback, spawn_phase_feedback};
 pub use sensors::{BodySensors, GroundContact, sense_bodies, sense_contacts};
 
 /// The feedback sets, in this order after `PhysicsSet::Metrics`.
@@ -93,7 +105,7 @@ impl FeedbackPlugin {
             .configure_sets((FeedbackSet::Sense, FeedbackSet::Control).chain().after(PhysicsSet::Metrics));
         schedule.add_systems((
             (sense_bodies, sense_contacts).in_set(FeedbackSet::Sense),
-            run_controllers.in_set(FeedbackSet::Control),
+            (run_controllers, run_phase_feedback).in_set(FeedbackSet::Control),
         ));
     }
 }

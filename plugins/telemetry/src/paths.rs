@@ -19,6 +19,7 @@
 //! | `feedback/sensors/course` | `Scalars` | direction of the COM's motion over one cycle (deg), with feedback |
 //! | `feedback/NAME/error` | `Scalars` | controller `NAME`'s error at its last update (deg) |
 //! | `feedback/NAME/correction` | `Scalars` | its correction of the parameter it moves |
+//! | `feedback/NAME/U/k/input` | `Scalars` | phase feedback `NAME`'s input `s = σ·F̄` to the PGL neuron of joint `k` of `U` (rad/s) |
 //! | `ground` | `Boxes3D` (static) | the ground plane `z = 0` |
 //!
 //! With more than one network in the world, each network's paths start with
@@ -101,4 +102,9 @@ pub fn sensor(prefix: &[String], name: &str) -> EntityPath {
 /// `feedback/CONTROLLER/NAME`.
 pub fn feedback(prefix: &[String], controller: &str, name: &str) -> EntityPath {
     path(prefix, &["feedback", controller, name])
+}
+
+/// `feedback/NAME/U/k/input`.
+pub fn phase_feedback_input(prefix: &[String], feedback: &str, unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["feedback", feedback, unit, &k.to_string(), "input"])
 }

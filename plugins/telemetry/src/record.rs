@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
 use serpens_cpg::prelude::*;
-use serpens_feedback::{BodySensors, FeedbackController, FeedbackState};
+use serpens_feedback::{BodySensors, FeedbackController, FeedbackState, PhaseFeedback, PhaseFeedbackState};
 use serpens_physics::{JointState, LinkPose, Robot, RobotMetrics};
 
 use crate::paths;
@@ -85,6 +85,7 @@ enum Source {
     CourseDegrees(Entity),
     FeedbackErrorDegrees(Entity),
     FeedbackCorrection(Entity),
+    PhaseFeedbackInput(Entity),
 }
 
 impl Source {
@@ -103,6 +104,7 @@ impl Source {
             Source::CourseDegrees(e) => world.get::<BodySensors>(e).map(|s| s.course.to_degrees()),
             Source::FeedbackErrorDegrees(e) => world.get::<FeedbackState>(e).map(|s| s.error.to_degrees()),
             Source::FeedbackCorrection(e) => world.get::<FeedbackState>(e).map(|s| s.correction),
+            Source::PhaseFeedbackInput(e) => world.get::<PhaseFeedbackState>(e).map(|s| s.input),
         }
         .unwrap_or(f64::NAN)
     }
@@ -399,6 +401,16 @@ impl NetworkRecorder {
                 values: vec![],
             });
         }
+        let mut phase = world.query::<(Entity, &PhaseFeedback, &InNetwork)>();
+        for (entity, feedback, _) in phase.iter(world).filter(|(_, _, n)| n.0 == root) {
+            let (u, k) = feedback.joint;
+            let Some(unit) = layout.units.get(u) else { continue };
+            scalars.push(Series {
+                path: paths::phase_feedback_input(&prefix, &feedback.name, &unit.name, k),
+                source: Source::PhaseFeedbackInput(entity),
+                values: vec![],
+            });
+        }
         Some(Self { root, prefix, names, times: vec![], scalars, robot })
     }
 
@@ -548,9 +560,10 @@ fn blueprint(networks: &[NetworkRecorder]) -> rerun::blueprint::Blueprint {
         .iter()
         .any(|n| n.scalars.iter().any(|s| s.path.iter().any(|p| p.unescaped_str() == "feedback")));
     if has_feedback {
-        series.push(view("feedback (deg; correction in parameter units)", &|p| {
-            p.iter().any(|x| x.unescaped_str() == "feedback")
-        }));
+        series
+            .push(view("feedback (errors in deg, corrections in parameter units, inputs in rad/s)", &|p| {
+                p.iter().any(|x| x.unescaped_str() == "feedback")
+            }));
     }
     let mut root: Vec<ContainerLike> = Vec::new();
     if has_robot {
