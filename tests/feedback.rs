@@ -130,7 +130,7 @@ fn phase_feedback_feeds_each_joints_torque_into_its_neuron() {
     let closed = scene("lateral_undulation_torque_feedback");
     let (_, sim) = run(&closed, 6.0);
     let world = sim.world();
-    let spec = &closed.phase_feedback()[0];
+    let spec = &closed.network().phase_feedback[0];
     let feedbacks: Vec<(&PhaseFeedback, &PhaseFeedbackState)> = world
         .iter_entities()
         .filter_map(|e| Some((e.get::<PhaseFeedback>()?, e.get::<PhaseFeedbackState>()?)))
@@ -178,7 +178,8 @@ fn two_snakes_feedback_loops_stay_independent() {
             .map(|p| {
                 let root = spawn_network(&mut world, hold.network()).unwrap();
                 let robot = spawn_robot_at(&mut world, root, hold.body(), *p);
-                spawn_controller(&mut world, root, hold.network(), robot, &hold.feedback()[0]).unwrap();
+                spawn_controller(&mut world, root, hold.network(), robot, &hold.network().feedback[0])
+                    .unwrap();
                 robot
             })
             .collect();

@@ -189,7 +189,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let duration = args.duration.unwrap_or(sim_settings.duration);
     let steps = (duration / dt - 1e-9).ceil().max(1.0) as u64;
 
-    if !physics && scene.has_feedback() && !args.quiet {
+    if !physics && scene.network().has_feedback() && !args.quiet {
         eprintln!("warning: {}: --no-physics: the feedback has no sensors and is left out", scene.origin);
     }
     let mut sim = Simulation::new(&scene, physics).map_err(bad_input)?;

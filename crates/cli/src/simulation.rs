@@ -42,14 +42,8 @@ impl Simulation {
             (robot, joints)
         });
         if let Some((robot, _)) = &robot {
-            for spec in scene.feedback() {
-                serpens_feedback::spawn_controller(&mut world, root, scene.network(), *robot, spec)
-                    .map_err(|e| e.to_string())?;
-            }
-            for spec in scene.phase_feedback() {
-                serpens_feedback::spawn_phase_feedback(&mut world, root, *robot, spec)
-                    .map_err(|e| e.to_string())?;
-            }
+            serpens_feedback::spawn_feedback(&mut world, root, scene.network(), *robot)
+                .map_err(|e| e.to_string())?;
         }
         Ok(Self { world, schedule, root, layout, robot })
     }

@@ -15,6 +15,7 @@
 use std::fmt;
 
 use crate::dmp::{DesiredFunction, DmpGains};
+use crate::feedback::{FeedbackSpec, PhaseFeedbackSpec};
 use crate::mask::StartupMask;
 use crate::serpenoid::SerpenoidShape;
 use crate::transition::{Transition, TransitionShape};
@@ -41,6 +42,10 @@ pub struct NetworkSpec {
     pub mask: StartupMask,
     /// Scheduled parameter transitions.
     pub transitions: Vec<ScheduledTransition>,
+    /// Feedback controllers (they need a robot's sensors; see `serpens_feedback`).
+    pub feedback: Vec<FeedbackSpec>,
+    /// Sensory phase modulation of PGL neurons (needs a robot too).
+    pub phase_feedback: Vec<PhaseFeedbackSpec>,
 }
 
 /// One functional unit: an RGL neuron and a chain of joints.
@@ -622,14 +627,7 @@ impl NetworkSpec {
             {
                 err(at("shape.steepness"), format!("must be a finite number > 0, got {a}"));
             }
-            let target_ok = match s.target {
-                TransitionTarget::Unit { unit, .. } => unit < self.units.len(),
-                TransitionTarget::Joint { unit, joint, .. } => {
-                    unit < self.units.len() && joint < self.units[unit].joints.len()
-                }
-                TransitionTarget::Coupling { coupling, .. } => coupling < self.rhythm_couplings.len(),
-            };
-            if !target_ok {
+            if !self.names(s.target) {
                 err(at("target"), format!("{:?} names nothing in this network", s.target));
             }
             let positive = matches!(
@@ -652,7 +650,65 @@ impl NetworkSpec {
                 err(at("to"), format!("a frequency must stay ≥ 0 Hz, got {}", tr.to));
             }
         }
+        let mut names: Vec<(&str, String)> = Vec::new();
+        for (i, f) in self.feedback.iter().enumerate() {
+            let at = |field: &str| format!("feedback[{i}].{field}");
+            if !self.names(f.output) {
+                err(at("output"), format!("{:?} names nothing in this network", f.output));
+            }
+            let law = &f.law;
+            for (field, value) in [("kp", law.kp), ("ki", law.ki), ("min", law.min), ("max", law.max)] {
+                check_finite(&mut err, at(&format!("law.{field}")), value);
+            }
+            if law.min >= law.max {
+                err(at("law.max"), format!("must be greater than min ({}), got {}", law.min, law.max));
+            }
+            if law.max_rate.is_nan() || law.max_rate <= 0.0 {
+                err(at("law.max_rate"), format!("must be > 0 (or infinite), got {}", law.max_rate));
+            }
+            check_positive(&mut err, at("period"), f.period);
+            check_non_negative(&mut err, at("start"), f.start);
+            names.push((&f.name, format!("feedback[{i}]")));
+        }
+        for (i, f) in self.phase_feedback.iter().enumerate() {
+            let at = |field: &str| format!("phase_feedback[{i}].{field}");
+            for (k, &unit) in f.units.iter().enumerate() {
+                if unit >= self.units.len() {
+                    err(
+                        at(&format!("units[{k}]")),
+                        format!("unit index {unit} out of range ({} units)", self.units.len()),
+                    );
+                } else if f.units[..k].contains(&unit) {
+                    err(at(&format!("units[{k}]")), format!("unit {unit} is listed twice"));
+                }
+            }
+            check_finite(&mut err, at("sigma"), f.sigma);
+            check_positive(&mut err, at("time_constant"), f.time_constant);
+            check_non_negative(&mut err, at("start"), f.start);
+            names.push((&f.name, format!("phase_feedback[{i}]")));
+        }
+        for (k, (name, at)) in names.iter().enumerate() {
+            if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
+                err(format!("{at}.name"), format!("`{name}` names {first} already"));
+            }
+        }
         if errors.is_empty() { Ok(()) } else { Err(SpecErrors(errors)) }
+    }
+
+    /// Whether `target` names a unit, joint or coupling of this network.
+    fn names(&self, target: TransitionTarget) -> bool {
+        match target {
+            TransitionTarget::Unit { unit, .. } => unit < self.units.len(),
+            TransitionTarget::Joint { unit, joint, .. } => {
+                unit < self.units.len() && joint < self.units[unit].joints.len()
+            }
+            TransitionTarget::Coupling { coupling, .. } => coupling < self.rhythm_couplings.len(),
+        }
+    }
+
+    /// Whether the network closes any loop (controllers or phase feedback).
+    pub fn has_feedback(&self) -> bool {
+        !self.feedback.is_empty() || !self.phase_feedback.is_empty()
     }
 }
 
@@ -690,6 +746,12 @@ fn motoneuron_parameter(parameter: JointParameter, motoneuron: usize) -> Paramet
 fn check_finite(err: &mut impl FnMut(String, String), path: String, value: f64) {
     if !value.is_finite() {
         err(path, format!("must be a finite number, got {value}"));
+    }
+}
+
+fn check_non_negative(err: &mut impl FnMut(String, String), path: String, value: f64) {
+    if !(value >= 0.0 && value.is_finite()) {
+        err(path, format!("must be a finite number ≥ 0, got {value}"));
     }
 }
 
@@ -752,6 +814,8 @@ pub struct NetworkBuilder {
     couplings: Vec<(String, String, f64, f64)>,
     mask: StartupMask,
     transitions: Vec<(NamedTarget, Transition)>,
+    feedback: Vec<FeedbackSpec>,
+    phase_feedback: Vec<PhaseFeedbackSpec>,
 }
 
 #[derive(Clone, Debug)]
@@ -770,7 +834,22 @@ impl NetworkBuilder {
             couplings: Vec::new(),
             mask: StartupMask::default(),
             transitions: Vec::new(),
+            feedback: Vec::new(),
+            phase_feedback: Vec::new(),
         }
+    }
+
+    /// Close a loop with a PI controller ([`crate::feedback`]); its output
+    /// names a unit, joint or coupling by index, like a [`ScheduledTransition`].
+    pub fn feedback(mut self, controller: FeedbackSpec) -> Self {
+        self.feedback.push(controller);
+        self
+    }
+
+    /// Add sensory phase modulation of some units' PGL neurons ([`crate::feedback`]).
+    pub fn phase_feedback(mut self, feedback: PhaseFeedbackSpec) -> Self {
+        self.phase_feedback.push(feedback);
+        self
     }
 
     /// Add a functional unit.
@@ -877,6 +956,8 @@ impl NetworkBuilder {
             rhythm_couplings,
             mask: self.mask,
             transitions,
+            feedback: self.feedback,
+            phase_feedback: self.phase_feedback,
         };
         if let Err(SpecErrors(more)) = spec.validate() {
             errors.extend(more);
@@ -1062,6 +1143,47 @@ pub fn figure8() -> NetworkSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn builder_checks_feedback_with_field_paths() {
+        use crate::feedback::{FeedbackSignal, PhaseSignal, PiLaw};
+        let controller = FeedbackSpec {
+            name: "steer".into(),
+            signal: FeedbackSignal::Heading { target: None },
+            law: PiLaw { kp: -1.0, ki: 0.0, min: 0.1, max: -0.1, max_rate: f64::INFINITY },
+            output: TransitionTarget::Unit { unit: 5, parameter: UnitParameter::Offset },
+            period: 0.0,
+            start: 0.0,
+        };
+        let phase = PhaseFeedbackSpec {
+            name: "steer".into(),
+            signal: PhaseSignal::JointTorque,
+            units: vec![0, 3, 0],
+            sigma: 1.0,
+            time_constant: 0.0,
+            start: 0.0,
+        };
+        let errors = NetworkBuilder::new("n")
+            .unit(UnitBuilder::new("a", 2))
+            .feedback(controller)
+            .phase_feedback(phase)
+            .build()
+            .unwrap_err();
+        let paths: Vec<&str> = errors.0.iter().map(|e| e.path.as_str()).collect();
+        assert_eq!(
+            paths,
+            [
+                "feedback[0].output",
+                "feedback[0].law.max",
+                "feedback[0].period",
+                "phase_feedback[0].units[1]",
+                "phase_feedback[0].units[2]",
+                "phase_feedback[0].time_constant",
+                "phase_feedback[0].name",
+            ]
+        );
+        assert!(errors.to_string().contains("`steer` names feedback[0] already"), "{errors}");
+    }
 
     #[test]
     fn figure8_graph_has_the_papers_couplings() {

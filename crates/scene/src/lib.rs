@@ -47,8 +47,6 @@ pub struct Scene {
     pub file: SceneFile,
     network: NetworkSpec,
     body: BodySpec,
-    feedback: Vec<FeedbackSpec>,
-    phase_feedback: Vec<PhaseFeedbackSpec>,
 }
 
 /// One problem with a scene.
@@ -170,8 +168,7 @@ impl Scene {
             }]));
         }
         let body = resolve_body(&file);
-        let (feedback, phase_feedback) = resolve_feedback(&file);
-        Ok(Scene { name, origin: origin.to_string(), file, network, body, feedback, phase_feedback })
+        Ok(Scene { name, origin: origin.to_string(), file, network, body })
     }
 
     /// The CPG network the scene describes.
@@ -182,21 +179,6 @@ impl Scene {
     /// The robot, resolved: joint order, axes, links, motors, friction.
     pub fn body(&self) -> &BodySpec {
         &self.body
-    }
-
-    /// The feedback controllers, resolved (empty for an open-loop scene).
-    pub fn feedback(&self) -> &[FeedbackSpec] {
-        &self.feedback
-    }
-
-    /// The sensory phase modulations, resolved (empty for an open-loop scene).
-    pub fn phase_feedback(&self) -> &[PhaseFeedbackSpec] {
-        &self.phase_feedback
-    }
-
-    /// Whether the scene closes any loop (controllers or phase feedback).
-    pub fn has_feedback(&self) -> bool {
-        !self.feedback.is_empty() || !self.phase_feedback.is_empty()
     }
 
     /// Simulation settings.
@@ -369,6 +351,13 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
             TargetSettings::Joint(u, k, p) => builder.joint_transition(u, *k, *p, transition),
             TargetSettings::Coupling(a, b, p) => builder.coupling_transition(a, b, *p, transition),
         };
+    }
+    let (controllers, phase) = resolve_feedback(file);
+    for controller in controllers {
+        builder = builder.feedback(controller);
+    }
+    for feedback in phase {
+        builder = builder.phase_feedback(feedback);
     }
     builder.build()
 }

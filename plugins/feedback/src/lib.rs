@@ -21,14 +21,17 @@
 //!   PGL neuron's `θ̇`, from the joint's torque or its link's ground contact
 //!   ([`spawn_phase_feedback`]).
 //!
-//! # Example: hold the heading of a sidewinder
+//! # Example: a sidewinder that holds its heading and feels its joints
+//!
+//! Feedback is declared on the [`NetworkBuilder`](serpens_model::network::NetworkBuilder)
+//! like the rest of the network, and spawned for a robot with [`spawn_feedback`].
 //!
 //! ```
 //! use bevy_ecs::prelude::*;
 //! use serpens_cpg::prelude::*;
-//! use serpens_feedback::{FeedbackPlugin, spawn_controller};
+//! use serpens_feedback::{FeedbackPlugin, FeedbackState, PhaseFeedbackState, spawn_feedback};
 //! use serpens_model::body::{BodyJoint, BodySpec, FrictionSpec, JointModel, LinkSpec, MotorSpec};
-//! use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PiLaw};
+//! use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PhaseSignal, PiLaw};
 //! use serpens_model::network::{TransitionTarget, UnitParameter};
 //! use serpens_model::prelude::*;
 //! use serpens_physics::PhysicsPlugin;
@@ -37,6 +40,22 @@
 //!     .unit(UnitBuilder::new("pitch", 3).amplitude(0.3).lag(1.0))
 //!     .unit(UnitBuilder::new("yaw", 3).amplitude(0.6).lag(1.0))
 //!     .rhythm_coupling("pitch", "yaw", 80.0, 0.8)
+//!     .feedback(FeedbackSpec {
+//!         name: "heading".into(),
+//!         signal: FeedbackSignal::Heading { target: None },
+//!         law: PiLaw { kp: -1.0, ki: -0.1, min: -0.2, max: 0.2, max_rate: 0.1 },
+//!         output: TransitionTarget::Unit { unit: 1, parameter: UnitParameter::Offset },
+//!         period: 1.0,
+//!         start: 2.0,
+//!     })
+//!     .phase_feedback(PhaseFeedbackSpec {
+//!         name: "torque".into(),
+//!         signal: PhaseSignal::JointTorque,
+//!         units: vec![1],
+//!         sigma: 2.0,
+//!         time_constant: 0.05,
+//!         start: 1.0,
+//!     })
 //!     .build()
 //!     .unwrap();
 //! let (mut world, mut schedule, dt) = (World::new(), Schedule::default(), 1.0 / 240.0);
@@ -58,20 +77,15 @@
 //!     solver_iterations: 4,
 //! };
 //! let robot = serpens_physics::spawn_robot(&mut world, root, &body);
-//! let hold = FeedbackSpec {
-//!     name: "heading".into(),
-//!     signal: FeedbackSignal::Heading { target: None },
-//!     law: PiLaw { kp: -1.0, ki: -0.1, min: -0.2, max: 0.2, max_rate: 0.1 },
-//!     output: TransitionTarget::Unit { unit: 1, parameter: UnitParameter::Offset },
-//!     period: 1.0,
-//!     start: 2.0,
-//! };
-//! spawn_controller(&mut world, root, &spec, robot, &hold).unwrap();
+//! let spawned = spawn_feedback(&mut world, root, &spec, robot).unwrap();
+//! assert_eq!(spawned.len(), 1 + 3, "one controller, one phase feedback per yaw joint");
 //! for _ in 0..(6.0 / dt) as usize {
 //!     schedule.run(&mut world);
 //! }
-//! let state = world.query::<&serpens_feedback::FeedbackState>().single(&world).unwrap();
+//! let state = world.query::<&FeedbackState>().single(&world).unwrap();
 //! assert!(state.updates >= 2, "updated once a second after the sensors settled");
+//! let inputs = world.query::<&PhaseFeedbackState>().iter(&world).filter(|s| s.input != 0.0).count();
+//! assert_eq!(inputs, 3, "every yaw joint's neuron feels its torque");
 //! ```
 
 pub mod controller;
@@ -84,6 +98,7 @@ use serpens_physics::PhysicsSet;
 pub use controller::{FeedbackController, FeedbackError, FeedbackState, run_controllers, spawn_controller};
 pub use phase::{PhaseFeedback, PhaseFeedbackState, PhaseSensor, run_phase_feedback, spawn_phase_feedback};
 pub use sensors::{BodySensors, GroundContact, sense_bodies, sense_contacts};
+use serpens_model::network::NetworkSpec;
 
 /// The feedback sets, in this order after `PhysicsSet::Metrics`.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -108,4 +123,23 @@ impl FeedbackPlugin {
             (run_controllers, run_phase_feedback).in_set(FeedbackSet::Control),
         ));
     }
+}
+
+/// Spawn every controller and phase feedback of `network` (its
+/// [`NetworkSpec::feedback`] and [`NetworkSpec::phase_feedback`]) for the
+/// network at `root`, spawned from it, reading the sensors of `robot`.
+pub fn spawn_feedback(
+    world: &mut World,
+    root: Entity,
+    network: &NetworkSpec,
+    robot: Entity,
+) -> Result<Vec<Entity>, FeedbackError> {
+    let mut spawned = Vec::new();
+    for controller in &network.feedback {
+        spawned.push(spawn_controller(world, root, network, robot, controller)?);
+    }
+    for feedback in &network.phase_feedback {
+        spawned.extend(spawn_phase_feedback(world, root, robot, feedback)?);
+    }
+    Ok(spawned)
 }
