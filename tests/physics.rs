@@ -147,7 +147,7 @@ fn runs_are_deterministic() {
         let mut rows = Vec::new();
         for _ in 0..1200 {
             sim.step().unwrap();
-            let s = sim.snapshot();
+            let s = sim.snapshots();
             rows.push(sim.row(&s));
         }
         rows
@@ -188,7 +188,7 @@ fn the_cpg_columns_are_the_same_with_and_without_physics() {
         (0..600)
             .map(|_| {
                 sim.step().unwrap();
-                let s = sim.snapshot();
+                let s = sim.snapshots();
                 sim.row(&s)
             })
             .collect::<Vec<_>>()

@@ -18,12 +18,14 @@ fn files(dir: &str) -> Vec<PathBuf> {
     files
 }
 
-/// Spawn a scene's network and count the entities of each kind.
+/// Spawn every robot's network of a scene and count the entities of each kind.
 fn counts(scene: &Scene) -> Counts {
     let mut world = World::new();
     let mut schedule = Schedule::default();
     CpgPlugin::new(scene.simulation().dt).add_to(&mut world, &mut schedule);
-    spawn_network(&mut world, scene.network()).unwrap();
+    for robot in scene.robots() {
+        spawn_network(&mut world, &robot.network).unwrap();
+    }
     schedule.run(&mut world);
     assert!(world.resource::<CpgFault>().0.is_none());
     let count = |f: fn(&EntityRef) -> bool| world.iter_entities().filter(|e| f(e)).count();
@@ -55,6 +57,8 @@ fn every_preset_loads_and_spawns_its_network() {
         ("sidewinding_to_target", (2, 12, 12, 0), 12),
         ("spinning", (2, 12, 12, 0), 12),
         ("three_units", (3, 12, 12, 0), 12),
+        // Two robots of 2 units and 12 joints each (the first robot's body).
+        ("two_snakes", (4, 24, 24, 0), 12),
         ("vertical_undulation", (2, 12, 12, 0), 12),
     ];
     let presets = files("scenes");

@@ -85,3 +85,19 @@ fn shards_cover_the_sweep_exactly_once() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--shard must be I/N with 0 ≤ I < N"));
 }
+
+#[test]
+fn a_sweep_of_a_scene_of_several_robots_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/two_snakes.ron");
+    let sweep = dir.path().join("two.ron");
+    let axes = r#"[(target: Unit("yaw", Amplitude), values: [0.4])]"#;
+    std::fs::write(&sweep, format!("(scene: \"{}\", axes: {axes})", scene.display())).unwrap();
+    let out = Command::cargo_bin("serpens").unwrap().arg("sweep").arg(&sweep).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("scene: ") && err.contains("places 2 robots; a sweep varies a scene of one robot"),
+        "{err}"
+    );
+}

@@ -23,7 +23,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use serpens_scene::{Scene, TargetSettings};
+use serpens_model::network::TransitionTarget;
+use serpens_scene::Scene;
 
 pub use simulation::Simulation;
 
@@ -222,18 +223,20 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         );
         bar
     });
-    let mut summary = summary::Summary::default();
+    let mut summaries: Vec<summary::Summary> = scene.robots().iter().map(|_| Default::default()).collect();
     let mut sampler = serpens_cpg::Sampler::new(args.sample_hz);
     let mut sample = |sim: &mut Simulation, csv: &mut Option<output::OutputFile>| -> Result<(), Failure> {
         let t = sim.time();
         if !sampler.take(t, dt) {
             return Ok(());
         }
-        let snapshot = sim.snapshot();
+        let snapshots = sim.snapshots();
         if let Some(csv) = csv.as_mut() {
-            csv.row(sim.row(&snapshot)).map_err(run_failure)?;
+            csv.row(sim.row(&snapshots)).map_err(run_failure)?;
         }
-        summary.record(t, snapshot, &sim.lock_errors());
+        for (i, (summary, snapshot)) in summaries.iter_mut().zip(snapshots).enumerate() {
+            summary.record(t, snapshot, &sim.lock_errors(i));
+        }
         Ok(())
     };
     let started = Instant::now();
@@ -288,11 +291,24 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             scene.name,
             t_end / wall.max(1e-9)
         );
-        report += &summary.render(scene.network(), t_end);
-        let frequency = scene.network().units.first().map_or(0.0, |u| u.frequency);
-        if let Some(m) = sim.metrics(scene.body().length(), frequency) {
-            report += "\n";
-            report += &summary::render_metrics(&m, scene.network(), scene.body());
+        let several = scene.robots().len() > 1;
+        for (i, (robot, summary)) in scene.robots().iter().zip(&summaries).enumerate() {
+            if several {
+                let [x, y] = robot.origin;
+                let _ = writeln!(
+                    report,
+                    "{}robot `{}` (started at ({x}, {y}) m, heading {:.1}°)\n",
+                    if i > 0 { "\n" } else { "" },
+                    robot.name,
+                    robot.heading.to_degrees()
+                );
+            }
+            report += &summary.render(&robot.network, t_end);
+            let frequency = robot.network.units.first().map_or(0.0, |u| u.frequency);
+            if let Some(m) = sim.robot_metrics(i, robot.body.length(), frequency) {
+                report += "\n";
+                report += &summary::render_metrics(&m, &robot.network, &robot.body);
+            }
         }
         if let Some(path) = &args.csv {
             let _ = writeln!(report, "\nCSV: {}", path.display());
@@ -364,6 +380,14 @@ fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), F
     let mut file = output::OutputFile::create(output).map_err(bad_input)?;
     file.write_all(mjcf::mjcf(&scene).as_bytes()).map_err(run_failure)?;
     file.finish().map_err(run_failure)?;
+    if let [first, _, ..] = scene.robots() {
+        eprintln!(
+            "warning: {}: the scene places {} robots; the model is of the first, `{}`",
+            scene.origin,
+            scene.robots().len(),
+            first.name
+        );
+    }
     if scene.body().friction.anisotropic.is_some() {
         eprintln!(
             "warning: {}: anisotropic friction has no MJCF equivalent; the model uses the isotropic coefficient",
@@ -385,87 +409,123 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
     macro_rules! outln {
         ($out:ident, $($arg:tt)*) => { let _ = writeln!($out, $($arg)*); };
     }
-    let spec = scene.network();
     let sim = scene.simulation();
-    let joints = spec.joint_count();
-    let units = spec.units.len();
-    let couplings: usize = spec.graph().neurons.iter().map(|n| n.couplings.len()).sum();
+    let max_dt = scene.robots().iter().map(|r| r.network.max_stable_dt()).fold(f64::INFINITY, f64::min);
     outln!(out, "scene `{}` ({})", scene.name, scene.origin);
     outln!(
         out,
-        "simulation: dt {:.6} s (RK4, stable up to {:.6} s), duration {} s, physics {}, seed {}",
+        "simulation: dt {:.6} s (RK4, stable up to {max_dt:.6} s), duration {} s, physics {}, seed {}",
         sim.dt,
-        spec.max_stable_dt(),
         sim.duration,
         if sim.physics { "on" } else { "off" },
         sim.seed
     );
-    outln!(
-        out,
-        "network: {units} units, {} interneurons ({units} RGL + {joints} PGL), {joints} motoneurons, {couplings} couplings",
-        units + joints
-    );
-    outln!(out, "\nunits:");
-    for (u, unit) in spec.units.iter().enumerate() {
-        let file_unit = &scene.file.units[u];
-        let j0 = &unit.joints[0];
+    let several = scene.robots().len() > 1;
+    if several {
         outln!(
             out,
-            "  {:<10} {:>2} joints  axis {:<18} f {:.3} Hz  w {}  Δ {:.4} rad  A {:.4}  γ {:.4}  τ {} α {} {:?}",
-            unit.name,
-            unit.joints.len(),
-            format!("{:?}", file_unit.axis),
-            unit.frequency,
-            unit.weight,
-            unit.lag,
-            j0.desired.amplitude,
-            j0.desired.offset,
-            j0.gains.tau,
-            j0.gains.alpha,
-            j0.gains.mode
+            "{} robots, {}colliding with each other",
+            scene.robots().len(),
+            if sim.robot_collisions { "" } else { "not " }
         );
     }
-    outln!(out, "\nrhythm couplings:");
-    if spec.rhythm_couplings.is_empty() {
-        outln!(out, "  none");
-    }
-    for c in &spec.rhythm_couplings {
-        let (a, b) = (&spec.units[c.a].name, &spec.units[c.b].name);
-        outln!(out, "  {a} ↔ {b}  w {}  ϕ {:.4} rad ({b} leads {a})", c.weight, c.phase_bias);
-    }
-    let body = scene.body();
-    let order: Vec<String> =
-        body.joints.iter().map(|j| format!("{}[{}]", spec.units[j.unit].name, j.index)).collect();
-    outln!(out, "\nbody: {} joints, head → tail: {}", body.joints.len(), order.join(" "));
-    outln!(
-        out,
-        "  links {} × {} × {} m, {} kg; {:?} joints; motors k {} d {} max {} N·m; limit ±{:.4} rad; friction {}{}",
-        body.link.length,
-        body.link.width,
-        body.link.height,
-        body.link.mass,
-        body.joint_model,
-        body.motor.stiffness,
-        body.motor.damping,
-        body.motor.max_torque,
-        body.joint_limit,
-        body.friction.coefficient,
-        body.friction.anisotropic.map_or(String::new(), |a| format!(
-            " (anisotropic: normal {}, tangential {})",
-            a.normal, a.tangential
-        ))
-    );
-    outln!(out, "\ntransitions:");
-    if scene.file.transitions.is_empty() {
-        outln!(out, "  none");
-    }
-    for t in &scene.file.transitions {
-        let target = match &t.target {
-            TargetSettings::Unit(u, p) => format!("{u}.{p:?}"),
-            TargetSettings::Joint(u, k, p) => format!("{u}[{k}].{p:?}"),
-            TargetSettings::Coupling(a, b, p) => format!("{a}↔{b}.{p:?}"),
-        };
-        outln!(out, "  {target:<28} → {}  from {} s over {} s ({:?})", t.to, t.start, t.duration, t.shape);
+    for robot in scene.robots() {
+        let (spec, body) = (&robot.network, &robot.body);
+        if several {
+            let [x, y] = robot.origin;
+            outln!(
+                out,
+                "\nrobot `{}` at ({x}, {y}) m, heading {:.1}°:",
+                robot.name,
+                robot.heading.to_degrees()
+            );
+        }
+        let joints = spec.joint_count();
+        let units = spec.units.len();
+        let couplings: usize = spec.graph().neurons.iter().map(|n| n.couplings.len()).sum();
+        outln!(
+            out,
+            "network: {units} units, {} interneurons ({units} RGL + {joints} PGL), {joints} motoneurons, {couplings} couplings",
+            units + joints
+        );
+        outln!(out, "\nunits:");
+        for (u, unit) in spec.units.iter().enumerate() {
+            let axis = body.joints.iter().find(|j| j.unit == u).map_or([0.0; 3], |j| j.axis);
+            let j0 = &unit.joints[0];
+            outln!(
+                out,
+                "  {:<10} {:>2} joints  axis ({:.3}, {:.3}, {:.3})  f {:.3} Hz  w {}  Δ {:.4} rad  A {:.4}  γ {:.4}  τ {} α {} {:?}",
+                unit.name,
+                unit.joints.len(),
+                axis[0],
+                axis[1],
+                axis[2],
+                unit.frequency,
+                unit.weight,
+                unit.lag,
+                j0.desired.amplitude,
+                j0.desired.offset,
+                j0.gains.tau,
+                j0.gains.alpha,
+                j0.gains.mode
+            );
+        }
+        outln!(out, "\nrhythm couplings:");
+        if spec.rhythm_couplings.is_empty() {
+            outln!(out, "  none");
+        }
+        for c in &spec.rhythm_couplings {
+            let (a, b) = (&spec.units[c.a].name, &spec.units[c.b].name);
+            outln!(out, "  {a} ↔ {b}  w {}  ϕ {:.4} rad ({b} leads {a})", c.weight, c.phase_bias);
+        }
+        let order: Vec<String> =
+            body.joints.iter().map(|j| format!("{}[{}]", spec.units[j.unit].name, j.index)).collect();
+        outln!(out, "\nbody: {} joints, head → tail: {}", body.joints.len(), order.join(" "));
+        outln!(
+            out,
+            "  links {} × {} × {} m, {} kg; {:?} joints; motors k {} d {} max {} N·m; limit ±{:.4} rad; friction {}{}",
+            body.link.length,
+            body.link.width,
+            body.link.height,
+            body.link.mass,
+            body.joint_model,
+            body.motor.stiffness,
+            body.motor.damping,
+            body.motor.max_torque,
+            body.joint_limit,
+            body.friction.coefficient,
+            body.friction.anisotropic.map_or(String::new(), |a| format!(
+                " (anisotropic: normal {}, tangential {})",
+                a.normal, a.tangential
+            ))
+        );
+        outln!(out, "\ntransitions:");
+        if spec.transitions.is_empty() {
+            outln!(out, "  none");
+        }
+        for t in &spec.transitions {
+            let target = match t.target {
+                TransitionTarget::Unit { unit, parameter } => {
+                    format!("{}.{parameter:?}", spec.units[unit].name)
+                }
+                TransitionTarget::Joint { unit, joint, parameter } => {
+                    format!("{}[{joint}].{parameter:?}", spec.units[unit].name)
+                }
+                TransitionTarget::Coupling { coupling, parameter } => {
+                    let c = &spec.rhythm_couplings[coupling];
+                    format!("{}↔{}.{parameter:?}", spec.units[c.a].name, spec.units[c.b].name)
+                }
+            };
+            let tr = &t.transition;
+            outln!(
+                out,
+                "  {target:<28} → {}  from {} s over {} s ({:?})",
+                tr.to,
+                tr.start,
+                tr.duration,
+                tr.shape
+            );
+        }
     }
     outln!(out, "\nok");
     emit(&out);

@@ -4,7 +4,9 @@
 use bevy_ecs::prelude::*;
 use serpens_cpg::CpgErrorKind;
 use serpens_cpg::prelude::*;
-use serpens_physics::{Actuates, JointState, MetricsSummary, PhysicsFault, PhysicsPlugin, RobotMetrics};
+use serpens_physics::{
+    Actuates, JointState, MetricsSummary, Physics, PhysicsFault, PhysicsPlugin, Placement, RobotMetrics,
+};
 use serpens_scene::Scene;
 use serpens_telemetry::{FinishedRecording, Recording, Telemetry, TelemetryError, TelemetryPlugin};
 
@@ -12,6 +14,14 @@ use serpens_telemetry::{FinishedRecording, Recording, Telemetry, TelemetryError,
 pub struct Simulation {
     world: World,
     schedule: Schedule,
+    /// The scene's robots, in its order.
+    robots: Vec<Member>,
+}
+
+/// One robot of the world: its network and, with physics, its body.
+struct Member {
+    /// Its name: prefixes CSV columns and entity names when there are several.
+    name: String,
     root: Entity,
     layout: NetworkLayout,
     /// The robot entity and, per unit and joint, the joint entity.
@@ -19,33 +29,41 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Spawn the scene's network (and, with `physics`, its robot, its
+    /// Spawn every robot's network (and, with `physics`, its body, its
     /// feedback controllers and its phase feedback) in a new world.
     pub fn new(scene: &Scene, physics: bool) -> Result<Self, String> {
         let mut world = World::new();
         let mut schedule = Schedule::default();
         let dt = scene.simulation().dt;
         CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-        let root = spawn_network(&mut world, scene.network()).map_err(|e| e.to_string())?;
-        let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
-        let robot = physics.then(|| {
+        if physics {
             PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
             serpens_feedback::FeedbackPlugin.add_to(&mut schedule);
-            let robot = serpens_physics::spawn_robot(&mut world, root, scene.body());
-            let joints = layout
-                .units
-                .iter()
-                .map(|u| {
-                    u.motoneurons.iter().filter_map(|&m| world.get::<Actuates>(m).map(|a| a.0)).collect()
-                })
-                .collect();
-            (robot, joints)
-        });
-        if let Some((robot, _)) = &robot {
-            serpens_feedback::spawn_feedback(&mut world, root, scene.network(), *robot)
-                .map_err(|e| e.to_string())?;
+            world.resource_mut::<Physics>().robot_collisions = scene.simulation().robot_collisions;
         }
-        Ok(Self { world, schedule, root, layout, robot })
+        let mut robots = Vec::new();
+        for r in scene.robots() {
+            let root = spawn_network(&mut world, &r.network).map_err(|e| e.to_string())?;
+            let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
+            let robot = physics.then(|| {
+                let placement = Placement { origin: r.origin, heading: r.heading };
+                let robot = serpens_physics::spawn_robot_at(&mut world, root, &r.body, placement);
+                let joints = layout
+                    .units
+                    .iter()
+                    .map(|u| {
+                        u.motoneurons.iter().filter_map(|&m| world.get::<Actuates>(m).map(|a| a.0)).collect()
+                    })
+                    .collect();
+                (robot, joints)
+            });
+            if let Some((robot, _)) = &robot {
+                serpens_feedback::spawn_feedback(&mut world, root, &r.network, *robot)
+                    .map_err(|e| e.to_string())?;
+            }
+            robots.push(Member { name: r.name.clone(), root, layout, robot });
+        }
+        Ok(Self { world, schedule, robots })
     }
 
     /// Record telemetry to `recording` as `plugin` says (sample rate, batch
@@ -68,19 +86,24 @@ impl Simulation {
         serpens_telemetry::finish_telemetry(&mut self.world)
     }
 
-    /// The network's units and their entities.
+    /// The (first) robot's network: its units and their entities.
     pub fn layout(&self) -> &NetworkLayout {
-        &self.layout
+        &self.robots[0].layout
     }
 
-    /// The robot entity (with physics).
+    /// The (first) robot's entity (with physics).
     pub fn robot(&self) -> Option<Entity> {
-        self.robot.as_ref().map(|(r, _)| *r)
+        self.robots[0].robot.as_ref().map(|(r, _)| *r)
     }
 
-    /// Every joint's state (with physics), in unit order then joint order.
+    /// Every robot's name and, with physics, its entity, in the scene's order.
+    pub fn robots(&self) -> Vec<(&str, Option<Entity>)> {
+        self.robots.iter().map(|m| (m.name.as_str(), m.robot.as_ref().map(|(r, _)| *r))).collect()
+    }
+
+    /// Every joint's state of the (first) robot (with physics), in unit order then joint order.
     pub fn joint_states(&self) -> Vec<JointState> {
-        let Some((_, joints)) = &self.robot else { return Vec::new() };
+        let Some((_, joints)) = &self.robots[0].robot else { return Vec::new() };
         joints.iter().flatten().filter_map(|&j| self.world.get::<JointState>(j).copied()).collect()
     }
 
@@ -94,9 +117,14 @@ impl Simulation {
         &mut self.world
     }
 
-    /// The gait metrics so far (with physics), for a gait of `frequency` Hz.
+    /// The (first) robot's gait metrics so far (with physics), for a gait of `frequency` Hz.
     pub fn metrics(&self, body_length: f64, frequency: f64) -> Option<MetricsSummary> {
-        let (robot, _) = self.robot.as_ref()?;
+        self.robot_metrics(0, body_length, frequency)
+    }
+
+    /// Robot `index`'s gait metrics so far (with physics).
+    pub fn robot_metrics(&self, index: usize, body_length: f64, frequency: f64) -> Option<MetricsSummary> {
+        let (robot, _) = self.robots.get(index)?.robot.as_ref()?;
         Some(self.world.get::<RobotMetrics>(*robot)?.summary(body_length, frequency))
     }
 
@@ -117,67 +145,51 @@ impl Simulation {
         }
     }
 
-    /// Column names of the CSV (DESIGN §3.3): the CPG's, then with physics
-    /// the joints' angle and torque, the COM and the heading.
+    /// Column names of the CSV (DESIGN §3.3): `t`, the CPG's, then with
+    /// physics the joints' angle and torque, the COM and the heading. With
+    /// several robots, each robot's columns in turn, prefixed `<robot>.`.
     pub fn columns(&self) -> Vec<String> {
+        let several = self.robots.len() > 1;
         let mut cols = vec!["t".to_string()];
-        cols.extend(self.layout.units.iter().map(|u| format!("rgl.{}.theta", u.name)));
-        for u in &self.layout.units {
-            for k in 0..u.pattern.len() {
-                cols.extend([
-                    format!("pgl.{}.{k}.theta", u.name),
-                    format!("mnl.{}.{k}.y", u.name),
-                    format!("out.{}.{k}", u.name),
-                ]);
-            }
-        }
-        if self.robot.is_some() {
-            for u in &self.layout.units {
-                for k in 0..u.pattern.len() {
-                    cols.extend([
-                        format!("joint.{}.{k}.angle", u.name),
-                        format!("joint.{}.{k}.torque", u.name),
-                    ]);
-                }
-            }
-            cols.extend(["com.x", "com.y", "com.z", "heading"].map(String::from));
+        for m in &self.robots {
+            let prefix = if several { format!("{}.", m.name) } else { String::new() };
+            cols.extend(m.columns().into_iter().map(|c| format!("{prefix}{c}")));
         }
         cols
     }
 
-    /// The current state, unit by unit.
+    /// The (first) robot's CPG state, unit by unit.
     pub fn snapshot(&mut self) -> NetworkSnapshot {
-        NetworkSnapshot::read(&mut self.world, self.root).expect("the network lives as long as the run")
+        self.snapshots().swap_remove(0)
     }
 
-    /// One CSV row for `snapshot`, in [`Self::columns`] order.
-    pub fn row(&self, snapshot: &NetworkSnapshot) -> Vec<f64> {
+    /// Every robot's CPG state, unit by unit, in the scene's order.
+    pub fn snapshots(&mut self) -> Vec<NetworkSnapshot> {
+        let roots: Vec<Entity> = self.robots.iter().map(|m| m.root).collect();
+        roots
+            .into_iter()
+            .map(|root| {
+                NetworkSnapshot::read(&mut self.world, root).expect("the network lives as long as the run")
+            })
+            .collect()
+    }
+
+    /// One CSV row for `snapshots` (one per robot, as [`Self::snapshots`]
+    /// gives them), in [`Self::columns`] order.
+    pub fn row(&self, snapshots: &[NetworkSnapshot]) -> Vec<f64> {
         let mut row = vec![self.time()];
-        row.extend(snapshot.units.iter().map(|u| u.rhythm_phase));
-        for u in &snapshot.units {
-            for k in 0..u.pattern_phases.len() {
-                row.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
-            }
-        }
-        if let Some((robot, joints)) = &self.robot {
-            for unit in joints {
-                for &joint in unit {
-                    let state = self.world.get::<JointState>(joint).copied().unwrap_or_default();
-                    row.extend([state.angle, state.torque]);
-                }
-            }
-            let metrics = self.world.get::<RobotMetrics>(*robot);
-            let (com, heading) = metrics.map_or(([f64::NAN; 3], f64::NAN), |m| (m.com, m.heading));
-            row.extend([com[0], com[1], com[2], heading]);
+        for (m, snapshot) in self.robots.iter().zip(snapshots) {
+            m.row(&self.world, snapshot, &mut row);
         }
         row
     }
 
-    /// Per unit, how far its neurons are from phase lock: the largest
-    /// `|sin(θ_source − θ − ϕ)|` over their couplings (0 when locked).
-    pub fn lock_errors(&self) -> Vec<f64> {
+    /// Per unit of robot `index`, how far its neurons are from phase lock:
+    /// the largest `|sin(θ_source − θ − ϕ)|` over their couplings (0 when locked).
+    pub fn lock_errors(&self, index: usize) -> Vec<f64> {
         let phase = |e: Entity| self.world.get::<Phase>(e).map_or(f64::NAN, |p| p.0);
-        self.layout
+        self.robots[index]
+            .layout
             .units
             .iter()
             .map(|u| {
@@ -195,20 +207,17 @@ impl Simulation {
             .collect()
     }
 
-    /// Name an entity of the network by its layer and place, e.g. `pgl.yaw.3`.
+    /// Name an entity of a network by its layer and place, e.g. `pgl.yaw.3`
+    /// (`<robot>.pgl.yaw.3` with several robots).
     pub fn name_of(&self, entity: Entity) -> String {
-        for u in &self.layout.units {
-            if u.rhythm == entity {
-                return format!("rgl.{}", u.name);
-            }
-            if let Some(k) = u.pattern.iter().position(|&e| e == entity) {
-                return format!("pgl.{}.{k}", u.name);
-            }
-            if let Some(k) = u.motoneurons.iter().position(|&e| e == entity) {
-                return format!("mnl.{}.{k}", u.name);
-            }
-        }
-        format!("entity {entity}")
+        let several = self.robots.len() > 1;
+        self.robots
+            .iter()
+            .find_map(|m| {
+                let name = m.name_of(entity)?;
+                Some(if several { format!("{}.{name}", m.name) } else { name })
+            })
+            .unwrap_or_else(|| format!("entity {entity}"))
     }
 
     fn describe_error(&self, e: &CpgError) -> String {
@@ -236,5 +245,71 @@ impl Simulation {
             }
         };
         format!("at t = {:.6} s: {what}", e.time)
+    }
+}
+
+impl Member {
+    /// This robot's CSV columns, without `t` and without its prefix.
+    fn columns(&self) -> Vec<String> {
+        let mut cols: Vec<String> =
+            self.layout.units.iter().map(|u| format!("rgl.{}.theta", u.name)).collect();
+        for u in &self.layout.units {
+            for k in 0..u.pattern.len() {
+                cols.extend([
+                    format!("pgl.{}.{k}.theta", u.name),
+                    format!("mnl.{}.{k}.y", u.name),
+                    format!("out.{}.{k}", u.name),
+                ]);
+            }
+        }
+        if self.robot.is_some() {
+            for u in &self.layout.units {
+                for k in 0..u.pattern.len() {
+                    cols.extend([
+                        format!("joint.{}.{k}.angle", u.name),
+                        format!("joint.{}.{k}.torque", u.name),
+                    ]);
+                }
+            }
+            cols.extend(["com.x", "com.y", "com.z", "heading"].map(String::from));
+        }
+        cols
+    }
+
+    /// Append this robot's values to `row`, in [`Self::columns`] order.
+    fn row(&self, world: &World, snapshot: &NetworkSnapshot, row: &mut Vec<f64>) {
+        row.extend(snapshot.units.iter().map(|u| u.rhythm_phase));
+        for u in &snapshot.units {
+            for k in 0..u.pattern_phases.len() {
+                row.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
+            }
+        }
+        if let Some((robot, joints)) = &self.robot {
+            for unit in joints {
+                for &joint in unit {
+                    let state = world.get::<JointState>(joint).copied().unwrap_or_default();
+                    row.extend([state.angle, state.torque]);
+                }
+            }
+            let metrics = world.get::<RobotMetrics>(*robot);
+            let (com, heading) = metrics.map_or(([f64::NAN; 3], f64::NAN), |m| (m.com, m.heading));
+            row.extend([com[0], com[1], com[2], heading]);
+        }
+    }
+
+    /// `rgl.U`, `pgl.U.k` or `mnl.U.k` for a neuron of this robot's network.
+    fn name_of(&self, entity: Entity) -> Option<String> {
+        for u in &self.layout.units {
+            if u.rhythm == entity {
+                return Some(format!("rgl.{}", u.name));
+            }
+            if let Some(k) = u.pattern.iter().position(|&e| e == entity) {
+                return Some(format!("pgl.{}.{k}", u.name));
+            }
+            if let Some(k) = u.motoneurons.iter().position(|&e| e == entity) {
+                return Some(format!("mnl.{}.{k}", u.name));
+            }
+        }
+        None
     }
 }

@@ -45,8 +45,22 @@ pub struct Scene {
     pub origin: String,
     /// The file as written, with defaults filled in.
     pub file: SceneFile,
-    network: NetworkSpec,
-    body: BodySpec,
+    robots: Vec<SceneRobot>,
+}
+
+/// One robot of a scene, resolved: where it starts, its network and its body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneRobot {
+    /// Its name (the scene's for a scene of one robot); also its network's name.
+    pub name: String,
+    /// Head position `(x, y)` at the start (m).
+    pub origin: [f64; 2],
+    /// Direction the head points at the start (rad from +x).
+    pub heading: f64,
+    /// Its CPG network.
+    pub network: NetworkSpec,
+    /// Its body.
+    pub body: BodySpec,
 }
 
 /// One problem with a scene.
@@ -154,31 +168,87 @@ impl Scene {
             return Err(fail(errors));
         }
         let name = file.name.clone().or(stem).unwrap_or_else(|| "scene".into());
-        let network = build_network(&file, &name).map_err(|e| {
-            fail(e.0.into_iter().map(|e| SceneError::Semantic { path: e.path, message: e.message }).collect())
-        })?;
         let dt = file.simulation.dt;
-        let max_dt = network.max_stable_dt();
-        if dt > max_dt {
-            return Err(fail(vec![SceneError::Semantic {
-                path: "simulation.dt".into(),
+        let unstable = |path: String, network: &NetworkSpec| {
+            let max_dt = network.max_stable_dt();
+            (dt > max_dt).then(|| SceneError::Semantic {
+                path,
                 message: format!(
                     "{dt} s is unstable for these couplings and gains: RK4 needs dt ≤ {max_dt:.6} s (lower dt or the weights)"
                 ),
-            }]));
-        }
-        let body = resolve_body(&file);
-        Ok(Scene { name, origin: origin.to_string(), file, network, body })
+            })
+        };
+        let own = if file.units.is_empty() {
+            None
+        } else {
+            let network = build_network(&file, &name).map_err(|e| {
+                fail(
+                    e.0.into_iter()
+                        .map(|e| SceneError::Semantic { path: e.path, message: e.message })
+                        .collect(),
+                )
+            })?;
+            if let Some(e) = unstable("simulation.dt".into(), &network) {
+                return Err(fail(vec![e]));
+            }
+            Some((network, resolve_body(&file)))
+        };
+        let robots = match &file.robots {
+            None => {
+                let (network, body) = own.expect("validated: a scene without robots has units");
+                vec![SceneRobot { name: name.clone(), origin: [0.0, 0.0], heading: 0.0, network, body }]
+            }
+            Some(list) => {
+                let base = Path::new(origin).parent().unwrap_or(Path::new(""));
+                let mut robots = Vec::new();
+                let mut errors = Vec::new();
+                for (i, r) in list.iter().enumerate() {
+                    let at = format!("robots[{i}].scene");
+                    let resolved = match &r.scene {
+                        None => Ok(own.clone().expect("validated: a robot without a scene needs units")),
+                        Some(path) => robot_of(&base.join(path), &at).and_then(|(network, body)| {
+                            match unstable(at.clone(), &network) {
+                                Some(e) => Err(vec![e]),
+                                None => Ok((network, body)),
+                            }
+                        }),
+                    };
+                    match resolved {
+                        Ok((mut network, body)) => {
+                            network.name = r.name.clone();
+                            robots.push(SceneRobot {
+                                name: r.name.clone(),
+                                origin: [r.origin.0, r.origin.1],
+                                heading: r.heading,
+                                network,
+                                body,
+                            });
+                        }
+                        Err(e) => errors.extend(e),
+                    }
+                }
+                if !errors.is_empty() {
+                    return Err(fail(errors));
+                }
+                robots
+            }
+        };
+        Ok(Scene { name, origin: origin.to_string(), file, robots })
     }
 
-    /// The CPG network the scene describes.
+    /// The robots of the scene: one, unless it lists `robots`.
+    pub fn robots(&self) -> &[SceneRobot] {
+        &self.robots
+    }
+
+    /// The CPG network of the (first) robot.
     pub fn network(&self) -> &NetworkSpec {
-        &self.network
+        &self.robots[0].network
     }
 
-    /// The robot, resolved: joint order, axes, links, motors, friction.
+    /// The (first) robot's body, resolved: joint order, axes, links, motors, friction.
     pub fn body(&self) -> &BodySpec {
-        &self.body
+        &self.robots[0].body
     }
 
     /// Simulation settings.
@@ -188,13 +258,23 @@ impl Scene {
 
     /// This scene with one network parameter set for the whole run (see
     /// [`NetworkSpec::set_parameter`]), checked like a scene file.
+    /// Scenes of several robots are refused: which robot a parameter
+    /// belongs to would be ambiguous.
     pub fn with_parameter(&self, target: TransitionTarget, value: f64) -> Result<Scene, String> {
         let mut scene = self.clone();
-        if !scene.network.set_parameter(target, value) {
+        let [robot] = scene.robots.as_mut_slice() else {
+            return Err(format!(
+                "{} places {} robots; a sweep needs a scene of one",
+                self.origin,
+                self.robots.len()
+            ));
+        };
+        let network = &mut robot.network;
+        if !network.set_parameter(target, value) {
             return Err(format!("{target:?} names nothing in this scene"));
         }
-        scene.network.validate().map_err(|e| e.to_string())?;
-        let (dt, max_dt) = (scene.simulation().dt, scene.network.max_stable_dt());
+        network.validate().map_err(|e| e.to_string())?;
+        let (dt, max_dt) = (self.simulation().dt, network.max_stable_dt());
         if dt > max_dt {
             return Err(format!("with {value}, dt = {dt} s is unstable (RK4 needs dt ≤ {max_dt:.6} s)"));
         }
@@ -206,25 +286,52 @@ impl Scene {
     /// limit (the motor will push it against its stop). The run goes on; the
     /// command is not clamped, so the CPG's output stays as specified.
     pub fn warnings(&self) -> Vec<String> {
-        let limit = self.body.joint_limit;
-        let mut out = Vec::new();
-        for (u, unit) in self.network.units.iter().enumerate() {
-            for (k, joint) in unit.joints.iter().enumerate() {
-                let d = &joint.desired;
-                let reach = d.offset.abs()
-                    + d.amplitude.abs()
-                    + d.harmonics.iter().map(|h| h.sin.abs() + h.cos.abs()).sum::<f64>();
-                if reach > limit {
-                    let reach = if reach < 1e4 { format!("{reach:.4}") } else { format!("{reach:.3e}") };
-                    out.push(format!(
-                        "units[{u}] (`{}`) joint {k}: the desired motion reaches {reach} rad, beyond the joint limit ±{limit:.4} rad; the joint will run into its stop",
-                        unit.name
-                    ));
-                }
+        let several = self.robots.len() > 1;
+        self.robots
+            .iter()
+            .flat_map(|r| {
+                let prefix = if several { format!("robot `{}`: ", r.name) } else { String::new() };
+                reach_warnings(&r.network, &r.body).into_iter().map(move |w| format!("{prefix}{w}"))
+            })
+            .collect()
+    }
+}
+
+/// The robot of the scene file at `path`, for `robots[i].scene` (its errors
+/// are reported at `at`); a file that places robots itself is refused.
+fn robot_of(path: &Path, at: &str) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
+    let semantic = |message: String| SceneError::Semantic { path: at.to_string(), message };
+    let scene = Scene::load(path).map_err(|e| vec![semantic(e.to_string().replace('\n', "; "))])?;
+    if scene.file.robots.is_some() {
+        return Err(vec![semantic(format!(
+            "{} places robots itself; name a scene of one robot",
+            path.display()
+        ))]);
+    }
+    let [robot] = <[SceneRobot; 1]>::try_from(scene.robots).expect("a scene without robots has one");
+    Ok((robot.network, robot.body))
+}
+
+/// Joints whose desired motion reaches beyond the joint limit (see [`Scene::warnings`]).
+fn reach_warnings(network: &NetworkSpec, body: &BodySpec) -> Vec<String> {
+    let limit = body.joint_limit;
+    let mut out = Vec::new();
+    for (u, unit) in network.units.iter().enumerate() {
+        for (k, joint) in unit.joints.iter().enumerate() {
+            let d = &joint.desired;
+            let reach = d.offset.abs()
+                + d.amplitude.abs()
+                + d.harmonics.iter().map(|h| h.sin.abs() + h.cos.abs()).sum::<f64>();
+            if reach > limit {
+                let reach = if reach < 1e4 { format!("{reach:.4}") } else { format!("{reach:.3e}") };
+                out.push(format!(
+                    "units[{u}] (`{}`) joint {k}: the desired motion reaches {reach} rad, beyond the joint limit ±{limit:.4} rad; the joint will run into its stop",
+                    unit.name
+                ));
             }
         }
-        out
     }
+    out
 }
 
 /// Strict RON with implicit `Some`, as every serpens file is read.

@@ -18,7 +18,9 @@ pub struct SceneFile {
     /// Step, duration, seed, physics.
     #[serde(default)]
     pub simulation: SimulationSettings,
-    /// The functional units, in order.
+    /// The functional units, in order. Required unless every entry of
+    /// `robots` takes its robot from another `scene`.
+    #[serde(default)]
     pub units: Vec<UnitSettings>,
     /// RGL couplings between units (default: consecutive units, `w` = 80, `ϕ` = 0).
     #[serde(default)]
@@ -38,6 +40,29 @@ pub struct SceneFile {
     /// Sensory phase modulation of PGL neurons from joint sensors (needs physics).
     #[serde(default)]
     pub phase_feedback: Vec<PhaseFeedbackSettings>,
+    /// Several robots in one world, each with its own network. Default: one
+    /// robot, this file's, at the origin heading +x.
+    #[serde(default)]
+    pub robots: Option<Vec<RobotSettings>>,
+}
+
+/// `robots: [(…)]`: one robot of a world with several.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSettings {
+    /// Unique name: prefixes its CSV columns, telemetry paths and summary.
+    pub name: String,
+    /// Where its head starts `(x, y)` (m). Default `(0, 0)`.
+    #[serde(default)]
+    pub origin: (f64, f64),
+    /// Direction its head points (rad from +x). Default 0.
+    #[serde(default)]
+    pub heading: f64,
+    /// A scene file (relative to this one) whose robot this is: its units,
+    /// couplings, mask, body, transitions and feedback; its `simulation`
+    /// settings are this file's. Default: this file's own robot.
+    #[serde(default)]
+    pub scene: Option<String>,
 }
 
 /// `phase_feedback: [(…)]`: adds `σ·F̄·cos θ` to the `θ̇` of each PGL neuron
@@ -127,11 +152,20 @@ pub struct SimulationSettings {
     pub physics: bool,
     /// Initial phases of every interneuron. Default `Zero`.
     pub initial_phases: InitialPhases,
+    /// Whether robots collide with each other (with `robots`). Default `true`.
+    pub robot_collisions: bool,
 }
 
 impl Default for SimulationSettings {
     fn default() -> Self {
-        Self { dt: 1.0 / 240.0, duration: 20.0, seed: 0, physics: true, initial_phases: InitialPhases::Zero }
+        Self {
+            dt: 1.0 / 240.0,
+            duration: 20.0,
+            seed: 0,
+            physics: true,
+            initial_phases: InitialPhases::Zero,
+            robot_collisions: true,
+        }
     }
 }
 

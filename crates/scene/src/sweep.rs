@@ -95,6 +95,16 @@ impl Sweep {
         let base = Scene::load(path.parent().unwrap_or(Path::new(".")).join(&file.scene))?;
         let mut errors = Vec::new();
         let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
+        if base.robots().len() > 1 {
+            err(
+                "scene".into(),
+                format!(
+                    "{} places {} robots; a sweep varies a scene of one robot",
+                    base.origin,
+                    base.robots().len()
+                ),
+            );
+        }
         if file.axes.is_empty() {
             err("axes".into(), "a sweep needs at least one axis".into());
         }

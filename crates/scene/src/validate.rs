@@ -105,8 +105,32 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     if file.units.len() > MAX_JOINTS {
         p.add("units", format!("at most {MAX_JOINTS} units, got {}", file.units.len()));
     }
-    if file.units.is_empty() {
+    let own_robot_used = file.robots.as_ref().is_none_or(|r| r.iter().any(|r| r.scene.is_none()));
+    if file.units.is_empty() && own_robot_used {
         p.add("units", "a scene needs at least one functional unit");
+    }
+    if let Some(robots) = &file.robots {
+        if robots.is_empty() {
+            p.add("robots", "must place at least one robot (leave it out for one robot at the origin)");
+        }
+        for (i, r) in robots.iter().enumerate() {
+            let at = format!("robots[{i}]");
+            if r.name.trim().is_empty() {
+                p.add(format!("{at}.name"), "must not be empty");
+            } else if let Some(j) = robots[..i].iter().position(|o| o.name == r.name) {
+                p.add(format!("{at}.name"), format!("duplicate robot name `{}` (also robots[{j}])", r.name));
+            }
+            if !(r.origin.0.is_finite() && r.origin.1.is_finite()) {
+                p.add(
+                    format!("{at}.origin"),
+                    format!("must be finite, got ({}, {})", r.origin.0, r.origin.1),
+                );
+            }
+            p.finite(format!("{at}.heading"), r.heading);
+            if r.scene.as_ref().is_some_and(|s| s.trim().is_empty()) {
+                p.add(format!("{at}.scene"), "must name a scene file");
+            }
+        }
     }
     let unit_index: BTreeMap<&str, usize> =
         file.units.iter().enumerate().rev().map(|(i, u)| (u.name.as_str(), i)).collect();

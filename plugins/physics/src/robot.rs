@@ -37,7 +37,8 @@ pub fn spawn_robot(world: &mut World, network: Entity, body: &BodySpec) -> Entit
 /// Build `body` in the [`Physics`] world at `placement`, driven by the
 /// network rooted at `network`: each joint's motoneuron (same unit, same
 /// index) gets [`Actuates`]. Several robots may share a world; they collide
-/// with each other like any bodies. Returns the robot entity.
+/// with each other like any bodies unless [`Physics::robot_collisions`] is
+/// off. Returns the robot entity.
 pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, placement: Placement) -> Entity {
     let robot = world.spawn_empty().id();
     let (links, joints) = {
@@ -48,6 +49,8 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
         let (l, w, h) = (body.link.length as f32, body.link.width as f32, body.link.height as f32);
         let isotropic =
             if body.friction.anisotropic.is_some() { 0.0 } else { body.friction.coefficient as f32 };
+        let groups = p.link_groups(p.robots);
+        p.robots += 1;
         let links: Vec<(RigidBodyHandle, ColliderHandle)> = (0..body.link_count())
             .map(|i| {
                 let (sin, cos) = placement.heading.sin_cos();
@@ -62,6 +65,7 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
                     .mass(body.link.mass as f32)
                     .friction(isotropic)
                     .friction_combine_rule(CoefficientCombineRule::Min)
+                    .collision_groups(groups)
                     .build();
                 let c = p.world.colliders.insert_with_parent(collider, handle, &mut p.world.bodies);
                 (handle, c)

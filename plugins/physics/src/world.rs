@@ -10,6 +10,12 @@ pub struct Physics {
     pub world: PhysicsWorld,
     /// The ground's collider.
     pub ground: ColliderHandle,
+    /// Whether robots spawned from now on collide with other robots
+    /// (default `true`). A robot's own links always collide with each other
+    /// (but for the two of each joint) and with the ground.
+    pub robot_collisions: bool,
+    /// Robots spawned so far (each gets its own collision group).
+    pub(crate) robots: u32,
 }
 
 impl Physics {
@@ -25,7 +31,18 @@ impl Physics {
             .friction_combine_rule(CoefficientCombineRule::Min)
             .build();
         let ground = world.colliders.insert(ground);
-        Self { world, ground }
+        Self { world, ground, robot_collisions: true, robots: 0 }
+    }
+
+    /// Collision groups of the links of the `robot`-th robot: everything
+    /// when robots collide; else its own group (one of 31, so with more than
+    /// 31 robots, robots 31 apart share one) against the ground's and its own.
+    pub(crate) fn link_groups(&self, robot: u32) -> InteractionGroups {
+        if self.robot_collisions {
+            return InteractionGroups::default();
+        }
+        let own = Group::from_bits_truncate(1 << (1 + robot % 31));
+        InteractionGroups::new(own, Group::GROUP_1 | own, InteractionTestMode::And)
     }
 }
 
