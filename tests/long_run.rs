@@ -1,5 +1,6 @@
 //! One hour of simulated sidewinding recorded to an `.rrd` file keeps memory
-//! flat. Ignored by default (about two minutes in release):
+//! flat (without the footer), or grows only by the footer's chunk index.
+//! Ignored by default (about two minutes each in release):
 //!
 //! ```text
 //! cargo test --release --all-features --test long_run -- --ignored --nocapture
@@ -23,16 +24,20 @@ fn rss_kb() -> (u64, u64) {
     (field("VmRSS:"), field("VmHWM:"))
 }
 
-#[test]
-#[ignore = "one hour of simulated time; run with --release -- --ignored"]
-fn an_hour_recorded_to_rrd_keeps_memory_flat() {
+/// Record one hour of sidewinding at 100 Hz in 30 s batches, as `serpens
+/// run` records runs this long; RSS (kB) at 1, 10, 30 and 60 simulated
+/// minutes and the file's size (bytes).
+fn record_an_hour(no_footer: bool) -> (Vec<u64>, u64) {
     let scene = Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("hour.rrd");
     let mut sim = Simulation::new(&scene, true).unwrap();
-    let options =
-        RecordingOptions { name: scene.name.clone(), file: Some(rrd.clone()), ..Default::default() };
-    // As `serpens run` records runs this long: 30 s batches.
+    let options = RecordingOptions {
+        name: scene.name.clone(),
+        file: Some(rrd.clone()),
+        no_footer,
+        ..Default::default()
+    };
     sim.record_to(Recording::open(&options).unwrap(), TelemetryPlugin::new(100.0).with_flush_seconds(30.0));
     let dt = scene.simulation().dt;
     let steps_per_minute = (60.0 / dt).round() as u64;
@@ -45,7 +50,8 @@ fn an_hour_recorded_to_rrd_keeps_memory_flat() {
         if [1, 10, 30, 60].contains(&minute) {
             let (rss, peak) = rss_kb();
             println!(
-                "{minute:>2} min simulated ({:.0} s wall): RSS {:.1} MB, peak {:.1} MB",
+                "{}{minute:>2} min simulated ({:.0} s wall): RSS {:.1} MB, peak {:.1} MB",
+                if no_footer { "no footer: " } else { "" },
                 started.elapsed().as_secs_f64(),
                 rss as f64 / 1e3,
                 peak as f64 / 1e3
@@ -60,6 +66,24 @@ fn an_hour_recorded_to_rrd_keeps_memory_flat() {
         size as f64 / 1e6,
         size as f64 / 3600e3
     );
+    (at, size)
+}
+
+#[test]
+#[ignore = "one hour of simulated time; run with --release -- --ignored"]
+fn an_hour_recorded_without_a_footer_keeps_memory_flat() {
+    let (at, _) = record_an_hour(true);
     let (first, last) = (at[0] as f64, at[at.len() - 1] as f64);
-    assert!(last < first * 1.25 + 20e3, "RSS grew from {first} kB at 1 min to {last} kB at 60 min");
+    // Flat: what is left is the allocator's noise, not a growing structure.
+    assert!(last < first + 2e3, "RSS grew from {first} kB at 1 min to {last} kB at 60 min");
+}
+
+#[test]
+#[ignore = "one hour of simulated time; run with --release -- --ignored"]
+fn with_a_footer_memory_grows_only_by_the_chunk_index() {
+    let (at, size) = record_an_hour(false);
+    let (first, last) = (at[0] as f64, at[at.len() - 1] as f64);
+    // The footer's index: about 1 kB per chunk, well under 2 % of the file.
+    let index = 0.02 * size as f64 / 1e3;
+    assert!(last < first + 2e3 + index, "RSS grew from {first} kB at 1 min to {last} kB at 60 min");
 }

@@ -11,7 +11,7 @@ use serpens::cli::Simulation;
 use serpens::scene::Scene;
 use serpens::telemetry::rerun::StoreKind;
 use serpens::telemetry::rerun::log::{Chunk, LogMsg};
-use serpens::telemetry::{Recording, TIMELINE, TelemetryPlugin};
+use serpens::telemetry::{Recording, RecordingOptions, TIMELINE, TelemetryPlugin};
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
@@ -181,9 +181,40 @@ fn a_saved_rrd_decodes_to_what_memory_holds() {
     assert_eq!(leftovers, ["sw.rrd"], "no temporary file is left");
 }
 
+/// `serpens run --no-footer`: no footer, so the writer keeps no per-chunk
+/// index in memory. The file still decodes to everything and verifies
+/// (footers aside).
+#[test]
+fn a_recording_without_its_footer_decodes_and_verifies() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("long.rrd");
+    let scene = Scene::load(scene("sidewinding.ron")).unwrap();
+    let mut sim = Simulation::new(&scene, true).unwrap();
+    let options = RecordingOptions {
+        name: scene.name.clone(),
+        file: Some(rrd.clone()),
+        no_footer: true,
+        ..Default::default()
+    };
+    sim.record_to(Recording::open(&options).unwrap(), TelemetryPlugin::new(50.0));
+    for _ in 0..(1.5 / scene.simulation().dt).round() as u64 {
+        sim.step().unwrap();
+    }
+    sim.finish_recording().unwrap();
+    let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
+    let messages: Vec<LogMsg> = re_log_encoding::DecoderApp::decode_eager(file)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .expect("the file decodes to the end");
+    assert_eq!(contents(messages).rows, memory_run("sidewinding.ron", 1.5, 50.0).rows);
+    if let Some(ok) = rerun_verify(&rrd, &["--check-footers", "false"]) {
+        assert!(ok, "rerun rrd verify --check-footers false accepts a recording without its footer");
+    }
+}
+
 /// `rerun rrd verify FILE`, when the viewer's CLI is installed.
-fn rerun_verify(path: &Path) -> Option<bool> {
-    let out = Command::new("rerun").args(["rrd", "verify"]).arg(path).output().ok()?;
+fn rerun_verify(path: &Path, flags: &[&str]) -> Option<bool> {
+    let out = Command::new("rerun").args(["rrd", "verify"]).args(flags).arg(path).output().ok()?;
     if !out.status.success() {
         eprintln!("{}", String::from_utf8_lossy(&out.stderr));
     }
@@ -229,7 +260,7 @@ fn interrupt_after(delay: std::time::Duration) {
     // Every CSV row is a sample of the recording too (both at 100 Hz).
     assert_eq!(rows(&c, "/cpg/rgl/pitch/theta", "Scalars:scalars"), csv_rows, "after {delay:?}");
     assert!(csv_rows >= 1, "the t = 0 row at least");
-    if let Some(ok) = rerun_verify(&rrd) {
+    if let Some(ok) = rerun_verify(&rrd, &[]) {
         assert!(ok, "rerun rrd verify accepts the file cut after {delay:?}");
     }
 }

@@ -91,6 +91,12 @@ struct RunArgs {
     /// Do not write the default recording runs/<scene>.rrd.
     #[arg(long, conflicts_with = "rrd")]
     no_rrd: bool,
+    /// Write the recording without its footer (the chunk index, about 1 kB
+    /// per chunk, which the writer holds until the end): memory stays flat
+    /// however long the run. `rerun rrd verify --check-footers false`
+    /// accepts such a file; `rerun rrd optimize` writes one with a footer.
+    #[arg(long, conflicts_with = "no_rrd")]
+    no_footer: bool,
     /// Stream telemetry live to a running Rerun viewer (start one with `rerun`).
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = serpens_telemetry::DEFAULT_VIEWER_URL)]
     connect: Option<String>,
@@ -322,7 +328,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Runs longer than this (simulated s) send their telemetry in 30 s batches.
+/// Runs longer than this (simulated s) send their telemetry in 30 s batches:
+/// fewer, longer chunks keep the `.rrd` footer's chunk index (about 1 kB per
+/// chunk, held by the file writer until the end) small.
 const LONG_RUN: f64 = 600.0;
 
 /// The recording `run` writes: `--rrd FILE`, a viewer (`--connect`,
@@ -349,7 +357,7 @@ fn open_recording(args: &RunArgs, scene: &Scene) -> Result<Option<serpens_teleme
         spawn: args.spawn,
         fallback_file,
         create_dirs: args.rrd.is_none(),
-        no_footer: false,
+        no_footer: args.no_footer,
     };
     serpens_telemetry::Recording::open(&options).map(Some).map_err(|e| bad_input(e.to_string()))
 }

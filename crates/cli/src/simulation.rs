@@ -136,6 +136,10 @@ impl Simulation {
     /// One step; the error says when and where the CPG stopped.
     pub fn step(&mut self) -> Result<(), String> {
         self.schedule.run(&mut self.world);
+        // As bevy_app does after each update: drop the removal messages of
+        // the step before last (retired transitions, a resource taken out by
+        // `resource_scope`), which would otherwise pile up over a long run.
+        self.world.clear_trackers();
         if let Some(e) = &self.world.resource::<CpgFault>().0 {
             return Err(self.describe_error(e));
         }

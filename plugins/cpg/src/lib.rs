@@ -37,6 +37,9 @@
 //! CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
 //! let snake = spawn_network(&mut world, &spec).unwrap();
 //! schedule.run(&mut world);
+//! // As bevy_app does after each update: removal messages (of retired
+//! // transitions, despawned entities) do not pile up.
+//! world.clear_trackers();
 //! assert!(world.resource::<CpgFault>().0.is_none());
 //! assert_eq!(world.resource::<SimClock>().steps(), 1);
 //! ```
