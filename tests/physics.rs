@@ -200,3 +200,41 @@ fn the_cpg_columns_are_the_same_with_and_without_physics() {
         assert!(a[..cpg_columns].iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 }
+
+/// Rapier's own motor impulse of the last substep, as a torque (N·m): the
+/// impulse over the substep `dt / iterations`.
+fn rapier_motor_torque(sim: &Simulation, joint: bevy_ecs::entity::Entity) -> f64 {
+    let physics = sim.world().resource::<Physics>();
+    let joint = sim.world().get::<serpens::physics::Joint>(joint).unwrap();
+    let serpens::physics::JointHandle::Impulse(handle) = joint.handle else { panic!("impulse joints") };
+    let data = &physics.world.impulse_joints.get(handle).unwrap().data;
+    let p = &physics.world.integration_parameters;
+    let substep = p.dt / p.num_solver_iterations as f32;
+    (data.motors[serpens::physics::rapier::prelude::JointAxis::AngX as usize].impulse / substep) as f64
+}
+
+/// Where rapier's motor impulse and the motor law describe the same thing —
+/// a joint holding its lifted link still against gravity, nothing else
+/// sharing the load — they agree; rapier reports the impulse with the
+/// opposite sign. (In motion they differ: rapier's motor is implicit, on the
+/// end-of-substep state; the reported torque is the explicit law.)
+#[test]
+fn the_motor_law_torque_matches_rapiers_impulse_on_a_held_joint() {
+    for offset in [0.2, 0.3] {
+        let text = format!(
+            "(units: [(name: \"p\", axis: Pitch, joints: 1, amplitude: 0.0, offset: {offset})], body: (joints: Impulse))"
+        );
+        let scene = Scene::parse(&text, "held.ron").unwrap();
+        let sim = run(&scene, 5.0);
+        let joint = sim.world().get::<serpens::physics::Robot>(sim.robot().unwrap()).unwrap().joints[0];
+        let state = *sim.world().get::<serpens::physics::JointState>(joint).unwrap();
+        assert!((state.angle - offset).abs() < 0.01, "held near {offset}: q = {}", state.angle);
+        assert!(state.torque > 0.02, "the motor holds the link up: {} N·m", state.torque);
+        let rapier = rapier_motor_torque(&sim, joint);
+        assert!(
+            (state.torque + rapier).abs() < 0.01 * state.torque,
+            "offset {offset}: motor law {} N·m, rapier {rapier} N·m",
+            state.torque
+        );
+    }
+}
