@@ -179,14 +179,17 @@ pub fn desired_motion(
 pub fn transformation_rhs(gains: &DmpGains, y: f64, z: f64, desired: &DesiredMotion) -> (f64, f64) {
     let beta = gains.beta();
     let tau = gains.tau;
+    // One division, not two: both rates are over τ.
+    let per_tau = 1.0 / tau;
     let spring = beta * (desired.position - y);
     let z_rate = match gains.mode {
         DmpMode::Tracking => {
-            (gains.alpha * (spring - (z - tau * desired.velocity)) + tau * tau * desired.acceleration) / tau
+            (gains.alpha * (spring - (z - tau * desired.velocity)) + tau * tau * desired.acceleration)
+                * per_tau
         }
-        DmpMode::Filter => gains.alpha * (spring - z) / tau,
+        DmpMode::Filter => gains.alpha * (spring - z) * per_tau,
     };
-    (z / tau, z_rate)
+    (z * per_tau, z_rate)
 }
 
 #[cfg(test)]

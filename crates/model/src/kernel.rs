@@ -7,7 +7,7 @@
 //! evaluation:
 //!
 //! 1. moves the parameters under transition to the stage time (exact `p`, `ṗ`, `p̈`);
-//! 2. takes one `sin_cos` per neuron and forms every coupling's
+//! 2. takes one `sin_cos` per neuron ([`crate::trig`]) and forms every coupling's
 //!    `sin/cos(θ_j − θ_i − ϕ_ij)` from those and the cached `sin/cos ϕ_ij`
 //!    ([`crate::kuramoto::coupling_sin_cos`]) — the sine of each PGL phase is
 //!    reused by its motoneuron;
@@ -501,8 +501,8 @@ impl OdeSystem for CpgSystem {
         // summed into θ̇ in each neuron's coupling order after the sensory
         // term. (Zipped slices keep the loops free of bounds checks but for
         // the source look-ups.)
-        for (sc, th) in self.phase_sin_cos.iter_mut().zip(theta) {
-            *sc = th.sin_cos();
+        for (sc, &th) in self.phase_sin_cos.iter_mut().zip(theta) {
+            *sc = crate::trig::sin_cos(th);
         }
         let phase_sc = &self.phase_sin_cos[..];
         for ((((rate_out, &omega), &own), &input), bounds) in dtheta

@@ -30,6 +30,7 @@ pub mod network;
 pub mod rk4;
 pub mod serpenoid;
 pub mod transition;
+pub mod trig;
 
 /// The types needed to describe and run a network.
 pub mod prelude {
