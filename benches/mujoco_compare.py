@@ -9,8 +9,9 @@ Exports the scene's robot with `serpens export-mjcf`, runs the scene in
 serpens with `--csv` (the masked joint commands `out.U.k` at every step),
 replays those commands as MuJoCo position targets at the same dt, and reports
 for each simulator the steps per second and the COM speed over the steady
-window (from 2 s). serpens' steps/s is its whole run (CPG + physics + CSV)
-timed from outside; MuJoCo's is `mj_step` alone.
+window (from 2 s). serpens' steps/s is timed from outside, for the run that
+writes the CSV and for a second run of the same scene with no output (CPG +
+physics, what a sweep runs); MuJoCo's is `mj_step` alone.
 """
 import argparse
 import csv
@@ -41,8 +42,11 @@ def main():
     # serpens at every step: sample rate = 1/dt.
     t0 = time.perf_counter()
     subprocess.run([a.serpens, "run", a.scene, "--duration", str(a.duration), "--csv", rows,
-                    "--sample-hz", str(1.0 / dt), "--quiet"], check=True)
+                    "--sample-hz", str(1.0 / dt), "--no-rrd", "--quiet"], check=True)
     serpens_wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    subprocess.run([a.serpens, "run", a.scene, "--duration", str(a.duration), "--no-rrd", "--quiet"], check=True)
+    serpens_sim_wall = time.perf_counter() - t0
     with open(rows) as f:
         table = list(csv.DictReader(f))
     steps = len(table) - 1
@@ -70,10 +74,12 @@ def main():
     serpens_speed = math.dist(at(first), at(table[-1])) / (float(table[-1]["t"]) - float(first["t"]))
 
     print("scene %s, %d steps of %.6f s" % (a.scene, steps, dt))
-    print("%-8s %12s %14s" % ("", "steps/s", "COM speed"))
-    print("%-8s %12.0f %11.1f mm/s" % ("serpens", steps / serpens_wall, 1e3 * serpens_speed))
-    print("%-8s %12.0f %11.1f mm/s" % ("MuJoCo", steps / wall, 1e3 * mujoco_speed))
-    print("ratio serpens / MuJoCo steps/s: %.2f" % ((steps / serpens_wall) / (steps / wall)))
+    print("%-22s %12s %14s" % ("", "steps/s", "COM speed"))
+    print("%-22s %12.0f %11.1f mm/s" % ("serpens, with the CSV", steps / serpens_wall, 1e3 * serpens_speed))
+    print("%-22s %12.0f" % ("serpens, no output", steps / serpens_sim_wall))
+    print("%-22s %12.0f %11.1f mm/s" % ("MuJoCo, mj_step", steps / wall, 1e3 * mujoco_speed))
+    print("ratio serpens / MuJoCo steps/s: %.2f with the CSV, %.2f without"
+          % (wall / serpens_wall, wall / serpens_sim_wall))
 
 
 if __name__ == "__main__":
