@@ -133,3 +133,20 @@ fn several_robots_prefix_their_csv_columns() {
     let one = Simulation::new(&scene("sidewinding"), true).unwrap().columns().len();
     assert_eq!(columns.len(), 1 + 2 * (one - 1), "t once, then each robot's columns");
 }
+
+#[test]
+fn a_robot_that_explodes_is_named() {
+    let mut sim = Simulation::new(&scene("two_snakes"), true).unwrap();
+    for _ in 0..240 {
+        sim.step().unwrap();
+    }
+    // Fling the roller's fifth link.
+    let roller = sim.robots()[1].1.unwrap();
+    let link = sim.world().get::<Robot>(roller).unwrap().links[4];
+    let body = sim.world().get::<serpens::physics::Link>(link).unwrap().body;
+    let mut physics = sim.world_mut().resource_mut::<serpens::physics::Physics>();
+    let velocity = serpens::physics::rapier::math::Vector::new(500.0, 0.0, 0.0);
+    physics.world.bodies.get_mut(body).unwrap().set_linvel(velocity, true);
+    let err = sim.step().unwrap_err();
+    assert!(err.contains(" exploded: speed ") && err.ends_with("(robot `roller`)"), "{err}");
+}

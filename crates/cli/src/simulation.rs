@@ -144,7 +144,14 @@ impl Simulation {
             return Err(self.describe_error(e));
         }
         match self.world.get_resource::<PhysicsFault>().and_then(|f| f.0.as_ref()) {
-            Some(e) => Err(format!("physics stopped {e}")),
+            Some(e) => {
+                let robot = self.robots.iter().find(|m| m.robot.as_ref().is_some_and(|(r, _)| *r == e.robot));
+                let which = match robot {
+                    Some(m) if self.robots.len() > 1 => format!(" (robot `{}`)", m.name),
+                    _ => String::new(),
+                };
+                Err(format!("physics stopped {e}{which}"))
+            }
             None => Ok(()),
         }
     }

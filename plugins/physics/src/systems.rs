@@ -158,24 +158,24 @@ pub fn write_back(
         return;
     }
     let bodies = &physics.world.bodies;
-    let mut worst: Option<(f64, usize, bool)> = None;
+    let mut worst: Option<(f64, Entity, usize, bool)> = None;
     for (link, mut pose) in &mut links {
         let Some(rb) = bodies.get(link.body) else { continue };
         *pose = link_pose(rb);
         let v = rb.linvel();
         let finite = pose.translation.iter().chain(&pose.linear_velocity).all(|x| x.is_finite());
         let speed = if finite { v.length() as f64 } else { f64::INFINITY };
-        if speed > MAX_LINK_SPEED && worst.is_none_or(|(s, _, _)| speed > s) {
-            worst = Some((speed, link.index, finite));
+        if speed > MAX_LINK_SPEED && worst.is_none_or(|(s, ..)| speed > s) {
+            worst = Some((speed, link.robot, link.index, finite));
         }
     }
-    if let Some((speed, link, finite)) = worst {
+    if let Some((speed, robot, link, finite)) = worst {
         let message = if finite {
             format!("exploded: speed {speed:.1} m/s (more than {MAX_LINK_SPEED} m/s)")
         } else {
             "diverged: its state is not finite".to_string()
         };
-        fault.0 = Some(PhysicsError { time: clock.time(), link, message });
+        fault.0 = Some(PhysicsError { time: clock.time(), robot, link, message });
         return;
     }
     for (joint, mut state) in &mut joints {

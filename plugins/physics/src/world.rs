@@ -51,6 +51,8 @@ impl Physics {
 pub struct PhysicsError {
     /// Simulation time of the step (s).
     pub time: f64,
+    /// The robot the link belongs to.
+    pub robot: Entity,
     /// Link index from the head.
     pub link: usize,
     /// What happened.
