@@ -439,3 +439,35 @@ fn plot_draws_a_png_of_the_requested_size() {
     assert!(err.contains("bad.csv: line 3, column 2 (`a`): `x` is not a number"), "{err}");
     assert!(!bad_png.exists());
 }
+
+#[test]
+fn plot_draws_one_robot_of_a_run_of_several() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("two.csv");
+    let run = serpens()
+        .arg("run")
+        .arg(scene("two_snakes.ron"))
+        .args(["--duration", "2", "--quiet", "--no-rrd", "--csv"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(0));
+    let plot = |robot: &[&str], png: &Path| {
+        serpens().arg("plot").arg(&csv).arg("-o").arg(png).args(robot).output().unwrap()
+    };
+    let png = dir.path().join("roller.png");
+    let out = plot(&["--robot", "roller"], &png);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(&png).unwrap().len() > 20_000, "a drawn figure");
+    let first = dir.path().join("first.png");
+    let out = plot(&[], &first);
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("plotting robot `sidewinder` of sidewinder, roller")
+    );
+    let missing = dir.path().join("missing.png");
+    let out = plot(&["--robot", "eel"], &missing);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no robot `eel` in the run (its robots: sidewinder, roller)"), "{err}");
+    assert!(!missing.exists());
+}

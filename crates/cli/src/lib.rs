@@ -3,7 +3,7 @@
 //! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
 //!   [--connect [URL]] [--spawn] [--no-physics] [--quiet]`
 //! - `serpens check SCENE`
-//! - `serpens plot RUN.csv -o FIG.png [--width W] [--height H]`
+//! - `serpens plot RUN.csv -o FIG.png [--width W] [--height H] [--robot NAME]`
 //!
 //! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
 //! that failed (the CPG diverged or could not step). Errors are one line per
@@ -60,6 +60,9 @@ enum Command {
         /// Height in pixels.
         #[arg(long, default_value_t = 1000)]
         height: u32,
+        /// With several robots in the run: which one (default: the first).
+        #[arg(long, value_name = "NAME")]
+        robot: Option<String>,
     },
     /// Write a scene's robot as a MuJoCo model (MJCF).
     ExportMjcf {
@@ -145,7 +148,7 @@ pub fn main() -> ExitCode {
         Command::Check { scene } => check(&scene),
         Command::Sweep(args) => sweep::run(args),
         Command::ExportMjcf { scene, output } => export_mjcf(&scene, &output),
-        Command::Plot { csv, output, width, height } => plot(&csv, &output, width, height),
+        Command::Plot { csv, output, width, height, robot } => plot(&csv, &output, width, height, robot),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -362,13 +365,41 @@ fn open_recording(args: &RunArgs, scene: &Scene) -> Result<Option<serpens_teleme
     serpens_telemetry::Recording::open(&options).map(Some).map_err(|e| bad_input(e.to_string()))
 }
 
-fn plot(csv: &std::path::Path, output: &std::path::Path, width: u32, height: u32) -> Result<(), Failure> {
+fn plot(
+    csv: &std::path::Path,
+    output: &std::path::Path,
+    width: u32,
+    height: u32,
+    robot: Option<String>,
+) -> Result<(), Failure> {
     let text = std::fs::read(csv).map_err(|e| bad_input(format!("{}: cannot read: {e}", csv.display())))?;
     let text = String::from_utf8(text)
         .map_err(|_| bad_input(format!("{}: not a UTF-8 text file", csv.display())))?;
     let table =
         serpens_plot::RunTable::parse(&text).map_err(|e| bad_input(format!("{}: {e}", csv.display())))?;
-    let title = csv.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let mut title = csv.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let robots = table.robots();
+    let table = match (robots.first(), robot) {
+        (None, None) => table,
+        (None, Some(name)) => {
+            return Err(bad_input(format!("{}: --robot {name}: the run has one robot", csv.display())));
+        }
+        (Some(first), name) => {
+            let name = name.unwrap_or_else(|| first.clone());
+            let Some(one) = table.robot(&name).filter(|_| robots.contains(&name)) else {
+                return Err(bad_input(format!(
+                    "{}: no robot `{name}` in the run (its robots: {})",
+                    csv.display(),
+                    robots.join(", ")
+                )));
+            };
+            title = format!("{title} — {name}");
+            if robots.len() > 1 {
+                eprintln!("plotting robot `{name}` of {} (--robot NAME for another)", robots.join(", "));
+            }
+            one
+        }
+    };
     let png =
         serpens_plot::render_png(&table, &title, width, height).map_err(|e| bad_input(e.to_string()))?;
     let mut file = output::OutputFile::create(output).map_err(bad_input)?;

@@ -96,6 +96,39 @@ impl RunTable {
         &self.values[0]
     }
 
+    /// Robot names of a CSV of several robots (whose columns are
+    /// `<robot>.rgl.U.theta`, …), in file order; empty for one robot.
+    pub fn robots(&self) -> Vec<String> {
+        let mut robots: Vec<String> = Vec::new();
+        for c in &self.columns {
+            if let Some((robot, _)) =
+                c.split_once(".rgl.").filter(|(r, rest)| !r.is_empty() && rest.ends_with(".theta"))
+                && !robots.iter().any(|r| r == robot)
+            {
+                robots.push(robot.to_string());
+            }
+        }
+        robots
+    }
+
+    /// The columns of robot `name` of a CSV of several robots, as a table
+    /// of one (`t` and its columns, the `<robot>.` prefix taken off).
+    pub fn robot(&self, name: &str) -> Option<RunTable> {
+        let prefix = format!("{name}.");
+        let (columns, values): (Vec<String>, Vec<Vec<f64>>) = self
+            .columns
+            .iter()
+            .zip(&self.values)
+            .filter_map(|(c, v)| c.strip_prefix(&prefix).map(|c| (c.to_string(), v.clone())))
+            .unzip();
+        if columns.is_empty() {
+            return None;
+        }
+        let columns = std::iter::once("t".to_string()).chain(columns).collect();
+        let values = std::iter::once(self.values[0].clone()).chain(values).collect();
+        Some(RunTable { columns, values })
+    }
+
     /// Unit names in file order (from the `rgl.U.theta` columns).
     pub fn units(&self) -> Vec<String> {
         self.columns
@@ -370,6 +403,20 @@ fn encode_png(pixels: &[u8], width: u32, height: u32) -> Result<Vec<u8>, PlotErr
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_csv_of_several_robots_splits_into_one_table_each() {
+        let csv = "t,a.rgl.u.theta,a.com.x,b.rgl.u.theta,b.com.x\n0,0,1,0,5\n1,2,3,4,6\n";
+        let table = RunTable::parse(csv).unwrap();
+        assert_eq!(table.robots(), ["a", "b"]);
+        let b = table.robot("b").unwrap();
+        assert_eq!(b.columns, ["t", "rgl.u.theta", "com.x"]);
+        assert_eq!(b.column("com.x").unwrap(), [5.0, 6.0]);
+        assert_eq!(b.units(), ["u"]);
+        assert!(table.robot("c").is_none());
+        let one = RunTable::parse("t,rgl.u.theta\n0,0\n1,1\n").unwrap();
+        assert!(one.robots().is_empty(), "a run of one robot has no prefixes");
+    }
+
     use super::*;
 
     #[test]

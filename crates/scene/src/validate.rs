@@ -87,6 +87,15 @@ pub(crate) fn joint_order(file: &SceneFile) -> Vec<usize> {
     }
 }
 
+/// Why a unit or robot name cannot name CSV columns (`rgl.<unit>.theta`,
+/// `<robot>.…`), if it cannot: a comma, a quote or a line break would
+/// split or break the header.
+fn unfit_for_columns(name: &str) -> Option<String> {
+    name.chars()
+        .find(|c| matches!(c, ',' | '"' | '\n' | '\r'))
+        .map(|c| format!("`{}` must not contain {c:?}: names become CSV column names", name.escape_debug()))
+}
+
 /// Every semantic problem of the file.
 pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     let mut p = Problems(Vec::new());
@@ -117,6 +126,8 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             let at = format!("robots[{i}]");
             if r.name.trim().is_empty() {
                 p.add(format!("{at}.name"), "must not be empty");
+            } else if let Some(why) = unfit_for_columns(&r.name) {
+                p.add(format!("{at}.name"), why);
             } else if let Some(j) = robots[..i].iter().position(|o| o.name == r.name) {
                 p.add(format!("{at}.name"), format!("duplicate robot name `{}` (also robots[{j}])", r.name));
             }
@@ -138,6 +149,8 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         let at = format!("units[{u}]");
         if unit.name.trim().is_empty() {
             p.add(format!("{at}.name"), "must not be empty");
+        } else if let Some(why) = unfit_for_columns(&unit.name) {
+            p.add(format!("{at}.name"), why);
         } else if unit_index[unit.name.as_str()] != u {
             p.add(
                 format!("{at}.name"),
