@@ -70,6 +70,16 @@ fn memory_run(name: &str, duration: f64, sample_hz: f64) -> Contents {
     contents(storage.take())
 }
 
+/// What an `.rrd` file holds, decoded to its end.
+fn decode(path: &Path) -> Contents {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let messages: Vec<LogMsg> = re_log_encoding::DecoderApp::decode_eager(file)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .expect("the file decodes to the end");
+    contents(messages)
+}
+
 fn rows(c: &Contents, path: &str, field: &str) -> usize {
     c.rows.get(&(path.to_string(), field.to_string())).copied().unwrap_or(0)
 }
@@ -168,12 +178,7 @@ fn a_saved_rrd_decodes_to_what_memory_holds() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains(&format!("recording: {}", rrd.display())), "{stdout}");
-    let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
-    let messages: Vec<LogMsg> = re_log_encoding::DecoderApp::decode_eager(file)
-        .unwrap()
-        .collect::<Result<_, _>>()
-        .expect("the file decodes to the end");
-    let from_file = contents(messages);
+    let from_file = decode(&rrd);
     let from_memory = memory_run("sidewinding.ron", 1.5, 50.0);
     assert_eq!(from_file.rows, from_memory.rows);
     assert_eq!(from_file.statics.keys().collect::<Vec<_>>(), from_memory.statics.keys().collect::<Vec<_>>());
@@ -201,12 +206,7 @@ fn a_recording_without_its_footer_decodes_and_verifies() {
         sim.step().unwrap();
     }
     sim.finish_recording().unwrap();
-    let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
-    let messages: Vec<LogMsg> = re_log_encoding::DecoderApp::decode_eager(file)
-        .unwrap()
-        .collect::<Result<_, _>>()
-        .expect("the file decodes to the end");
-    assert_eq!(contents(messages).rows, memory_run("sidewinding.ron", 1.5, 50.0).rows);
+    assert_eq!(decode(&rrd).rows, memory_run("sidewinding.ron", 1.5, 50.0).rows);
     if let Some(ok) = rerun_verify(&rrd, &["--check-footers", "false"]) {
         assert!(ok, "rerun rrd verify --check-footers false accepts a recording without its footer");
     }
@@ -250,10 +250,7 @@ fn interrupt_after(delay: std::time::Duration) {
     assert_eq!(out.status.code(), Some(130), "after {delay:?}: {err}");
     assert!(err.contains("cut.rrd is a complete recording up to then"), "{err}");
     assert_eq!(left.len(), 2, "the CSV and the recording, no temporary files: {left:?}");
-    let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
-    let messages: Vec<LogMsg> =
-        re_log_encoding::DecoderApp::decode_eager(file).unwrap().collect::<Result<_, _>>().unwrap();
-    let c = contents(messages);
+    let c = decode(&rrd);
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.ends_with('\n'), "the CSV ends on a whole row");
     let csv_rows = text.lines().count() - 1;

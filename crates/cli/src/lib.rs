@@ -386,7 +386,7 @@ fn plot(
         }
         (Some(first), name) => {
             let name = name.unwrap_or_else(|| first.clone());
-            let Some(one) = table.robot(&name).filter(|_| robots.contains(&name)) else {
+            let Some(one) = table.robot(&name) else {
                 return Err(bad_input(format!(
                     "{}: no robot `{name}` in the run (its robots: {})",
                     csv.display(),

@@ -171,18 +171,17 @@ impl Simulation {
 
     /// The (first) robot's CPG state, unit by unit.
     pub fn snapshot(&mut self) -> NetworkSnapshot {
-        self.snapshots().swap_remove(0)
+        self.snapshot_of(0)
     }
 
     /// Every robot's CPG state, unit by unit, in the scene's order.
     pub fn snapshots(&mut self) -> Vec<NetworkSnapshot> {
-        let roots: Vec<Entity> = self.robots.iter().map(|m| m.root).collect();
-        roots
-            .into_iter()
-            .map(|root| {
-                NetworkSnapshot::read(&mut self.world, root).expect("the network lives as long as the run")
-            })
-            .collect()
+        (0..self.robots.len()).map(|i| self.snapshot_of(i)).collect()
+    }
+
+    fn snapshot_of(&mut self, index: usize) -> NetworkSnapshot {
+        NetworkSnapshot::read(&mut self.world, self.robots[index].root)
+            .expect("the network lives as long as the run")
     }
 
     /// One CSV row for `snapshots` (one per robot, as [`Self::snapshots`]

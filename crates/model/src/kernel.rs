@@ -621,14 +621,14 @@ mod tests {
         let graph = figure8().graph();
         let mut cpg = DenseCpg::from_graph(&graph);
         let input = |i: usize| 0.8 + 0.1 * i as f64;
-        let open = cpg.clone();
+        let mut open = cpg.clone();
         for i in 0..cpg.neuron_count() {
             cpg.system.set_phase_input(i, input(i));
         }
         let x: Vec<f64> = (0..cpg.state.len()).map(|k| 0.3 * k as f64).collect();
         let (mut with, mut without) = (vec![0.0; x.len()], vec![0.0; x.len()]);
         cpg.system.rhs(0.0, &x, &mut with);
-        open.clone().system.rhs(0.0, &x, &mut without);
+        open.system.rhs(0.0, &x, &mut without);
         for i in 0..cpg.neuron_count() {
             assert!((with[i] - without[i] - input(i) * x[i].cos()).abs() < 1e-12, "neuron {i}");
         }

@@ -112,8 +112,12 @@ impl RunTable {
     }
 
     /// The columns of robot `name` of a CSV of several robots, as a table
-    /// of one (`t` and its columns, the `<robot>.` prefix taken off).
+    /// of one (`t` and its columns, the `<robot>.` prefix taken off);
+    /// `None` unless `name` is one of [`Self::robots`].
     pub fn robot(&self, name: &str) -> Option<RunTable> {
+        if !self.robots().iter().any(|r| r == name) {
+            return None;
+        }
         let prefix = format!("{name}.");
         let (columns, values): (Vec<String>, Vec<Vec<f64>>) = self
             .columns
@@ -121,9 +125,6 @@ impl RunTable {
             .zip(&self.values)
             .filter_map(|(c, v)| c.strip_prefix(&prefix).map(|c| (c.to_string(), v.clone())))
             .unzip();
-        if columns.is_empty() {
-            return None;
-        }
         let columns = std::iter::once("t".to_string()).chain(columns).collect();
         let values = std::iter::once(self.values[0].clone()).chain(values).collect();
         Some(RunTable { columns, values })
