@@ -1,22 +1,40 @@
 #!/usr/bin/env python3
-"""Side by side: the same robot and joint commands in serpens and in MuJoCo.
+"""serpens next to MuJoCo: the same robot, the same joint commands.
 
-    pip install mujoco
+    pip install mujoco==4.0.1
     cargo build --release
-    python3 benches/mujoco_compare.py [scenes/sidewinding.ron] [--duration 20]
+    python3 benches/mujoco_compare.py gaits [SCENE ...] [--variant LABEL=FIELDS] [--csv FILE]
+    python3 benches/mujoco_compare.py timing [SCENE] [--pairs 8]
 
-Exports the scene's robot with `serpens export-mjcf`, runs the scene in
-serpens with `--csv` (the masked joint commands `out.U.k` at every step),
-replays those commands as MuJoCo position targets at the same dt, and reports
-for each simulator the steps per second and the COM speed over the steady
-window (from 2 s). serpens' steps/s is timed from outside, for the run that
-writes the CSV and for a second run of the same scene with no output (CPG +
-physics, what a sweep runs); MuJoCo's is `mj_step` alone.
+Both modes export the scene's robot with `serpens export-mjcf` and run the
+scene in serpens writing a CSV row at every step (`--sample-hz 1/dt`); MuJoCo
+then replays those joint commands on the exported model at the same dt. The
+motor law is the same in both: serpens' `τ = clamp(k·(u − q) + d·(u̇ − q̇), ±τmax)`
+is MuJoCo's position actuator (kp = k, kv = d, the same force range) driven
+by `ctrl = u + (d/k)·u̇`, with `u̇` the central difference of the commands.
+
+`gaits` prints, per scene, the gait metrics of both simulators computed by
+the same code from the same kind of trace (COM = mean of the link centres,
+heading = angle of head − tail in the ground plane, steady window from 2 s):
+mean speed (net COM displacement / time), heading rate, direction of travel
+relative to the body, and the worst per-joint tracking RMS `u − q`.
+`--variant 'LABEL=FIELDS'` also runs serpens with those fields added to the
+scene's `body` (the convergence check: `--variant 'sub2=solver_iterations: 2,'
+--variant 'pgs8=pgs_iterations: 8,'`; a converged metric does not move when
+they double).
+
+`timing` alternates, pair by pair, serpens' step loop alone (`serpens run
+--timing`: CPG, physics, writeback and metrics, without process start-up,
+scene loading or output) and MuJoCo's `mj_step` alone (each call timed; the
+commands are set outside the timed region), and prints both in µs per step
+and their ratio (> 1: serpens is faster).
 """
 import argparse
 import csv
 import math
 import os
+import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -25,61 +43,215 @@ import time
 import mujoco
 
 STEADY_AFTER = 2.0
+PRESETS = [
+    "sidewinding", "lateral_rolling", "spinning", "circular_travelling_wave",
+    "vertical_undulation", "lateral_undulation", "rolling_to_sidewinding",
+    "sidewinding_2x10", "three_units",
+]
+
+
+def with_body(scene_text, extra):
+    """The scene with `extra` fields added to its `body: (...)` section."""
+    if re.search(r"^\s*body: \($", scene_text, re.M):
+        return re.sub(r"^(\s*body: \()$", r"\1 " + extra, scene_text, count=1, flags=re.M)
+    end = scene_text.rstrip().rfind(")")
+    return scene_text[:end] + "    body: (" + extra + "),\n" + scene_text[end:]
+
+
+def serpens_trace(serpens, scene, duration, tmp, name):
+    """Run `scene` in serpens with a CSV row at every step; return the rows."""
+    xml = os.path.join(tmp, name + ".xml")
+    subprocess.run([serpens, "export-mjcf", scene, "-o", xml], check=True, stdout=subprocess.DEVNULL)
+    model = mujoco.MjModel.from_xml_path(xml)
+    rows = os.path.join(tmp, name + ".csv")
+    cmd = [serpens, "run", scene, "--csv", rows, "--sample-hz", repr(1.0 / model.opt.timestep),
+           "--no-rrd", "--quiet"]
+    if duration:
+        cmd += ["--duration", str(duration)]
+    subprocess.run(cmd, check=True)
+    with open(rows) as f:
+        table = list(csv.DictReader(f))
+    return model, table
+
+
+def joint_names(model):
+    """The hinge joints (actuator order), as `(unit, k)`."""
+    return [tuple(model.actuator(i).name.rsplit("_", 1)) for i in range(model.nu)]
+
+
+def commands(model, table):
+    """Per step n ≥ 1, MuJoCo's ctrl: u + (kv/kp)·u̇ per actuator."""
+    names = joint_names(model)
+    u = [[float(r["out.%s.%s" % n]) for n in names] for r in table]
+    dt = model.opt.timestep
+    gain = [-model.actuator_biasprm[i][2] / model.actuator_gainprm[i][0] for i in range(model.nu)]
+    ctrl = []
+    for n in range(1, len(u)):
+        nxt = u[min(n + 1, len(u) - 1)]
+        rate = [(a - b) / ((min(n + 1, len(u) - 1) - (n - 1)) * dt) for a, b in zip(nxt, u[n - 1])]
+        ctrl.append([c + g * r for c, g, r in zip(u[n], gain, rate)])
+    return u, ctrl
+
+
+def metrics(times, com, heading, commanded, angles):
+    """Speed (m/s), heading rate (°/s), travel angle (°) and worst tracking RMS (rad)
+    over the steady window."""
+    i0 = next(i for i, t in enumerate(times) if t >= STEADY_AFTER - 1e-9)
+    window = times[-1] - times[i0]
+    vx, vy = ((com[-1][k] - com[i0][k]) / window for k in range(2))
+    travel = math.atan2(vy, vx) - heading[i0]
+    rms = max(
+        math.sqrt(statistics.fmean((u[k] - q[k]) ** 2 for u, q in zip(commanded[i0:], angles[i0:])))
+        for k in range(len(angles[0]))
+    )
+    return {
+        "speed": math.hypot(vx, vy),
+        "heading_rate": math.degrees((heading[-1] - heading[i0]) / window),
+        "travel_angle": math.degrees(math.atan2(math.sin(travel), math.cos(travel))),
+        "tracking_rms": rms,
+    }
+
+
+def unwrap(previous, raw):
+    return raw + round((previous - raw) / (2 * math.pi)) * 2 * math.pi
+
+
+def serpens_metrics(model, table):
+    names = joint_names(model)
+    times = [float(r["t"]) for r in table]
+    com = [(float(r["com.x"]), float(r["com.y"])) for r in table]
+    heading = [float(r["heading"]) for r in table]
+    u = [[float(r["out.%s.%s" % n]) for n in names] for r in table]
+    q = [[float(r["joint.%s.%s.angle" % n]) for n in names] for r in table]
+    return metrics(times, com, heading, u, q)
+
+
+def mujoco_replay(model, table, substeps=1):
+    """Replay the commands in MuJoCo (each held for `substeps` MuJoCo steps of dt/substeps);
+    its metrics, and the wall time of each mj_step (s)."""
+    u, ctrl = commands(model, table)
+    dt = model.opt.timestep
+    model.opt.timestep = dt / substeps
+    data = mujoco.MjData(model)
+    links = [model.body("link%d" % i).id for i in range(model.nbody - 1)]
+    qadr = [model.jnt_qposadr[model.joint("%s_%s" % n).id] for n in joint_names(model)]
+
+    def state():
+        c = [sum(data.xpos[b][k] for b in links) / len(links) for k in range(2)]
+        head, tail = data.xpos[links[0]], data.xpos[links[-1]]
+        return c, math.atan2(head[1] - tail[1], head[0] - tail[0]), [data.qpos[a] for a in qadr]
+
+    mujoco.mj_forward(model, data)
+    c, h, q = state()
+    times, com, heading, angles, walls = [0.0], [c], [h], [q], []
+    for n, command in enumerate(ctrl, start=1):
+        data.ctrl[:] = command
+        for _ in range(substeps):
+            start = time.perf_counter()
+            mujoco.mj_step(model, data)
+            walls.append(time.perf_counter() - start)
+        c, h, q = state()
+        times.append(n * dt)
+        com.append(c)
+        heading.append(unwrap(heading[-1], h))
+        angles.append(q)
+    model.opt.timestep = dt
+    return metrics(times, com, heading, u, angles), walls
+
+
+def gaits(a):
+    scenes = a.scenes or ["scenes/%s.ron" % p for p in PRESETS]
+    variants = [v.split("=", 1) for v in a.variant]
+    mujoco_substeps = [int(s) for s in a.mujoco_substeps.split(",")] if a.mujoco_substeps else []
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for scene in scenes:
+            name = os.path.splitext(os.path.basename(scene))[0]
+            model, table = serpens_trace(a.serpens, scene, a.duration, tmp, name)
+            entry = {"scene": name, "serpens": serpens_metrics(model, table)}
+            entry["mujoco"], _ = mujoco_replay(model, table)
+            for n in mujoco_substeps:
+                entry["mujoco_%d" % n], _ = mujoco_replay(model, table, n)
+            for label, fields in variants:
+                variant = os.path.join(tmp, "%s_%s.ron" % (name, label))
+                with open(scene) as f, open(variant, "w") as out:
+                    out.write(with_body(f.read(), fields))
+                # The variant lives in tmp: its relative paths must not matter (presets have none).
+                m, t = serpens_trace(a.serpens, variant, a.duration, tmp, "%s_%s" % (name, label))
+                entry[label] = serpens_metrics(m, t)
+            results.append(entry)
+            print(render(entry, [v[0] for v in variants], mujoco_substeps), flush=True)
+    if a.csv:
+        with open(a.csv, "w", newline="") as f:
+            out = csv.writer(f)
+            out.writerow(["scene", "run", "speed_m_s", "heading_rate_deg_s", "travel_angle_deg", "tracking_rms_rad"])
+            for entry in results:
+                for run, m in entry.items():
+                    if run != "scene":
+                        out.writerow([entry["scene"], run, repr(m["speed"]), repr(m["heading_rate"]),
+                                      repr(m["travel_angle"]), repr(m["tracking_rms"])])
+
+
+def render(entry, variants, mujoco_substeps):
+    def fmt(m):
+        return "%6.1f mm/s %+7.2f °/s %+7.1f° rms %.3f" % (
+            1e3 * m["speed"], m["heading_rate"], m["travel_angle"], m["tracking_rms"])
+    lines = ["%s" % entry["scene"], "  serpens     " + fmt(entry["serpens"])]
+    for label in variants:
+        lines.append("  %-11s " % label + fmt(entry[label]))
+    lines.append("  MuJoCo      " + fmt(entry["mujoco"]))
+    for n in mujoco_substeps:
+        lines.append("  MuJoCo ×%-3d " % n + fmt(entry["mujoco_%d" % n]))
+    s, m = entry["serpens"]["speed"], entry["mujoco"]["speed"]
+    lines.append("  speed serpens / MuJoCo: %.3f" % (s / m if m > 0 else float("nan")))
+    return "\n".join(lines)
+
+
+def timing(a):
+    with tempfile.TemporaryDirectory() as tmp:
+        model, table = serpens_trace(a.serpens, a.scene, a.duration, tmp, "timed")
+        steps = len(table) - 1
+        cmd = [a.serpens, "run", a.scene, "--timing", "--no-rrd", "--quiet"]
+        if a.duration:
+            cmd += ["--duration", str(a.duration)]
+        print("scene %s, %d steps of %.6f s; %d alternating pairs" % (a.scene, steps, model.opt.timestep, a.pairs))
+        print("%4s %14s %14s %8s" % ("pair", "serpens µs", "mj_step µs", "ratio"))
+        ratios, ours, theirs = [], [], []
+        for pair in range(a.pairs):
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            match = re.search(r"timing: ([0-9.]+) us/step", out)
+            if not match:
+                sys.exit("no timing line in serpens' output:\n" + out)
+            s = float(match.group(1))
+            _, walls = mujoco_replay(model, table)
+            m = 1e6 * sum(walls) / len(walls)
+            ours.append(s)
+            theirs.append(m)
+            ratios.append(m / s)
+            print("%4d %14.2f %14.2f %8.3f" % (pair + 1, s, m, m / s), flush=True)
+        print("median: serpens %.2f µs/step (%.0f× real time), mj_step %.2f µs/step, ratio %.3f (min %.3f, max %.3f)"
+              % (statistics.median(ours), model.opt.timestep * 1e6 / statistics.median(ours),
+                 statistics.median(theirs), statistics.median(ratios), min(ratios), max(ratios)))
 
 
 def main():
-    p = argparse.ArgumentParser()
-    p.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
-    p.add_argument("--duration", type=float, default=20.0)
-    p.add_argument("--serpens", default="target/release/serpens")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--serpens", default=os.path.join(
+        os.environ.get("CARGO_TARGET_DIR", "target"), "release", "serpens"))
+    sub = p.add_subparsers(dest="mode", required=True)
+    g = sub.add_parser("gaits", help="gait metrics of serpens and of MuJoCo's replay")
+    g.add_argument("scenes", nargs="*")
+    g.add_argument("--duration", type=float)
+    g.add_argument("--variant", action="append", default=[], metavar="LABEL=FIELDS",
+                   help="also run serpens with these body fields, e.g. 'substeps2=solver_iterations: 2,'")
+    g.add_argument("--mujoco-substeps", help="also replay in MuJoCo at dt/N, e.g. 4,16")
+    g.add_argument("--csv", help="write the results to this file, one row per scene and run")
+    t = sub.add_parser("timing", help="µs per step, alternating pairs")
+    t.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
+    t.add_argument("--duration", type=float)
+    t.add_argument("--pairs", type=int, default=8)
     a = p.parse_args()
-    tmp = tempfile.mkdtemp()
-    xml, rows = os.path.join(tmp, "robot.xml"), os.path.join(tmp, "run.csv")
-    subprocess.run([a.serpens, "export-mjcf", a.scene, "-o", xml], check=True, stdout=subprocess.DEVNULL)
-
-    model = mujoco.MjModel.from_xml_path(xml)
-    dt = model.opt.timestep
-    # serpens at every step: sample rate = 1/dt.
-    t0 = time.perf_counter()
-    subprocess.run([a.serpens, "run", a.scene, "--duration", str(a.duration), "--csv", rows,
-                    "--sample-hz", str(1.0 / dt), "--no-rrd", "--quiet"], check=True)
-    serpens_wall = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    subprocess.run([a.serpens, "run", a.scene, "--duration", str(a.duration), "--no-rrd", "--quiet"], check=True)
-    serpens_sim_wall = time.perf_counter() - t0
-    with open(rows) as f:
-        table = list(csv.DictReader(f))
-    steps = len(table) - 1
-
-    names = [model.actuator(i).name for i in range(model.nu)]  # "<unit>_<k>"
-    columns = ["out.%s.%s" % tuple(n.rsplit("_", 1)) for n in names]
-    data = mujoco.MjData(model)
-    links = [model.body("link%d" % i).id for i in range(model.nbody - 1)]
-    com = lambda: [sum(data.xpos[b][k] for b in links) / len(links) for k in range(2)]
-    start = None
-    wall = 0.0
-    for n in range(steps):
-        row = table[n + 1]
-        data.ctrl[:] = [float(row[c]) for c in columns]
-        t = time.perf_counter()
-        mujoco.mj_step(model, data)
-        wall += time.perf_counter() - t
-        if start is None and (n + 1) * dt >= STEADY_AFTER:
-            start = ((n + 1) * dt, com())
-    end = (steps * dt, com())
-    mujoco_speed = math.dist(start[1], end[1]) / (end[0] - start[0])
-
-    at = lambda r: [float(r["com.x"]), float(r["com.y"])]
-    first = next(r for r in table[1:] if float(r["t"]) >= STEADY_AFTER)
-    serpens_speed = math.dist(at(first), at(table[-1])) / (float(table[-1]["t"]) - float(first["t"]))
-
-    print("scene %s, %d steps of %.6f s" % (a.scene, steps, dt))
-    print("%-22s %12s %14s" % ("", "steps/s", "COM speed"))
-    print("%-22s %12.0f %11.1f mm/s" % ("serpens, with the CSV", steps / serpens_wall, 1e3 * serpens_speed))
-    print("%-22s %12.0f" % ("serpens, no output", steps / serpens_sim_wall))
-    print("%-22s %12.0f %11.1f mm/s" % ("MuJoCo, mj_step", steps / wall, 1e3 * mujoco_speed))
-    print("ratio serpens / MuJoCo steps/s: %.2f with the CSV, %.2f without"
-          % (wall / serpens_wall, wall / serpens_sim_wall))
+    {"gaits": gaits, "timing": timing}[a.mode](a)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,8 @@
 //! robot collisions off, each moves exactly as it would alone; from the API
 //! and from a scene's `robots`.
 
+mod common;
+
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
@@ -140,13 +142,9 @@ fn a_robot_that_explodes_is_named() {
     for _ in 0..240 {
         sim.step().unwrap();
     }
-    // Fling the roller's fifth link.
+    // Fling the roller.
     let roller = sim.robots()[1].1.unwrap();
-    let link = sim.world().get::<Robot>(roller).unwrap().links[4];
-    let body = sim.world().get::<serpens::physics::Link>(link).unwrap().body;
-    let mut physics = sim.world_mut().resource_mut::<serpens::physics::Physics>();
-    let velocity = serpens::physics::rapier::math::Vector::new(500.0, 0.0, 0.0);
-    physics.world.bodies.get_mut(body).unwrap().set_linvel(velocity, true);
+    common::fling(sim.world_mut(), roller, 4, 500.0);
     let err = sim.step().unwrap_err();
     assert!(err.contains(" exploded: speed ") && err.ends_with("(robot `roller`)"), "{err}");
 }

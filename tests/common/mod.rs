@@ -64,3 +64,24 @@ pub fn settle_time(trace: &[(f64, f64)], target: f64, tol: f64) -> f64 {
     }
     last_bad
 }
+
+/// Fling a robot at `speed` m/s along +x, far beyond anything physical: its
+/// multibody's root velocity (the links of a multibody move with it), or, for
+/// impulse joints, the velocity of its link `link`.
+pub fn fling(world: &mut World, robot: Entity, link: usize, speed: f32) {
+    use serpens::physics::{Joint, JointHandle, Link, Physics, Robot};
+    let robot = world.get::<Robot>(robot).expect("a robot").clone();
+    let joint = world.get::<Joint>(robot.joints[0]).expect("a joint").handle;
+    let body = world.get::<Link>(robot.links[link]).expect("a link").body;
+    let mut physics = world.resource_mut::<Physics>();
+    match joint {
+        JointHandle::Multibody(h) => {
+            let (multibody, _) = physics.world.multibody_joints.get_mut(h).expect("its multibody");
+            multibody.generalized_velocity_mut()[0] = speed;
+        }
+        JointHandle::Impulse(_) => {
+            let velocity = serpens::physics::rapier::math::Vector::new(speed, 0.0, 0.0);
+            physics.world.bodies.get_mut(body).expect("its body").set_linvel(velocity, true);
+        }
+    }
+}

@@ -112,6 +112,11 @@ struct RunArgs {
     /// No progress bar, no summary: only errors.
     #[arg(long)]
     quiet: bool,
+    /// Time the step loop alone (CPG, physics, writeback, metrics; not the
+    /// start-up, the CSV, the recording or the summary) and print
+    /// `timing: X us/step over N steps (Y× real time)`, even with --quiet.
+    #[arg(long)]
+    timing: bool,
 }
 
 /// Print to stdout; a closed pipe (e.g. `| head`) is not an error.
@@ -234,27 +239,40 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     });
     let mut summaries: Vec<summary::Summary> = scene.robots().iter().map(|_| Default::default()).collect();
     let mut sampler = serpens_cpg::Sampler::new(args.sample_hz);
+    // The summary's samples are taken only when it is printed; with neither
+    // a CSV nor a summary nothing runs between two steps.
+    let summarize = !args.quiet;
     let mut sample = |sim: &mut Simulation, csv: &mut Option<output::OutputFile>| -> Result<(), Failure> {
         let t = sim.time();
-        if !sampler.take(t, dt) {
+        if !sampler.take(t, dt) || (csv.is_none() && !summarize) {
             return Ok(());
         }
         let snapshots = sim.snapshots();
         if let Some(csv) = csv.as_mut() {
             csv.row(sim.row(&snapshots)).map_err(run_failure)?;
         }
-        for (i, (summary, snapshot)) in summaries.iter_mut().zip(snapshots).enumerate() {
-            summary.record(t, snapshot, &sim.lock_errors(i));
+        if summarize {
+            for (i, (summary, snapshot)) in summaries.iter_mut().zip(snapshots).enumerate() {
+                summary.record(t, snapshot, &sim.lock_errors(i));
+            }
         }
         Ok(())
     };
     let started = Instant::now();
+    let mut stepping = std::time::Duration::ZERO;
+    let mut stepped = 0u64;
     sample(&mut sim, &mut csv)?;
     for step in 1..=steps {
         if interrupted.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
-        if let Err(e) = sim.step() {
+        let step_started = args.timing.then(Instant::now);
+        let result = sim.step();
+        if let Some(t) = step_started {
+            stepping += t.elapsed();
+            stepped += 1;
+        }
+        if let Err(e) = result {
             // The recording of a run that diverged shows how it did: keep it.
             let kept = sim.finish_recording().ok().and_then(|f| f.file);
             let kept =
@@ -290,6 +308,14 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             .collect();
         let kept = if kept.is_empty() { String::new() } else { format!("; {}", kept.join("; ")) };
         return Err(Failure { code: 130, message: format!("interrupted at t = {:.6} s{kept}", sim.time()) });
+    }
+    if args.timing && stepped > 0 {
+        let per_step = stepping.as_secs_f64() / stepped as f64;
+        emit(&format!(
+            "timing: {:.3} us/step over {stepped} steps ({:.0}× real time)\n",
+            per_step * 1e6,
+            dt / per_step
+        ));
     }
     if !args.quiet {
         let t_end = sim.time();

@@ -81,18 +81,42 @@ impl Default for FrictionSpec {
     }
 }
 
-/// The physics engine's default solver iterations per step.
-pub const DEFAULT_SOLVER_ITERATIONS: usize = 4;
-
 /// How the physics engine models the joint chain.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 pub enum JointModel {
-    /// Maximal coordinates, joints as impulse constraints (faster).
-    #[default]
+    /// Maximal coordinates: every link a free body, each joint a set of impulse
+    /// constraints solved iteratively. Its gait metrics keep moving with the
+    /// solver's iteration count (not converged at any practical count).
     Impulse,
-    /// Reduced coordinates (a multibody): joints cannot drift apart.
+    /// Reduced coordinates (the default): the chain is one articulated body
+    /// whose joints cannot drift apart; one solver substep per step is
+    /// converged.
+    #[default]
     Multibody,
+}
+
+impl JointModel {
+    /// Solver iterations (substeps) per step when the scene sets none: 1 for a
+    /// multibody, 4 for impulse joints.
+    pub fn default_solver_iterations(self) -> usize {
+        match self {
+            JointModel::Impulse => 4,
+            JointModel::Multibody => 1,
+        }
+    }
+
+    /// Gauss–Seidel sweeps over the constraints (contacts, motors, limits) per
+    /// substep when the scene sets none: 4 for a multibody (one sweep leaves
+    /// the motors and the contacts, coupled through the whole chain, far from
+    /// their joint solution; from 4 on, doubling the sweeps or the substeps
+    /// moves the gait metrics by < 3 %), 1 for impulse joints.
+    pub fn default_pgs_iterations(self) -> usize {
+        match self {
+            JointModel::Impulse => 1,
+            JointModel::Multibody => 4,
+        }
+    }
 }
 
 /// One joint of the chain.
@@ -123,6 +147,8 @@ pub struct BodySpec {
     pub joint_model: JointModel,
     /// Solver iterations (substeps) of the physics engine per step.
     pub solver_iterations: usize,
+    /// Gauss–Seidel sweeps over the constraints per substep.
+    pub pgs_iterations: usize,
 }
 
 impl BodySpec {

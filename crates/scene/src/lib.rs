@@ -546,6 +546,7 @@ fn resolve_body(file: &SceneFile) -> BodySpec {
         joint_limit: b.joint_limit,
         friction: b.friction,
         joint_model: b.joints,
-        solver_iterations: b.solver_iterations,
+        solver_iterations: b.solver_iterations.unwrap_or(b.joints.default_solver_iterations()),
+        pgs_iterations: b.pgs_iterations.unwrap_or(b.joints.default_pgs_iterations()),
     }
 }

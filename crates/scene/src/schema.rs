@@ -330,10 +330,14 @@ pub struct BodySettings {
     pub joint_limit: f64,
     /// Ground contact. Default isotropic 0.8.
     pub friction: FrictionSpec,
-    /// `Impulse` (default) or `Multibody` joints.
+    /// `Multibody` (default) or `Impulse` joints.
     pub joints: JointModel,
-    /// Physics solver iterations per step (1 to 64). Default 4.
-    pub solver_iterations: usize,
+    /// Physics solver iterations (substeps) per step (1 to 64). Default 1 for
+    /// `Multibody`, 4 for `Impulse`.
+    pub solver_iterations: Option<usize>,
+    /// Gauss–Seidel sweeps over the constraints per substep (1 to 64).
+    /// Default 4 for `Multibody`, 1 for `Impulse`.
+    pub pgs_iterations: Option<usize>,
 }
 
 impl Default for BodySettings {
@@ -345,7 +349,8 @@ impl Default for BodySettings {
             joint_limit: std::f64::consts::FRAC_PI_2,
             friction: FrictionSpec::default(),
             joints: JointModel::default(),
-            solver_iterations: serpens_model::body::DEFAULT_SOLVER_ITERATIONS,
+            solver_iterations: None,
+            pgs_iterations: None,
         }
     }
 }

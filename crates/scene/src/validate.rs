@@ -311,8 +311,13 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     {
         p.add("body.joint_limit", format!("must be in (0, π] rad, got {}", body.joint_limit));
     }
-    if !(1..=64).contains(&body.solver_iterations) {
-        p.add("body.solver_iterations", format!("must be 1 to 64, got {}", body.solver_iterations));
+    for (field, n) in [("solver_iterations", body.solver_iterations), ("pgs_iterations", body.pgs_iterations)]
+    {
+        if let Some(n) = n
+            && !(1..=64).contains(&n)
+        {
+            p.add(format!("body.{field}"), format!("must be 1 to 64, got {n}"));
+        }
     }
     p.non_negative("body.friction.coefficient", body.friction.coefficient, "");
     if let Some(a) = body.friction.anisotropic {

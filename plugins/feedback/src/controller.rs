@@ -120,11 +120,18 @@ fn error(controller: &FeedbackController, state: &mut FeedbackState, sensors: &B
     })
 }
 
+/// The controllers, as [`run_controllers`] queries them (its state, kept
+/// between steps: building a query costs more than running it).
+pub type ControllerQuery =
+    QueryState<(Entity, &'static FeedbackController, &'static FeedbackState, &'static InNetwork)>;
+
 /// Update every controller that is due (see the module docs).
-pub fn run_controllers(world: &mut World) {
+pub fn run_controllers(world: &mut World, query: &mut ControllerQuery) {
     let Some(clock) = world.get_resource::<SimClock>().copied() else { return };
     let t = clock.time();
-    let mut query = world.query::<(Entity, &FeedbackController, &FeedbackState, &InNetwork)>();
+    if query.iter(world).next().is_none() {
+        return;
+    }
     let due: Vec<(Entity, FeedbackController, FeedbackState, Entity)> = query
         .iter(world)
         .filter(|(_, c, s, _)| t >= s.next_update.unwrap_or(c.spec.start) - 1e-9 * clock.dt())

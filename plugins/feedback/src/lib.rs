@@ -73,8 +73,9 @@
 //!     motor: MotorSpec::default(),
 //!     joint_limit: 1.57,
 //!     friction: FrictionSpec::default(),
-//!     joint_model: JointModel::Impulse,
-//!     solver_iterations: 4,
+//!     joint_model: JointModel::Multibody,
+//!     solver_iterations: JointModel::Multibody.default_solver_iterations(),
+//!     pgs_iterations: JointModel::Multibody.default_pgs_iterations(),
 //! };
 //! let robot = serpens_physics::spawn_robot(&mut world, root, &body);
 //! let spawned = spawn_feedback(&mut world, root, &spec, robot).unwrap();

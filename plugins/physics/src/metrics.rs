@@ -72,6 +72,12 @@ pub struct MetricsSummary {
     pub heading: f64,
 }
 
+/// The mean of `count` points (the COM of equal links): `Σ p / count`.
+pub fn centroid(points: impl Iterator<Item = [f64; 3]>, count: usize) -> [f64; 3] {
+    let n = count as f64;
+    points.fold([0.0; 3], |c, p| [c[0] + p[0] / n, c[1] + p[1] / n, c[2] + p[2] / n])
+}
+
 /// Heading `atan2(dy, dx)` of `head − tail`, unwrapped against `previous`.
 pub fn unwrapped_heading(head: [f64; 3], tail: [f64; 3], previous: f64) -> f64 {
     let raw = (head[1] - tail[1]).atan2(head[0] - tail[0]);

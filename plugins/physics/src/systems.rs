@@ -45,10 +45,12 @@ fn set_motor(
 ) {
     let data = match handle {
         JointHandle::Impulse(h) => physics.world.impulse_joints.get_mut(h, true).map(|j| &mut j.data),
+        // `get_mut_internal`: a motor target does not move the links, so rapier
+        // need not re-run the multibody's forward kinematics for it.
         JointHandle::Multibody(h) => physics
             .world
             .multibody_joints
-            .get_mut(h)
+            .get_mut_internal(h)
             .and_then(|(mb, id)| mb.link_mut(id))
             .map(|link| &mut link.joint.data),
     };
@@ -200,11 +202,13 @@ pub fn update_metrics(
     frequencies: Query<&IntrinsicFrequency>,
 ) {
     for (robot, mut metrics) in &mut robots {
-        let poses: Vec<[f64; 3]> =
-            robot.links.iter().filter_map(|&e| links.get(e).ok()).map(|p| p.translation).collect();
-        let (Some(&head), Some(&tail)) = (poses.first(), poses.last()) else { continue };
-        let n = poses.len() as f64;
-        let com = poses.iter().fold([0.0; 3], |c, p| [c[0] + p[0] / n, c[1] + p[1] / n, c[2] + p[2] / n]);
+        let translation = |e: &Entity| links.get(*e).ok().map(|p| p.translation);
+        let (Some(head), Some(tail)) =
+            (robot.links.first().and_then(translation), robot.links.last().and_then(translation))
+        else {
+            continue;
+        };
+        let com = crate::metrics::centroid(robot.links.iter().filter_map(translation), robot.links.len());
         let frequency = layouts
             .get(robot.network)
             .ok()
@@ -212,15 +216,14 @@ pub fn update_metrics(
             .and_then(|u| frequencies.get(u.rhythm).ok())
             .map_or(0.0, |f| f.0);
         let cycle = if frequency > 0.0 { 1.0 / frequency } else { 1.0 };
-        let states: Vec<JointState> =
-            robot.joints.iter().filter_map(|&e| joints.get(e).ok()).copied().collect();
+        let states = robot.joints.iter().map(|&e| joints.get(e).copied().unwrap_or_default());
         metrics.record(
             clock.time(),
             clock.dt(),
             com,
             head,
             tail,
-            states.iter().map(|s| (s.target, s.angle, s.torque, s.velocity)),
+            states.map(|s| (s.target, s.angle, s.torque, s.velocity)),
             cycle,
         );
     }

@@ -3,7 +3,8 @@
 use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
 
-/// The physics world: z up, gravity −9.81 m/s², a ground plane at z = 0.
+/// The physics world: z up, gravity −9.81 m/s², a ground plane at z = 0
+/// (a half-space: one cheap plane test per link instead of a box–box test).
 #[derive(Resource)]
 pub struct Physics {
     /// Bodies, colliders, joints and pipelines.
@@ -25,8 +26,11 @@ impl Physics {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = dt as f32;
-        let ground = ColliderBuilder::cuboid(500.0, 500.0, 0.5)
-            .translation(Vector::new(0.0, 0.0, -0.5))
+        // Broad-phase leaves re-fit only when a link moves by 1/8 of its
+        // smallest extent (6 mm for 5 cm links) rather than a fixed 4 % of the
+        // length unit (2 mm): fewer tree updates, the same pairs.
+        world.broad_phase.adaptive_change_detection_margin = true;
+        let ground = ColliderBuilder::new(SharedShape::halfspace(Vector::Z))
             .friction(1.0e3)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .build();
