@@ -232,6 +232,9 @@ def timing(a):
         print("median: serpens %.2f µs/step (%.0f× real time), mj_step %.2f µs/step, ratio %.3f (min %.3f, max %.3f)"
               % (statistics.median(ours), model.opt.timestep * 1e6 / statistics.median(ours),
                  statistics.median(theirs), statistics.median(ratios), min(ratios), max(ratios)))
+        # Noise on a shared machine only ever adds time: the fastest of each is the steadier figure.
+        print("fastest: serpens %.2f µs/step, mj_step %.2f µs/step, ratio %.3f"
+              % (min(ours), min(theirs), min(theirs) / min(ours)))
 
 
 def main():
