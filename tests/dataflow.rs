@@ -6,7 +6,7 @@ mod common;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
 
 use common::*;
-use serpens::model::network::figure8;
+use serpens::model::network::{ParameterRef, figure8};
 use serpens::prelude::*;
 
 const DT: f64 = 1.0 / 240.0;
@@ -42,9 +42,76 @@ fn busy_network() -> NetworkSpec {
         .unit_transition("yaw", UnitParameter::Offset, smooth(5.0, 0.2))
         .joint_transition("pitch", 1, JointParameter::Amplitude, smooth(1.0, 0.5))
         .coupling_transition("pitch", "yaw", CouplingParameter::Weight, smooth(6.0, 30.0));
-    // A later transition of the same parameter supersedes the earlier one.
+    // A later transition of the same parameter takes over at its start.
     builder = builder.unit_transition("pitch", UnitParameter::Lag, smooth(2.5, -0.3));
-    builder.build().unwrap()
+    schedules(builder).build().unwrap()
+}
+
+/// Schedules of several transitions of one parameter: a Sigmoid whose curve
+/// moves before an earlier one is over, a Sigmoid after a Smootherstep, and a
+/// Step between two steps of dt.
+fn schedules(builder: NetworkBuilder) -> NetworkBuilder {
+    let sigmoid = |start: f64, to: f64| Transition {
+        shape: TransitionShape::Sigmoid { steepness: None },
+        start,
+        duration: 2.0,
+        to,
+    };
+    let smooth =
+        |start: f64, to: f64| Transition { shape: TransitionShape::Smootherstep, start, duration: 2.0, to };
+    let step = |start: f64, to: f64| Transition { shape: TransitionShape::Step, start, duration: 1.0, to };
+    builder
+        .unit_transition("yaw", UnitParameter::Amplitude, sigmoid(7.0, 0.2))
+        .unit_transition("yaw", UnitParameter::Amplitude, sigmoid(3.0, 0.55))
+        .unit_transition("pitch", UnitParameter::Amplitude, smooth(4.0, 0.5))
+        .unit_transition("pitch", UnitParameter::Amplitude, sigmoid(8.0, 0.15))
+        .unit_transition("pitch", UnitParameter::Frequency, step(6.001, 0.4))
+}
+
+#[test]
+fn every_transition_of_a_schedule_reaches_its_target() {
+    let spec = busy_network();
+    let mut flat = FlatCpg::new(&spec, DT);
+    let amplitude = |flat: &FlatCpg, unit: usize, joint: usize| {
+        let motoneuron = spec.motoneuron_index(unit, joint);
+        let slot = flat.cpg.system.slot(ParameterRef::Amplitude { motoneuron }).unwrap();
+        flat.cpg.system.read(slot)
+    };
+    let frequency = |flat: &FlatCpg| {
+        let neuron = spec.rhythm_index(0);
+        flat.cpg.system.slot(ParameterRef::Frequency { neuron }).map(|s| flat.cpg.system.read(s)).unwrap()
+    };
+    let omega_before = frequency(&flat);
+    let mut seen = Vec::new();
+    // The last Sigmoid (t1 = 8 s, D = 2 s) sits at its target from 9 + 36/6 = 15 s.
+    for n in 1..=(15.0 / DT) as usize {
+        flat.step().unwrap();
+        let t = n as f64 * DT;
+        // The Step at 6.001 s acts from the first boundary after it, 1441·dt =
+        // 6.0042 s: not in the step ending there, in the whole step after it.
+        if (t - 1441.0 * DT).abs() < 1e-9 || (t - 1442.0 * DT).abs() < 1e-9 {
+            seen.push(frequency(&flat));
+        }
+        if (t - 6.5).abs() < 1e-9 {
+            // Yaw: 0.3 → 0.55 from 3 s, not cancelled by the Sigmoid due at 5 s.
+            assert!(
+                (amplitude(&flat, 1, 0) - 0.55).abs() < 2e-3,
+                "yaw A at 6.5 s: {}",
+                amplitude(&flat, 1, 0)
+            );
+            // Pitch: 0.3 → 0.5 by the Smootherstep from 4 s, not stopped by the Sigmoid.
+            assert!(
+                (amplitude(&flat, 0, 0) - 0.5).abs() < 1e-6,
+                "pitch A at 6.5 s: {}",
+                amplitude(&flat, 0, 0)
+            );
+        }
+    }
+    assert!((amplitude(&flat, 1, 3) - 0.2).abs() < 1e-12);
+    assert!((amplitude(&flat, 0, 0) - 0.15).abs() < 1e-12);
+    assert_eq!(seen.len(), 2);
+    assert_eq!(seen[0], omega_before, "the Step has not acted before 1441·dt");
+    assert_eq!(seen[1], 0.4, "the Step acts from 1441·dt");
 }
 
 #[test]

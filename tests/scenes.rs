@@ -109,3 +109,37 @@ fn every_bad_scene_is_refused_with_its_error() {
         }
     }
 }
+
+#[test]
+fn a_joint_override_inherits_every_field_it_leaves_out_from_its_unit() {
+    let unit = r#"(name: "u", joints: 3, frequency: 0.5, amplitude: 0.4, offset: 0.1,
+        harmonics: [(order: 2, sin: 0.05)], motoneuron: (tau: 0.7, alpha: 20.0, mode: Filter),
+        overrides: {OVERRIDES})"#;
+    let network = |overrides: &str| {
+        let text = format!("(units: [{}])", unit.replace("OVERRIDES", overrides));
+        Scene::parse(&text, "inherit.ron").unwrap().network().clone()
+    };
+    let plain = network("");
+    let unit_joint = plain.units[0].joints[1].clone();
+    assert_eq!(unit_joint.gains, DmpGains { tau: 0.7, alpha: 20.0, mode: DmpMode::Filter });
+    // Each field alone: the others stay the unit's.
+    type Change = fn(&mut serpens::model::network::JointSpec);
+    let cases: [(&str, Change); 8] = [
+        ("motoneuron: (tau: 0.5)", |j| j.gains.tau = 0.5),
+        ("motoneuron: (alpha: 6.0)", |j| j.gains.alpha = 6.0),
+        ("motoneuron: (mode: Tracking)", |j| j.gains.mode = DmpMode::Tracking),
+        ("amplitude: 0.2", |j| j.desired.amplitude = 0.2),
+        ("offset: -0.3", |j| j.desired.offset = -0.3),
+        ("harmonics: []", |j| j.desired.harmonics.clear()),
+        ("frequency: 0.8", |j| j.frequency = 0.8),
+        ("initial_phase: 1.5", |j| j.initial_phase = 1.5),
+    ];
+    for (field, change) in cases {
+        let overridden = network(&format!("1: ({field})"));
+        let mut expected = unit_joint.clone();
+        change(&mut expected);
+        assert_eq!(overridden.units[0].joints[1], expected, "override `{field}`");
+        // The other joints are untouched.
+        assert_eq!(overridden.units[0].joints[0], plain.units[0].joints[0], "override `{field}`");
+    }
+}

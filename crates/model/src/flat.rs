@@ -2,12 +2,12 @@
 //! with its transition schedule and start-up mask, no ECS involved.
 //!
 //! Each step from `t = n·dt`:
-//! 1. every started transition sets its parameter to its value at `t`;
-//!    finished ones leave their end value in place and retire;
-//! 2. every scheduled transition that is due (its curve leaves `p0` before
-//!    `t + dt`) starts, taking the parameter's current value as `p0` and
-//!    superseding an older transition of the same parameter;
-//! 3. one RK4 step integrates all `θ, y, z`, the active transitions evaluated
+//! 1. every parameter's schedule of transitions (ordered by `t1`, see
+//!    [`crate::transition`]) retires what no longer acts and sets its parameter
+//!    to its value at `t`; a finished one leaves its end value in place;
+//! 2. a schedule that becomes due (a curve leaves its `p0` before `t + dt`)
+//!    starts from the parameter's current value;
+//! 3. one RK4 step integrates all `θ, y, z`, every running schedule evaluated
 //!    exactly at each stage time;
 //! 4. joint commands `u = y·σ(κ(t + dt − μ))` are formed.
 
@@ -15,7 +15,7 @@ use crate::dmp::Moving;
 use crate::kernel::{DenseCpg, KernelFault, ParameterSlot};
 use crate::mask::masked;
 use crate::network::{NetworkGraph, NetworkSpec};
-use crate::transition::{Transition, TransitionCurve};
+use crate::transition::ParameterSchedule;
 
 /// A network integrated on flat arrays.
 #[derive(Clone, Debug)]
@@ -25,8 +25,8 @@ pub struct FlatCpg {
     /// The expanded graph the kernel was built from.
     pub graph: NetworkGraph,
     spec: NetworkSpec,
-    pending: Vec<(ParameterSlot, Transition)>,
-    active: Vec<(ParameterSlot, TransitionCurve)>,
+    /// One schedule per parameter that has transitions, in order of first mention.
+    schedules: Vec<(ParameterSlot, ParameterSchedule<()>)>,
     steps: u64,
     dt: f64,
     commands: Vec<f64>,
@@ -38,23 +38,27 @@ impl FlatCpg {
     pub fn new(spec: &NetworkSpec, dt: f64) -> Self {
         let graph = spec.graph();
         let cpg = DenseCpg::from_graph(&graph);
-        let mut pending = Vec::new();
+        let mut schedules: Vec<(ParameterSlot, ParameterSchedule<()>)> = Vec::new();
         for scheduled in &spec.transitions {
             for (parameter, transition) in spec.expand_transition(scheduled) {
-                if let Some(slot) = cpg.system.slot(parameter) {
-                    pending.push((slot, transition));
-                }
+                let Some(slot) = cpg.system.slot(parameter) else { continue };
+                let at = match schedules.iter().position(|(s, _)| *s == slot) {
+                    Some(at) => at,
+                    None => {
+                        schedules.push((slot, ParameterSchedule::default()));
+                        schedules.len() - 1
+                    }
+                };
+                // Same-time transitions keep their declaration order.
+                schedules[at].1.insert((), transition.on_step_grid(dt));
             }
         }
-        // Stable sort: same-time transitions keep their declaration order.
-        pending.sort_by(|a, b| a.1.begins().total_cmp(&b.1.begins()));
         let m = cpg.motoneuron_count();
         Self {
             cpg,
             graph,
             spec: spec.clone(),
-            pending,
-            active: Vec::new(),
+            schedules,
             steps: 0,
             dt,
             commands: vec![0.0; m],
@@ -87,19 +91,24 @@ impl FlatCpg {
         let t = self.time();
         let dt = self.dt;
         let system = &mut self.cpg.system;
-        self.active.retain(|(slot, curve)| {
-            system.write(*slot, Moving::at_rest(curve.at(t).value));
-            !curve.transition.is_over(t)
-        });
-        while let Some(&(slot, transition)) = self.pending.first() {
-            if !transition.is_due(t, dt) {
-                break;
+        let mut drivers = Vec::new();
+        self.schedules.retain_mut(|(slot, schedule)| {
+            if !schedule.is_due(t, dt) {
+                return true;
             }
-            self.pending.remove(0);
-            self.active.retain(|(s, _)| *s != slot);
-            self.active.push((slot, transition.from_value(system.read(slot))));
-        }
-        system.set_drivers(self.active.iter().copied());
+            if !schedule.is_active() {
+                schedule.activate(system.read(*slot));
+            }
+            if let Some(end) = schedule.retire(t, |()| {}) {
+                system.write(*slot, Moving::at_rest(end));
+                return false;
+            }
+            let resolved = schedule.resolved();
+            system.write(*slot, Moving::at_rest(resolved.at(t).value));
+            drivers.push((*slot, resolved));
+            true
+        });
+        system.set_drivers(drivers);
         self.cpg.step(t, dt)?;
         self.steps += 1;
         let factors = self.spec.mask.factors(self.time());

@@ -28,7 +28,7 @@ use crate::kuramoto::{
 };
 use crate::network::{CouplingEdge, NetworkGraph, ParameterRef, RK4_STABILITY_LIMIT};
 use crate::rk4::{OdeSystem, Rk4};
-use crate::transition::TransitionCurve;
+use crate::transition::Schedule;
 
 /// An interneuron as the kernel is built from it.
 #[derive(Clone, Copy, Debug)]
@@ -148,7 +148,7 @@ pub struct CpgSystem {
     gains: Vec<DmpGains>,
     /// Extra harmonics per motoneuron.
     pub harmonics: Vec<Vec<Harmonic>>,
-    drivers: Vec<(ParameterSlot, TransitionCurve)>,
+    drivers: Vec<(ParameterSlot, Schedule)>,
     /// [`CpgSystem::stiffness`], kept until a weight, a gain or the drivers change.
     stiffness_cache: Option<(f64, StateRef)>,
     phase_sin_cos: Vec<(f64, f64)>,
@@ -423,7 +423,7 @@ impl CpgSystem {
     /// Replace the parameters under transition for the next step. Each is
     /// re-evaluated at every RK4 stage time; parameters that stop being driven
     /// keep their value and come to rest.
-    pub fn set_drivers(&mut self, drivers: impl IntoIterator<Item = (ParameterSlot, TransitionCurve)>) {
+    pub fn set_drivers(&mut self, drivers: impl IntoIterator<Item = (ParameterSlot, Schedule)>) {
         let old = std::mem::take(&mut self.drivers);
         for (slot, _) in old {
             let value = self.read(slot);
@@ -457,7 +457,8 @@ impl CpgSystem {
             self.drivers
                 .iter()
                 .filter(|(s, _)| *s == slot)
-                .fold(value, |v, (_, c)| v.max(c.from.abs()).max(c.transition.to.abs()))
+                .flat_map(|(_, schedule)| schedule.end_values())
+                .fold(value, |v, p| v.max(p.abs()))
         };
         let mut best = (0.0, StateRef::Phase(0));
         for i in 0..self.omega.len() {
@@ -474,7 +475,8 @@ impl CpgSystem {
                 .drivers
                 .iter()
                 .filter(|(s, _)| *s == ParameterSlot::TimeConstant(j))
-                .fold(g.tau, |v, (_, c)| v.min(c.from).min(c.transition.to));
+                .flat_map(|(_, schedule)| schedule.end_values())
+                .fold(g.tau, f64::min);
             let lambda = alpha / (2.0 * tau);
             if lambda > best.0 {
                 best = (lambda, StateRef::Output(j));
@@ -487,8 +489,8 @@ impl CpgSystem {
 impl OdeSystem for CpgSystem {
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
         for k in 0..self.drivers.len() {
-            let (slot, curve) = self.drivers[k];
-            self.write(slot, curve.at(t));
+            let (slot, value) = (self.drivers[k].0, self.drivers[k].1.at(t));
+            self.write(slot, value);
         }
         let n = self.omega.len();
         let m = self.driver.len();

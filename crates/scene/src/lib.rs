@@ -431,7 +431,7 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
                 },
             );
             if let Some(m) = &o.motoneuron {
-                b = b.joint_gains(k, *m);
+                b = b.joint_gains(k, m.over(unit.motoneuron));
             }
             if let Some(f) = o.frequency {
                 b = b.joint_frequency(k, f);

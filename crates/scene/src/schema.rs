@@ -3,7 +3,7 @@
 
 use serde::Deserialize;
 use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
-use serpens_model::dmp::DmpGains;
+use serpens_model::dmp::{DmpGains, DmpMode};
 pub use serpens_model::feedback::PhaseSignal;
 use serpens_model::mask::StartupMask;
 use serpens_model::network::{CouplingParameter, JointParameter, UnitParameter};
@@ -292,12 +292,39 @@ pub struct JointOverride {
     /// PGL intrinsic frequency (Hz).
     #[serde(default)]
     pub frequency: Option<f64>,
-    /// Motoneuron settings.
+    /// Motoneuron settings; the fields left out are the unit's.
     #[serde(default)]
-    pub motoneuron: Option<DmpGains>,
+    pub motoneuron: Option<MotoneuronOverride>,
     /// Initial phase of the PGL neuron (rad).
     #[serde(default)]
     pub initial_phase: Option<f64>,
+}
+
+/// `motoneuron: (tau: …, alpha: …, mode: …)` of one joint: each field left out
+/// is its unit's.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MotoneuronOverride {
+    /// `τ` (s).
+    #[serde(default)]
+    pub tau: Option<f64>,
+    /// `α`.
+    #[serde(default)]
+    pub alpha: Option<f64>,
+    /// `Tracking` or `Filter`.
+    #[serde(default)]
+    pub mode: Option<DmpMode>,
+}
+
+impl MotoneuronOverride {
+    /// The unit's gains with this override's fields in place.
+    pub fn over(&self, unit: DmpGains) -> DmpGains {
+        DmpGains {
+            tau: self.tau.unwrap_or(unit.tau),
+            alpha: self.alpha.unwrap_or(unit.alpha),
+            mode: self.mode.unwrap_or(unit.mode),
+        }
+    }
 }
 
 /// `(between: ("a", "b"), weight: …, phase_bias: …)`: at lock `b` leads `a`

@@ -232,7 +232,7 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
                 p.harmonics(&format!("{at}.harmonics"), h);
             }
             if let Some(m) = &o.motoneuron {
-                p.motoneuron(&format!("{at}.motoneuron"), m);
+                p.motoneuron(&format!("{at}.motoneuron"), &m.over(unit.motoneuron));
             }
         }
     }

@@ -35,7 +35,7 @@ use serpens_model::network::CouplingEdge;
 
 use crate::clock::SimClock;
 use crate::components::*;
-use crate::transitions::{NeuronParameter, ParameterTransition};
+use crate::transitions::{NeuronParameter, TransitionSchedules};
 
 /// The dense kernel and its entity ↔ slot maps.
 #[derive(Resource, Default)]
@@ -352,7 +352,7 @@ pub fn integrate_cpg(
     mut interneurons: InterneuronQuery,
     mut motoneurons: MotoneuronQuery,
     networks: Query<(Entity, &CpgNetwork, &NetworkMask)>,
-    transitions: Query<&ParameterTransition>,
+    schedules: Res<TransitionSchedules>,
     changed_masks: Query<(), Changed<NetworkMask>>,
     phase_inputs: Query<(Entity, Ref<PhaseInput>)>,
     mut motor_slots: Local<EntityHashMap<u32>>,
@@ -386,9 +386,11 @@ pub fn integrate_cpg(
             kernel.cpg.system.set_phase_input(i as usize, input.0);
         }
     }
-    let drivers: Vec<_> = transitions
-        .iter()
-        .filter_map(|tr| Some((kernel.slot_of(tr.target, tr.parameter, &motor_slots)?, *tr.running()?)))
+    let drivers: Vec<_> = schedules
+        .running()
+        .filter_map(|(target, parameter, schedule)| {
+            Some((kernel.slot_of(target, parameter, &motor_slots)?, schedule.clone()))
+        })
         .collect();
     kernel.cpg.system.set_drivers(drivers);
     if let Err(e) = kernel.cpg.step(t, clock.dt()) {

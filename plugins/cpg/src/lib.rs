@@ -63,7 +63,8 @@ pub use integrate::{CpgError, CpgErrorKind, CpgFault, CpgKernel, apply_startup_m
 pub use snapshot::{NetworkSnapshot, UnitSnapshot};
 pub use spawn::{SpawnNetwork, despawn_network, spawn_network};
 pub use transitions::{
-    NeuronParameter, ParameterTransition, TransitionState, advance_transitions, read_parameter,
+    NeuronParameter, ParameterTransition, TransitionSchedules, TransitionState, advance_transitions,
+    read_parameter,
 };
 
 /// The CPG's system sets, run in this order every step.
@@ -111,6 +112,7 @@ impl CpgPlugin {
         world.insert_resource(SimClock::new(self.dt));
         world.init_resource::<CpgKernel>();
         world.init_resource::<CpgFault>();
+        world.init_resource::<TransitionSchedules>();
     }
 
     /// Order the sets and add the systems.

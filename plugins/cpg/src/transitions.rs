@@ -1,19 +1,34 @@
 //! Parameter transitions as entities (DESIGN §1.6).
 //!
-//! A [`ParameterTransition`] names the entity and parameter it moves. Each
-//! step, in [`crate::CpgSet::Transitions`], [`advance_transitions`]:
+//! A [`ParameterTransition`] names the entity and parameter it moves. The
+//! transitions of one parameter form a schedule, ordered by their scheduled
+//! start `t1` (ties: by entity), never by when a curve first moves: with `s_k`
+//! the 0 → 1 curve of transition `k` and `P_{k−1}` the value of the earlier
+//! ones, `p0_k = P_{k−1}(t1_k)`; for `t ≥ t1_k`, `p = p0_k + (p1_k − p0_k)·s_k(t)`;
+//! before, `p = P_{k−1}(t) + (p1_k − p0_k)·s_k(t)` (a Sigmoid's tail). So the
+//! value is continuous at every hand-over and every transition that is not
+//! overtaken reaches its `p1`. A `Step` acts from the first step boundary at or
+//! after its `t1`.
 //!
-//! 1. writes the value at `t` of every started transition into its target
-//!    component, and despawns those that are over (their end value stays);
-//! 2. starts every transition that is due before `t + dt`, in order of their
-//!    beginning: it takes the target's current value as `p0` and supersedes a
-//!    started transition of the same parameter.
+//! Each step, in [`crate::CpgSet::Transitions`], [`advance_transitions`]:
 //!
-//! The integrator then evaluates started transitions exactly at every RK4
+//! 1. adds every new transition to its parameter's schedule
+//!    ([`TransitionSchedules`]);
+//! 2. starts a schedule when one of its curves leaves `p0` before `t + dt`,
+//!    from the parameter's current value;
+//! 3. retires (despawns) the transitions that no longer act — overtaken, or
+//!    over — and writes each running schedule's value at `t` into the target
+//!    component; a finished schedule leaves its last `p1` there.
+//!
+//! The integrator then evaluates the running schedules exactly at every RK4
 //! stage, with their analytic rates feeding the motoneurons' `ẏ_des`, `ÿ_des`.
+//! `Transition::start` is absolute simulation time here (the scene and the
+//! network builder give it the same way).
+
+use std::collections::BTreeMap;
 
 use bevy_ecs::prelude::*;
-use serpens_model::transition::{Transition, TransitionCurve};
+use serpens_model::transition::{ParameterSchedule, Schedule, Transition, TransitionCurve};
 
 use crate::clock::SimClock;
 use serpens_model::network::ParameterRef;
@@ -21,7 +36,7 @@ use serpens_model::network::ParameterRef;
 use crate::components::{Couplings, DesiredOutput, IntrinsicFrequency, MotoneuronGains, NetworkIndex};
 
 /// Which parameter of its target entity a transition moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum NeuronParameter {
     /// [`IntrinsicFrequency`] of an interneuron (Hz).
     Frequency,
@@ -50,10 +65,27 @@ pub enum NeuronParameter {
 pub enum TransitionState {
     /// Not due yet.
     Pending,
-    /// Moving its parameter along this curve (`p0` captured when it started).
+    /// Moving its parameter along this curve (`p0` resolved by its schedule).
     Running(TransitionCurve),
-    /// Over or superseded; the entity is despawned.
+    /// Over or overtaken; the entity is despawned.
     Done,
+}
+
+/// The schedule of every parameter that has transitions, keyed by target
+/// entity and parameter (see the module docs); the running ones with their
+/// resolved curves, which the integrator evaluates at each RK4 stage.
+#[derive(Resource, Debug, Default)]
+pub struct TransitionSchedules {
+    schedules: BTreeMap<(Entity, NeuronParameter), ParameterSchedule<Entity>>,
+    running: Vec<(Entity, NeuronParameter, Schedule)>,
+}
+
+impl TransitionSchedules {
+    /// The schedules acting during the coming step: target, parameter and the
+    /// resolved transitions.
+    pub fn running(&self) -> impl Iterator<Item = (Entity, NeuronParameter, &Schedule)> {
+        self.running.iter().map(|(e, p, s)| (*e, *p, s))
+    }
 }
 
 /// A scheduled move of one parameter of one entity.
@@ -163,47 +195,107 @@ fn access(
     Some(*slot)
 }
 
-/// Start, apply and retire transitions (see the module docs).
+/// Schedule, start, apply and retire transitions (see the module docs).
 pub fn advance_transitions(
     mut commands: Commands,
     clock: Res<SimClock>,
+    mut book: ResMut<TransitionSchedules>,
     mut transitions: Query<(Entity, &mut ParameterTransition)>,
     mut targets: ParameterQuery,
 ) {
     let (t, dt) = (clock.time(), clock.dt());
-    for (entity, mut tr) in &mut transitions {
-        let Some(curve) = tr.running().copied() else { continue };
-        let exists = access(&mut targets, tr.target, tr.parameter, Some(curve.at(t).value)).is_some();
-        if curve.transition.is_over(t) || !exists {
+    let book = &mut *book;
+    // 1. New transitions join their parameter's schedule, by start then entity.
+    // (A tick comparison per transition; reading through `Mut` marks nothing changed.)
+    let mut fresh: Vec<(f64, Entity)> = transitions
+        .iter_mut()
+        .filter(|(e, tr)| {
+            tr.is_added()
+                && tr.state == TransitionState::Pending
+                && !book.schedules.get(&(tr.target, tr.parameter)).is_some_and(|s| s.contains(*e))
+        })
+        .map(|(e, tr)| (tr.transition.start, e))
+        .collect();
+    fresh.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    for (_, entity) in fresh {
+        let Ok((_, tr)) = transitions.get(entity) else { continue };
+        let schedule = book.schedules.entry((tr.target, tr.parameter)).or_default();
+        schedule.insert(entity, tr.transition.on_step_grid(dt));
+    }
+    // 2–3. Start, retire and apply.
+    book.running.clear();
+    let mut retired = Vec::new();
+    let mut finished = Vec::new();
+    for (&(target, parameter), schedule) in &mut book.schedules {
+        // Work per step only for the schedules that act.
+        if !schedule.is_due(t, dt) {
+            continue;
+        }
+        let alive = |tr: &ParameterTransition| tr.target == target && tr.parameter == parameter;
+        // A member despawned by someone else leaves the schedule.
+        let gone: Vec<Entity> = schedule
+            .members()
+            .iter()
+            .filter(|(e, _)| !transitions.get(*e).is_ok_and(|(_, tr)| alive(tr)))
+            .map(|(e, _)| *e)
+            .collect();
+        if !gone.is_empty() {
+            let kept: Vec<(Entity, Transition)> =
+                schedule.members().iter().copied().filter(|(e, _)| !gone.contains(e)).collect();
+            let mut rebuilt = ParameterSchedule::default();
+            for (e, tr) in kept {
+                rebuilt.insert(e, tr);
+            }
+            if schedule.is_active() {
+                let current = schedule.resolved().at(t).value;
+                rebuilt.activate(current);
+            }
+            *schedule = rebuilt;
+        }
+        if schedule.members().is_empty() {
+            finished.push((target, parameter));
+            continue;
+        }
+        if !schedule.is_active() {
+            match access(&mut targets, target, parameter, None) {
+                Some(value) => schedule.activate(value),
+                None => {
+                    // The target is gone or lacks the parameter: nothing to move.
+                    retired.extend(schedule.members().iter().map(|(e, _)| *e));
+                    finished.push((target, parameter));
+                    continue;
+                }
+            }
+        }
+        let end = schedule.retire(t, |e| retired.push(e));
+        let value = match end {
+            Some(end) => end,
+            None => schedule.resolved().at(t).value,
+        };
+        if access(&mut targets, target, parameter, Some(value)).is_none() || end.is_some() {
+            retired.extend(schedule.members().iter().map(|(e, _)| *e));
+            finished.push((target, parameter));
+            continue;
+        }
+        let resolved = schedule.resolved();
+        for ((entity, transition), curve) in schedule.members().iter().zip(resolved.curves()) {
+            if let Ok((_, mut tr)) = transitions.get_mut(*entity) {
+                tr.state = if transition.is_due(t, dt) {
+                    TransitionState::Running(*curve)
+                } else {
+                    TransitionState::Pending
+                };
+            }
+        }
+        book.running.push((target, parameter, resolved));
+    }
+    for key in finished {
+        book.schedules.remove(&key);
+    }
+    for entity in retired {
+        if let Ok((_, mut tr)) = transitions.get_mut(entity) {
             tr.state = TransitionState::Done;
             commands.entity(entity).despawn();
-        }
-    }
-    let mut due: Vec<(f64, Entity)> = transitions
-        .iter()
-        .filter(|(_, tr)| tr.state == TransitionState::Pending && tr.transition.is_due(t, dt))
-        .map(|(e, tr)| (tr.transition.begins(), e))
-        .collect();
-    due.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    for (_, entity) in due {
-        let Ok((_, tr)) = transitions.get(entity) else { continue };
-        let (target, parameter, transition) = (tr.target, tr.parameter, tr.transition);
-        let from = access(&mut targets, target, parameter, None);
-        for (other, mut older) in &mut transitions {
-            let same = older.target == target && older.parameter == parameter;
-            if other != entity && same && older.running().is_some() {
-                older.state = TransitionState::Done;
-                commands.entity(other).despawn();
-            }
-        }
-        let Ok((_, mut tr)) = transitions.get_mut(entity) else { continue };
-        match from {
-            Some(from) => tr.state = TransitionState::Running(transition.from_value(from)),
-            // The target is gone or lacks the parameter: nothing to move.
-            None => {
-                tr.state = TransitionState::Done;
-                commands.entity(entity).despawn();
-            }
         }
     }
 }
