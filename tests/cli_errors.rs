@@ -174,3 +174,56 @@ fn ctrl_c_keeps_a_csv_of_whole_rows() {
     );
     assert_eq!(leftovers(dir.path(), &["long.csv"]), Vec::<String>::new());
 }
+
+#[test]
+fn an_output_that_is_an_input_or_another_output_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = std::fs::read_to_string(preset("figure8.ron")).unwrap();
+    std::fs::write(d.join("s.ron"), &scene).unwrap();
+    let cases: [&[&str]; 4] = [
+        &["run", "s.ron", "--csv", "s.ron", "--no-rrd"],
+        &["run", "s.ron", "--csv", "./s.ron", "--no-rrd"],
+        &["run", "s.ron", "--csv", "x.out", "--rrd", "x.out"],
+        &["export-mjcf", "s.ron", "-o", "s.ron"],
+    ];
+    for args in cases {
+        let (code, line) = failure(serpens(d).args(args).output().unwrap());
+        assert_eq!(code, 2, "{args:?}: {line}");
+        assert!(
+            line.contains("refusing to overwrite an input") || line.contains("same file"),
+            "{args:?}: {line}"
+        );
+        assert_eq!(std::fs::read_to_string(d.join("s.ron")).unwrap(), scene, "{args:?}: the scene is intact");
+        assert_eq!(leftovers(d, &["s.ron"]), Vec::<String>::new(), "{args:?}");
+    }
+    std::fs::write(d.join("r.csv"), "time\n0\n").unwrap();
+    let (code, line) = failure(serpens(d).args(["plot", "r.csv", "-o", "r.csv"]).output().unwrap());
+    assert_eq!((code, line.contains("refusing to overwrite an input")), (2, true), "{line}");
+    assert_eq!(std::fs::read_to_string(d.join("r.csv")).unwrap(), "time\n0\n");
+}
+
+#[cfg(unix)]
+#[test]
+fn an_output_symlink_is_written_through_and_a_device_is_never_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("data")).unwrap();
+    std::os::unix::fs::symlink("data/real.csv", d.join("link.csv")).unwrap();
+    std::os::unix::fs::symlink("/dev/null", d.join("null.csv")).unwrap();
+    let fig8 = preset("figure8.ron");
+    let mut run = serpens(d);
+    run.args(["run"]).arg(&fig8).args(["--duration", "0.5", "--no-rrd", "--quiet", "--csv", "link.csv"]);
+    let out = run.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::symlink_metadata(d.join("link.csv")).unwrap().file_type().is_symlink());
+    let rows = std::fs::read_to_string(d.join("data/real.csv")).unwrap();
+    assert!(rows.starts_with("t,") && rows.lines().count() > 10, "the link's target holds the CSV");
+    let (code, line) = failure(
+        serpens(d).args(["run"]).arg(&fig8).args(["--no-rrd", "--csv", "null.csv"]).output().unwrap(),
+    );
+    assert_eq!(code, 2);
+    assert!(line.contains("not a regular file"), "{line}");
+    assert_eq!(std::fs::read_link(d.join("null.csv")).unwrap(), Path::new("/dev/null"));
+    assert_eq!(leftovers(d, &["data", "link.csv", "null.csv"]), Vec::<String>::new());
+}

@@ -44,3 +44,39 @@ print('mujoco', m.njnt - 1, m.nu, m.nbody - 1, '%.4f' % m.jnt_range[1][1])
         assert!(stdout.contains("mujoco 12 12 13 1.5708"), "{stdout}");
     }
 }
+
+#[test]
+fn a_hostile_scene_name_is_escaped_and_stays_a_literal_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = r#"a"/><include file="/etc/passwd"/><x y="&<'--"#;
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"))
+        .unwrap()
+        .replacen("name: \"sidewinding\"", &format!("name: {name:?}"), 1);
+    let scene = dir.path().join("hostile.ron");
+    std::fs::write(&scene, text).unwrap();
+    let xml = dir.path().join("robot.xml");
+    let out = assert_cmd::Command::cargo_bin("serpens")
+        .unwrap()
+        .args(["export-mjcf"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&xml)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let check = r#"
+import sys, xml.etree.ElementTree as E
+root = E.parse(sys.argv[1]).getroot()
+assert root.get('model') == sys.argv[2], root.get('model')
+assert not list(root.iter('include'))
+try:
+    import mujoco
+except ImportError:
+    sys.exit(0)
+mujoco.MjModel.from_xml_path(sys.argv[1])
+print('mujoco loads it')
+"#;
+    let result =
+        Command::new("python3").arg("-c").arg(check).arg(&xml).arg(name).output().expect("python3 runs");
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+}

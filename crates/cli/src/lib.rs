@@ -196,6 +196,13 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     {
         return Err(bad_input(format!("--duration must be a number of seconds > 0, got {d}")));
     }
+    let (rrd, fallback_rrd) = recording_files(&args);
+    let outputs: Vec<(&str, &std::path::Path)> = [("--csv", args.csv.as_deref()), ("--rrd", rrd.as_deref())]
+        .into_iter()
+        .chain([("the fallback recording", fallback_rrd.as_deref())])
+        .filter_map(|(what, path)| Some((what, path?)))
+        .collect();
+    serpens_files::refuse_same_files(&[("scene", &args.scene)], &outputs).map_err(bad_input)?;
     let scene = load(&args.scene, args.quiet)?;
     let sim_settings = scene.simulation();
     let physics = sim_settings.physics && !args.no_physics;
@@ -362,20 +369,27 @@ fn run(args: RunArgs) -> Result<(), Failure> {
 /// chunk, held by the file writer until the end) small.
 const LONG_RUN: f64 = 600.0;
 
-/// The recording `run` writes: `--rrd FILE`, a viewer (`--connect`,
-/// `--spawn`), or by default `runs/<scene file stem>.rrd`; `None` with
-/// `--no-rrd` and no viewer.
-fn open_recording(args: &RunArgs, scene: &Scene) -> Result<Option<serpens_telemetry::Recording>, Failure> {
+/// The `.rrd` file `run` writes, and the one it falls back to when no viewer
+/// answers: `--rrd FILE`, or `runs/<scene file stem>.rrd` unless `--no-rrd`.
+fn recording_files(args: &RunArgs) -> (Option<PathBuf>, Option<PathBuf>) {
     let viewer = args.connect.is_some() || args.spawn;
     let default_file = (!args.no_rrd).then(|| {
         let stem = args.scene.file_stem().map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from("runs").join(format!("{stem}.rrd"))
     });
-    let (file, fallback_file) = match (&args.rrd, viewer) {
+    match (&args.rrd, viewer) {
         (Some(path), _) => (Some(path.clone()), None),
         (None, true) => (None, default_file),
         (None, false) => (default_file, None),
-    };
+    }
+}
+
+/// The recording `run` writes: `--rrd FILE`, a viewer (`--connect`,
+/// `--spawn`), or by default `runs/<scene file stem>.rrd`; `None` with
+/// `--no-rrd` and no viewer.
+fn open_recording(args: &RunArgs, scene: &Scene) -> Result<Option<serpens_telemetry::Recording>, Failure> {
+    let viewer = args.connect.is_some() || args.spawn;
+    let (file, fallback_file) = recording_files(args);
     if file.is_none() && !viewer {
         return Ok(None);
     }
@@ -398,6 +412,7 @@ fn plot(
     height: u32,
     robot: Option<String>,
 ) -> Result<(), Failure> {
+    serpens_files::refuse_same_files(&[("CSV", csv)], &[("-o", output)]).map_err(bad_input)?;
     let text = std::fs::read(csv).map_err(|e| bad_input(format!("{}: cannot read: {e}", csv.display())))?;
     let text = String::from_utf8(text)
         .map_err(|_| bad_input(format!("{}: not a UTF-8 text file", csv.display())))?;
@@ -441,6 +456,7 @@ fn plot(
 }
 
 fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), Failure> {
+    serpens_files::refuse_same_files(&[("scene", path)], &[("-o", output)]).map_err(bad_input)?;
     let scene = load(path, false)?;
     let mut file = output::OutputFile::create(output).map_err(bad_input)?;
     file.write_all(mjcf::mjcf(&scene).as_bytes()).map_err(run_failure)?;

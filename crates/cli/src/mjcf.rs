@@ -26,7 +26,7 @@ pub fn mjcf(scene: &Scene) -> String {
     let _ = writeln!(
         x,
         "<!-- {} exported by serpens export-mjcf: {} links, {} hinge joints. -->",
-        scene.name,
+        xml_comment(&scene.name),
         body.link_count(),
         body.joints.len()
     );
@@ -37,7 +37,7 @@ pub fn mjcf(scene: &Scene) -> String {
             a.normal, a.tangential, mu
         );
     }
-    let _ = writeln!(x, "<mujoco model=\"{}\">", scene.name);
+    let _ = writeln!(x, "<mujoco model=\"{}\">", xml_attribute(&scene.name));
     let _ = writeln!(x, "  <compiler angle=\"radian\"/>");
     let _ = writeln!(
         x,
@@ -59,8 +59,11 @@ pub fn mjcf(scene: &Scene) -> String {
         x,
         "    <geom name=\"ground\" type=\"plane\" size=\"50 50 0.1\" friction=\"{mu} 0.005 0.0001\"/>"
     );
-    let names: Vec<String> =
-        body.joints.iter().map(|j| format!("{}_{}", net.units[j.unit].name, j.index)).collect();
+    let names: Vec<String> = body
+        .joints
+        .iter()
+        .map(|j| xml_attribute(&format!("{}_{}", net.units[j.unit].name, j.index)))
+        .collect();
     let mut indent = "    ".to_string();
     let _ = writeln!(x, "{indent}<body name=\"link0\" pos=\"0 0 {}\">", h / 2.0 + 1e-3);
     let _ = writeln!(x, "{indent}  <freejoint name=\"root\"/>");
@@ -96,4 +99,32 @@ pub fn mjcf(scene: &Scene) -> String {
     let _ = writeln!(x, "  </actuator>");
     let _ = writeln!(x, "</mujoco>");
     x
+}
+
+/// `text` as an XML attribute value between double quotes: `& < > " '` escaped.
+fn xml_attribute(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// `text` inside an XML comment, which may not contain `--` (nor end in `-`).
+fn xml_comment(text: &str) -> String {
+    let mut out = text.to_string();
+    while out.contains("--") {
+        out = out.replace("--", "- -");
+    }
+    if out.ends_with('-') {
+        out.push(' ');
+    }
+    out
 }

@@ -111,6 +111,9 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be ≥ 1"));
     }
+    if let Some(csv) = &args.csv {
+        serpens_files::refuse_same_files(&[("sweep", &args.sweep)], &[("--csv", csv)]).map_err(bad_input)?;
+    }
     let mut out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
     let runs: Vec<usize> = (0..sweep.runs.len()).filter(|i| i % shards == shard).collect();
     let progress = (!args.quiet && std::io::stderr().is_terminal()).then(|| {

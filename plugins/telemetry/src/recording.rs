@@ -16,6 +16,7 @@ use std::time::Duration;
 
 use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, MemorySinkStorage, SinkFlushError};
 use rerun::{RecordingStream, RecordingStreamBuilder};
+use serpens_files::PartialFile;
 
 /// The viewer's default gRPC endpoint (`rerun` listens there).
 pub const DEFAULT_VIEWER_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
@@ -70,48 +71,6 @@ pub struct Recording {
     viewer_warned: bool,
     warnings: Vec<String>,
     viewer: Option<String>,
-}
-
-/// The temporary file a recording is written to, and its final name.
-#[derive(Debug)]
-struct PartialFile {
-    target: PathBuf,
-    partial: PathBuf,
-}
-
-impl PartialFile {
-    /// Check `target` can be written (a regular file or nothing, in an
-    /// existing directory) and create the hidden temporary beside it.
-    fn create(target: &Path, create_dirs: bool) -> Result<Self, TelemetryError> {
-        let fail = |why: String| TelemetryError(format!("{}: {why}", target.display()));
-        if create_dirs && let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| fail(format!("cannot create {}: {e}", dir.display())))?;
-        }
-        if target.is_dir() {
-            return Err(fail("is a directory".into()));
-        }
-        if let Ok(meta) = std::fs::metadata(target)
-            && !meta.is_file()
-        {
-            return Err(fail("exists and is not a regular file".into()));
-        }
-        let name = target.file_name().ok_or_else(|| fail("not a file path".into()))?;
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let partial = dir.join(format!(".{}.partial-{}", name.to_string_lossy(), std::process::id()));
-        std::fs::File::create(&partial).map_err(|e| fail(format!("cannot write: {e}")))?;
-        Ok(Self { target: target.to_path_buf(), partial })
-    }
-}
-
-impl Drop for PartialFile {
-    fn drop(&mut self) {
-        // Only reached without `finish` (or after it failed): leave nothing behind.
-        let _ = std::fs::remove_file(&self.partial);
-    }
 }
 
 /// A gRPC sink that notices when its viewer is gone and then drops messages
@@ -199,13 +158,17 @@ impl Recording {
             }
         }
         let file = match (&options.file, &viewer, &options.fallback_file) {
-            (Some(path), _, _) => Some(PartialFile::create(path, options.create_dirs)?),
-            (None, None, Some(fallback)) => Some(PartialFile::create(fallback, options.create_dirs)?),
+            (Some(path), _, _) => {
+                Some(PartialFile::create(path, options.create_dirs).map_err(TelemetryError)?.0)
+            }
+            (None, None, Some(fallback)) => {
+                Some(PartialFile::create(fallback, options.create_dirs).map_err(TelemetryError)?.0)
+            }
             _ => None,
         };
         if viewer.is_none() && options.file.is_none() && (options.connect.is_some() || options.spawn) {
             if let Some(f) = &file {
-                warnings.push(format!("recording to {} instead", f.target.display()));
+                warnings.push(format!("recording to {} instead", f.path().display()));
             } else {
                 warnings.push("telemetry of this run goes nowhere".to_string());
             }
@@ -220,8 +183,8 @@ impl Recording {
         }
         if let Some(f) = &file {
             let sink_options = rerun::sink::FileSinkOptions { write_footer: !options.no_footer };
-            let sink = rerun::sink::FileSink::with_options(&f.partial, sink_options)
-                .map_err(|e| TelemetryError(format!("{}: {e}", f.target.display())))?;
+            let sink = rerun::sink::FileSink::with_options(f.partial_path(), sink_options)
+                .map_err(|e| TelemetryError(format!("{}: {e}", f.path().display())))?;
             sinks.push(Box::new(sink));
         }
         let stream = match sinks.len() {
@@ -249,7 +212,7 @@ impl Recording {
 
     /// The `.rrd` file this recording ends up in, if any.
     pub fn file(&self) -> Option<&Path> {
-        self.file.as_ref().map(|f| f.target.as_path())
+        self.file.as_ref().map(|f| f.path())
     }
 
     /// The viewer URL this recording streams to, if one was reached.
@@ -280,12 +243,9 @@ impl Recording {
         // writes the footer and closes the file.
         drop(stream);
         let Some(file) = file else { return Ok(FinishedRecording { file: None, warnings }) };
-        let fail = |why: String| TelemetryError(format!("{}: write failed: {why}", file.target.display()));
-        flushed.map_err(|e| fail(e.to_string()))?;
-        std::fs::File::open(&file.partial).and_then(|f| f.sync_all()).map_err(|e| fail(e.to_string()))?;
-        std::fs::rename(&file.partial, &file.target).map_err(|e| fail(e.to_string()))?;
-        let target = file.target.clone();
-        std::mem::forget(file);
+        let target = file.path().to_path_buf();
+        flushed.map_err(|e| TelemetryError(format!("{}: write failed: {e}", target.display())))?;
+        file.finish().map_err(TelemetryError)?;
         Ok(FinishedRecording { file: Some(target), warnings })
     }
 }
