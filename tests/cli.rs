@@ -213,3 +213,76 @@ fn the_csv_of_figure8_equals_the_in_process_network() {
     }
     assert_eq!(compared, 501);
 }
+
+#[test]
+fn every_parameter_of_the_model_is_written_in_a_scene_and_printed_by_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = r#"(
+    units: [(name: "u", joints: 4, amplitude: 0.3, lag: 0.5, harmonics: [(order: 2, sin: 0.1)],
+             overrides: {2: (weight: 50.0, lag: 0.3, initial_y: 0.1, initial_z: -0.02)})],
+    transitions: [
+        (target: Unit("u", RhythmFrequency), to: 0.5, start: 1.0, duration: 1.0),
+        (target: Joint("u", 3, Lag), to: 0.9, start: 1.0, duration: 1.0),
+        (target: Joint("u", 1, Weight), to: 30.0, start: 1.0, duration: 1.0),
+        (target: Joint("u", 1, HarmonicSin(2)), to: 0.2, start: 1.0, duration: 1.0),
+        (target: Unit("u", HarmonicCos(2)), to: 0.05, start: 1.0, duration: 1.0),
+        (target: Mask(Midpoint), to: 2.0, start: 0.0, duration: 1.0, shape: Smootherstep),
+        (target: Mask(Steepness), to: 5.0, start: 0.0, duration: 1.0),
+    ],
+    simulation: (physics: false),
+)"#;
+    let path = dir.path().join("all.ron");
+    std::fs::write(&path, text).unwrap();
+    let (out, _) = expect(serpens().arg("check").arg(&path), 0);
+    for printed in [
+        "[2] pair with [1]: w 50  Δ 0.3000 rad  y(0) 0.1  z(0) -0.02",
+        "start-up mask: σ(10 (t − 1 s))",
+        "u.RhythmFrequency",
+        "u[3].Lag",
+        "u[1].Weight",
+        "u[1].HarmonicSin(2)",
+        "u.HarmonicCos(2)",
+        "mask.Midpoint",
+        "mask.Steepness",
+    ] {
+        assert!(out.contains(printed), "`{printed}` missing from:\n{out}");
+    }
+    // And the run takes them: the CSV's first row starts joint 2 from y(0)·mask.
+    let csv = dir.path().join("all.csv");
+    expect(
+        serpens().arg("run").arg(&path).args(["--duration", "2", "--no-rrd", "--quiet", "--csv"]).arg(&csv),
+        0,
+    );
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let first: Vec<f64> = rows.lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let y2 = header.iter().position(|h| *h == "mnl.u.2.y").expect("mnl.u.2.y column");
+    assert_eq!(first[y2], 0.1, "y(0) of joint 2");
+}
+
+#[test]
+fn a_pair_parameter_of_joint_0_and_a_missing_harmonic_are_refused_with_their_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (r#"overrides: {0: (lag: 0.3)}"#, "", "units[0].overrides[0].lag"),
+        (
+            "",
+            r#"(target: Joint("u", 0, Weight), to: 30.0, start: 1.0, duration: 1.0)"#,
+            "transitions[0].target",
+        ),
+        (
+            "",
+            r#"(target: Joint("u", 1, HarmonicSin(3)), to: 0.2, start: 1.0, duration: 1.0)"#,
+            "no harmonic of order 3",
+        ),
+    ];
+    for (overrides, transition, expected) in cases {
+        let text = format!(
+            r#"(units: [(name: "u", joints: 3, amplitude: 0.3, {overrides})], transitions: [{transition}])"#
+        );
+        let path = dir.path().join("bad.ron");
+        std::fs::write(&path, text).unwrap();
+        let (_, err) = expect(serpens().arg("check").arg(&path), 2);
+        assert!(err.contains(expected), "`{expected}` missing from:\n{err}");
+    }
+}

@@ -6,7 +6,7 @@ mod common;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
 
 use common::*;
-use serpens::model::network::{ParameterRef, figure8};
+use serpens::model::network::{MaskParameter, ParameterRef, figure8};
 use serpens::prelude::*;
 
 const DT: f64 = 1.0 / 240.0;
@@ -30,11 +30,15 @@ fn busy_network() -> NetworkSpec {
                 harmonics: vec![Harmonic { order: 2, sin: 0.05, cos: 0.02 }],
             },
         ))
-        .unit(UnitBuilder::new("yaw", 4).amplitude(0.6).lag(0.8).gains(DmpGains {
-            tau: 0.5,
-            alpha: 6.0,
-            mode: DmpMode::Filter,
-        }))
+        .unit(
+            UnitBuilder::new("yaw", 4)
+                .amplitude(0.6)
+                .lag(0.8)
+                .gains(DmpGains { tau: 0.5, alpha: 6.0, mode: DmpMode::Filter })
+                .joint_weight(2, 50.0)
+                .joint_lag(3, -0.4)
+                .joint_initial_state(1, 0.2, -0.1),
+        )
         .rhythm_coupling("pitch", "yaw", 60.0, 0.7)
         .coupling_transition("pitch", "yaw", CouplingParameter::PhaseBias, sigmoid(3.0, FRAC_PI_2))
         .unit_transition("pitch", UnitParameter::Lag, smooth(2.0, 1.0))
@@ -61,6 +65,14 @@ fn schedules(builder: NetworkBuilder) -> NetworkBuilder {
         |start: f64, to: f64| Transition { shape: TransitionShape::Smootherstep, start, duration: 2.0, to };
     let step = |start: f64, to: f64| Transition { shape: TransitionShape::Step, start, duration: 1.0, to };
     builder
+        // Every parameter of the model a scene can now move.
+        .unit_transition("yaw", UnitParameter::RhythmFrequency, smooth(2.0, 0.4))
+        .joint_transition("yaw", 2, JointParameter::Lag, sigmoid(3.0, 1.2))
+        .joint_transition("yaw", 3, JointParameter::Weight, smooth(1.0, 40.0))
+        .joint_transition("pitch", 2, JointParameter::HarmonicSin(2), smooth(1.5, 0.15))
+        .joint_transition("pitch", 2, JointParameter::HarmonicCos(2), sigmoid(2.5, -0.1))
+        .mask_transition(MaskParameter::Midpoint, smooth(0.2, 1.5))
+        .mask_transition(MaskParameter::Steepness, smooth(0.5, 4.0))
         .unit_transition("yaw", UnitParameter::Amplitude, sigmoid(7.0, 0.2))
         .unit_transition("yaw", UnitParameter::Amplitude, sigmoid(3.0, 0.55))
         .unit_transition("pitch", UnitParameter::Amplitude, smooth(4.0, 0.5))
@@ -208,4 +220,93 @@ fn components_edited_by_hand_are_picked_up() {
     let y_des = 2.0 * FRAC_PI_6 * s.units[0].pattern_phases[1].sin();
     assert!((s.units[0].outputs[1] - y_des).abs() < 1e-6);
     assert!(sim.world.resource::<CpgFault>().0.is_none());
+}
+
+#[test]
+fn a_pair_lag_and_weight_set_one_pair_of_the_chain() {
+    // yaw: Δ = 0.8 for every pair but joint 3's (−0.4); w = 80 but joint 2's pair (50).
+    let spec = NetworkBuilder::new("pairs")
+        .unit(UnitBuilder::new("yaw", 4).amplitude(0.3).lag(0.8).joint_weight(2, 50.0).joint_lag(3, -0.4))
+        .build()
+        .unwrap();
+    let graph = spec.graph();
+    let edge = |into: usize, from: usize| {
+        let (i, j) = (spec.pattern_index(0, into), spec.pattern_index(0, from));
+        let c = graph.neurons[i].couplings.iter().find(|c| c.source == j).unwrap();
+        (c.weight, c.phase_bias)
+    };
+    assert_eq!(edge(1, 0), (80.0, 0.8));
+    assert_eq!(edge(0, 1), (80.0, -0.8));
+    assert_eq!(edge(2, 1), (50.0, 0.8));
+    assert_eq!(edge(1, 2), (50.0, -0.8));
+    assert_eq!(edge(3, 2), (80.0, -0.4));
+    assert_eq!(edge(2, 3), (80.0, 0.4));
+    // At lock each joint lags the one before it by its pair's Δ.
+    let mut flat = FlatCpg::new(&spec, DT);
+    for _ in 0..(20.0 / DT) as usize {
+        flat.step().unwrap();
+    }
+    let theta = |k: usize| flat.cpg.phases()[spec.pattern_index(0, k)];
+    for (k, lag) in [(1, 0.8), (2, 0.8), (3, -0.4)] {
+        let lead = theta(k - 1) - theta(k);
+        assert!((lead - lag).abs() < 1e-6, "joint {k} lags joint {} by {lead}, not {lag}", k - 1);
+    }
+}
+
+#[test]
+fn initial_motoneuron_states_and_the_rhythm_frequency_alone() {
+    let spec = NetworkBuilder::new("alone")
+        .unit(UnitBuilder::new("u", 2).amplitude(0.3).joint_initial_state(1, 0.25, -0.05))
+        .unit_transition(
+            "u",
+            UnitParameter::RhythmFrequency,
+            Transition { shape: TransitionShape::Step, start: 0.0, duration: 1.0, to: 0.7 },
+        )
+        .build()
+        .unwrap();
+    let mut flat = FlatCpg::new(&spec, DT);
+    assert_eq!(flat.cpg.motoneuron_state(1), (0.25, -0.05));
+    assert_eq!(flat.cpg.motoneuron_state(0), (0.0, 0.0));
+    flat.step().unwrap();
+    let read = |flat: &FlatCpg, neuron: usize| {
+        flat.cpg.system.read(flat.cpg.system.slot(ParameterRef::Frequency { neuron }).unwrap())
+    };
+    assert_eq!(read(&flat, spec.rhythm_index(0)), 0.7, "the RGL neuron moved");
+    assert_eq!(read(&flat, spec.pattern_index(0, 0)), 0.3, "the PGL neurons did not");
+    let mut sim = Sim::new(&spec, DT);
+    let first = sim.snapshot();
+    assert_eq!(first.units[0].outputs[1], 0.25, "the ECS starts from y(0) too");
+}
+
+#[test]
+fn the_mask_follows_its_moving_steepness_and_midpoint() {
+    // μ: 1 → 3 s by a Smootherstep over [0.5, 2.5] s; the command is y·σ(κ(t − μ(t))).
+    let spec = NetworkBuilder::new("mask")
+        .unit(UnitBuilder::new("u", 1).amplitude(0.4))
+        .mask_transition(
+            MaskParameter::Midpoint,
+            Transition { shape: TransitionShape::Smootherstep, start: 0.5, duration: 2.0, to: 3.0 },
+        )
+        .build()
+        .unwrap();
+    let mut flat = FlatCpg::new(&spec, DT);
+    let mut sim = Sim::new(&spec, DT);
+    let mu = |t: f64| {
+        let s = ((t - 0.5) / 2.0).clamp(0.0, 1.0);
+        1.0 + 2.0 * s * s * s * (10.0 + s * (6.0 * s - 15.0))
+    };
+    for n in 1..=(4.0 / DT) as usize {
+        flat.step().unwrap();
+        sim.step();
+        let t = n as f64 * DT;
+        let (y, _) = flat.cpg.motoneuron_state(0);
+        let expected = y * serpens::model::mask::logistic(10.0 * (t - mu(t)));
+        assert!(
+            (flat.commands()[0] - expected).abs() < 1e-12,
+            "at {t}: {} vs {expected}",
+            flat.commands()[0]
+        );
+        let ecs = sim.snapshot().units[0].commands[0];
+        assert!((ecs - flat.commands()[0]).abs() < 1e-12, "ECS at {t}: {ecs}");
+    }
 }

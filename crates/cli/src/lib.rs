@@ -550,7 +550,14 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
                 j0.gains.alpha,
                 j0.gains.mode
             );
+            for (k, joint) in unit.joints.iter().enumerate() {
+                if let Some(line) = joint_differences(unit, k, joint) {
+                    outln!(out, "    [{k}] {line}");
+                }
+            }
         }
+        let mask = spec.mask;
+        outln!(out, "\nstart-up mask: σ({} (t − {} s))", mask.steepness, mask.midpoint);
         outln!(out, "\nrhythm couplings:");
         if spec.rhythm_couplings.is_empty() {
             outln!(out, "  none");
@@ -596,6 +603,7 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
                     let c = &spec.rhythm_couplings[coupling];
                     format!("{}↔{}.{parameter:?}", spec.units[c.a].name, spec.units[c.b].name)
                 }
+                TransitionTarget::Mask { parameter } => format!("mask.{parameter:?}"),
             };
             let tr = &t.transition;
             outln!(
@@ -611,4 +619,33 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
     outln!(out, "\nok");
     emit(&out);
     Ok(())
+}
+
+/// What joint `k` of `unit` sets differently from the unit's first joint (and
+/// from the unit's chain), for `check`; `None` if nothing.
+fn joint_differences(
+    unit: &serpens_model::network::UnitSpec,
+    k: usize,
+    joint: &serpens_model::network::JointSpec,
+) -> Option<String> {
+    let j0 = &unit.joints[0];
+    let mut parts = Vec::new();
+    if joint.frequency != j0.frequency {
+        parts.push(format!("f {:.3} Hz", joint.frequency));
+    }
+    if k > 0 && (joint.weight.is_some() || joint.lag.is_some()) {
+        let (w, lag) = unit.pair(k);
+        parts.push(format!("pair with [{}]: w {w}  Δ {lag:.4} rad", k - 1));
+    }
+    if joint.desired != j0.desired {
+        let d = &joint.desired;
+        parts.push(format!("A {:.4}  γ {:.4}  harmonics {:?}", d.amplitude, d.offset, d.harmonics));
+    }
+    if joint.gains != j0.gains {
+        parts.push(format!("τ {} α {} {:?}", joint.gains.tau, joint.gains.alpha, joint.gains.mode));
+    }
+    if joint.initial_y != 0.0 || joint.initial_z != 0.0 {
+        parts.push(format!("y(0) {}  z(0) {}", joint.initial_y, joint.initial_z));
+    }
+    (!parts.is_empty()).then(|| parts.join("  "))
 }

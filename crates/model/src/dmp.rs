@@ -78,6 +78,20 @@ pub struct Harmonic {
     pub cos: f64,
 }
 
+/// Rates of a harmonic's coefficients under transition: `ȧ_m`, `ä_m`, `ḃ_m`, `b̈_m`
+/// (all zero at rest).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HarmonicRates {
+    /// `ȧ_m`.
+    pub sin_rate: f64,
+    /// `ä_m`.
+    pub sin_acceleration: f64,
+    /// `ḃ_m`.
+    pub cos_rate: f64,
+    /// `b̈_m`.
+    pub cos_acceleration: f64,
+}
+
 /// `y_des(θ) = γ + A·sin θ + Σ_m (a_m·sin mθ + b_m·cos mθ)`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DesiredFunction {
@@ -137,7 +151,10 @@ impl Moving {
 /// - `ẏ_des = γ̇ + Ȧ·sin θ + (A·cos θ + h′(θ))·θ̇`
 /// - `ÿ_des = γ̈ + Ä·sin θ + 2Ȧ·cos θ·θ̇ + (−A·sin θ + h″(θ))·θ̇² + (A·cos θ + h′(θ))·θ̈`
 ///
-/// with `h` the extra harmonics. `sin_cos` is `(sin θ, cos θ)`.
+/// with `h` the extra harmonics, whose coefficients may be in transition too:
+/// `ḣ = Σ (ȧ_m sin mθ + ḃ_m cos mθ) + h′(θ)·θ̇` and
+/// `ḧ = Σ (ä_m sin mθ + b̈_m cos mθ) + 2θ̇·Σ m(ȧ_m cos mθ − ḃ_m sin mθ) + h″(θ)·θ̇² + h′(θ)·θ̈`
+/// (`rates[i]` for `harmonics[i]`; missing ones are at rest). `sin_cos` is `(sin θ, cos θ)`.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn desired_motion(
@@ -148,26 +165,35 @@ pub fn desired_motion(
     amplitude: Moving,
     offset: Moving,
     harmonics: &[Harmonic],
+    rates: &[HarmonicRates],
 ) -> DesiredMotion {
     let (s, c) = sin_cos;
     let (mut h, mut dh, mut ddh) = (0.0, 0.0, 0.0);
-    for harmonic in harmonics {
+    let (mut h_rate, mut h_acceleration, mut h_cross) = (0.0, 0.0, 0.0);
+    for (i, harmonic) in harmonics.iter().enumerate() {
         let m = harmonic.order as f64;
         let (sm, cm) = (m * theta).sin_cos();
         h += harmonic.sin * sm + harmonic.cos * cm;
         dh += m * (harmonic.sin * cm - harmonic.cos * sm);
         ddh -= m * m * (harmonic.sin * sm + harmonic.cos * cm);
+        if let Some(r) = rates.get(i) {
+            h_rate += r.sin_rate * sm + r.cos_rate * cm;
+            h_acceleration += r.sin_acceleration * sm + r.cos_acceleration * cm;
+            h_cross += m * (r.sin_rate * cm - r.cos_rate * sm);
+        }
     }
     let slope = amplitude.value * c + dh;
     let curvature = -amplitude.value * s + ddh;
     DesiredMotion {
         position: offset.value + amplitude.value * s + h,
-        velocity: offset.rate + amplitude.rate * s + slope * theta_rate,
+        velocity: offset.rate + amplitude.rate * s + slope * theta_rate + h_rate,
         acceleration: offset.acceleration
             + amplitude.acceleration * s
             + 2.0 * amplitude.rate * c * theta_rate
             + curvature * theta_rate * theta_rate
-            + slope * theta_acceleration,
+            + slope * theta_acceleration
+            + h_acceleration
+            + 2.0 * h_cross * theta_rate,
     }
 }
 
@@ -198,13 +224,23 @@ mod tests {
 
     #[test]
     fn desired_motion_derivatives_match_finite_differences() {
-        let harmonics = [Harmonic { order: 3, sin: 0.1, cos: -0.05 }];
+        // The harmonic's coefficients move too: a(t) = 0.1 + 0.05t², b(t) = −0.05 + 0.02t³.
+        let harmonics =
+            |t: f64| [Harmonic { order: 3, sin: 0.1 + 0.05 * t * t, cos: -0.05 + 0.02 * t * t * t }];
+        let rates = |t: f64| {
+            [HarmonicRates {
+                sin_rate: 0.1 * t,
+                sin_acceleration: 0.1,
+                cos_rate: 0.06 * t * t,
+                cos_acceleration: 0.12 * t,
+            }]
+        };
         let theta = |t: f64| 0.3 + 1.9 * t + 0.2 * t * t;
         let amp = |t: f64| Moving { value: 0.5 + 0.1 * t * t, rate: 0.2 * t, acceleration: 0.2 };
         let off = |t: f64| Moving { value: 0.1 * t * t * t, rate: 0.3 * t * t, acceleration: 0.6 * t };
         let at = |t: f64| {
             let th = theta(t);
-            desired_motion(th, th.sin_cos(), 1.9 + 0.4 * t, 0.4, amp(t), off(t), &harmonics)
+            desired_motion(th, th.sin_cos(), 1.9 + 0.4 * t, 0.4, amp(t), off(t), &harmonics(t), &rates(t))
         };
         let (t, h) = (0.8, 1e-4);
         let m = at(t);

@@ -13,9 +13,11 @@
 
 use crate::dmp::Moving;
 use crate::kernel::{DenseCpg, KernelFault, ParameterSlot};
+use crate::mask::StartupMask;
 use crate::mask::masked;
+use crate::network::{MaskParameter, ParameterRef};
 use crate::network::{NetworkGraph, NetworkSpec};
-use crate::transition::ParameterSchedule;
+use crate::transition::{Advance, ParameterSchedule, Schedule};
 
 /// A network integrated on flat arrays.
 #[derive(Clone, Debug)]
@@ -27,6 +29,10 @@ pub struct FlatCpg {
     spec: NetworkSpec,
     /// One schedule per parameter that has transitions, in order of first mention.
     schedules: Vec<(ParameterSlot, ParameterSchedule<()>)>,
+    /// The start-up mask now, and the schedules of its parameters.
+    mask: StartupMask,
+    mask_schedules: Vec<(MaskParameter, ParameterSchedule<()>)>,
+    running_mask: Vec<(MaskParameter, Schedule)>,
     steps: u64,
     dt: f64,
     commands: Vec<f64>,
@@ -38,19 +44,21 @@ impl FlatCpg {
     pub fn new(spec: &NetworkSpec, dt: f64) -> Self {
         let graph = spec.graph();
         let cpg = DenseCpg::from_graph(&graph);
-        let mut schedules: Vec<(ParameterSlot, ParameterSchedule<()>)> = Vec::new();
+        let mut schedules = Vec::new();
+        let mut mask_schedules = Vec::new();
         for scheduled in &spec.transitions {
             for (parameter, transition) in spec.expand_transition(scheduled) {
-                let Some(slot) = cpg.system.slot(parameter) else { continue };
-                let at = match schedules.iter().position(|(s, _)| *s == slot) {
-                    Some(at) => at,
-                    None => {
-                        schedules.push((slot, ParameterSchedule::default()));
-                        schedules.len() - 1
-                    }
-                };
                 // Same-time transitions keep their declaration order.
-                schedules[at].1.insert((), transition.on_step_grid(dt));
+                let transition = transition.on_step_grid(dt);
+                match parameter {
+                    ParameterRef::Mask(which) => {
+                        schedule_of(&mut mask_schedules, which).insert((), transition)
+                    }
+                    other => {
+                        let Some(slot) = cpg.system.slot(other) else { continue };
+                        schedule_of(&mut schedules, slot).insert((), transition);
+                    }
+                }
             }
         }
         let m = cpg.motoneuron_count();
@@ -59,6 +67,9 @@ impl FlatCpg {
             graph,
             spec: spec.clone(),
             schedules,
+            mask: spec.mask,
+            mask_schedules,
+            running_mask: Vec::new(),
             steps: 0,
             dt,
             commands: vec![0.0; m],
@@ -93,29 +104,71 @@ impl FlatCpg {
         let system = &mut self.cpg.system;
         let mut drivers = Vec::new();
         self.schedules.retain_mut(|(slot, schedule)| {
-            if !schedule.is_due(t, dt) {
-                return true;
+            match schedule.advance(t, dt, || Some(system.read(*slot)), |()| {}) {
+                Advance::Idle => true,
+                Advance::Gone => false,
+                Advance::Finished(end) => {
+                    system.write(*slot, Moving::at_rest(end));
+                    false
+                }
+                Advance::Running(value, resolved) => {
+                    system.write(*slot, Moving::at_rest(value));
+                    drivers.push((*slot, resolved));
+                    true
+                }
             }
-            if !schedule.is_active() {
-                schedule.activate(system.read(*slot));
-            }
-            if let Some(end) = schedule.retire(t, |()| {}) {
-                system.write(*slot, Moving::at_rest(end));
-                return false;
-            }
-            let resolved = schedule.resolved();
-            system.write(*slot, Moving::at_rest(resolved.at(t).value));
-            drivers.push((*slot, resolved));
-            true
         });
         system.set_drivers(drivers);
+        let mask = &mut self.mask;
+        self.running_mask.clear();
+        let running_mask = &mut self.running_mask;
+        self.mask_schedules.retain_mut(|(which, schedule)| {
+            let slot = match which {
+                MaskParameter::Steepness => &mut mask.steepness,
+                MaskParameter::Midpoint => &mut mask.midpoint,
+            };
+            match schedule.advance(t, dt, || Some(*slot), |()| {}) {
+                Advance::Idle => true,
+                Advance::Gone => false,
+                Advance::Finished(end) => {
+                    *slot = end;
+                    false
+                }
+                Advance::Running(value, resolved) => {
+                    *slot = value;
+                    running_mask.push((*which, resolved));
+                    true
+                }
+            }
+        });
         self.cpg.step(t, dt)?;
         self.steps += 1;
-        let factors = self.spec.mask.factors(self.time());
+        let factors = mask_factors(&self.mask, &self.running_mask, self.time());
         for j in 0..self.commands.len() {
             let (y, _) = self.cpg.motoneuron_state(j);
             (self.commands[j], self.command_rates[j]) = masked(y, self.cpg.output_rate(j), factors);
         }
         Ok(())
     }
+}
+
+/// The schedule of `key` in `list`, added at the end if new.
+fn schedule_of<K: PartialEq>(
+    list: &mut Vec<(K, ParameterSchedule<()>)>,
+    key: K,
+) -> &mut ParameterSchedule<()> {
+    let at = match list.iter().position(|(k, _)| *k == key) {
+        Some(at) => at,
+        None => {
+            list.push((key, ParameterSchedule::default()));
+            list.len() - 1
+        }
+    };
+    &mut list[at].1
+}
+
+/// `(m, ṁ)` of the mask at `t`, with `κ`, `μ` on their running schedules.
+fn mask_factors(mask: &StartupMask, running: &[(MaskParameter, Schedule)], t: f64) -> (f64, f64) {
+    let moving = |which| running.iter().find(|(w, _)| *w == which).map(|(_, s)| s.at(t));
+    mask.factors_moving(t, moving(MaskParameter::Steepness), moving(MaskParameter::Midpoint))
 }

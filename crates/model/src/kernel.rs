@@ -22,7 +22,9 @@
 use std::f64::consts::TAU;
 use std::fmt;
 
-use crate::dmp::{DesiredFunction, DmpGains, Harmonic, Moving, desired_motion, transformation_rhs};
+use crate::dmp::{
+    DesiredFunction, DmpGains, Harmonic, HarmonicRates, Moving, desired_motion, transformation_rhs,
+};
 use crate::kuramoto::{
     coupling_acceleration, coupling_rate, coupling_sin_cos, sensory_acceleration, sensory_rate,
 };
@@ -73,6 +75,10 @@ pub enum ParameterSlot {
     TimeConstant(usize),
     /// `α` of a motoneuron.
     Gain(usize),
+    /// `a_m` of harmonic `i` of motoneuron `j`: `(j, i)`.
+    HarmonicSin(usize, usize),
+    /// `b_m` of harmonic `i` of motoneuron `j`: `(j, i)`.
+    HarmonicCos(usize, usize),
 }
 
 /// Which state variable a fault concerns.
@@ -146,8 +152,10 @@ pub struct CpgSystem {
     /// `γ` (with rates under transition) per motoneuron.
     pub offset: Vec<Moving>,
     gains: Vec<DmpGains>,
-    /// Extra harmonics per motoneuron.
+    /// Extra harmonics per motoneuron (set with [`CpgSystem::set_harmonics`]).
     pub harmonics: Vec<Vec<Harmonic>>,
+    /// Their coefficients' rates under transition, one per harmonic.
+    harmonic_rates: Vec<Vec<HarmonicRates>>,
     drivers: Vec<(ParameterSlot, Schedule)>,
     /// [`CpgSystem::stiffness`], kept until a weight, a gain or the drivers change.
     stiffness_cache: Option<(f64, StateRef)>,
@@ -194,6 +202,7 @@ impl DenseCpg {
             s.offset.push(Moving::at_rest(m.desired.offset));
             s.gains.push(m.gains);
             s.harmonics.push(m.desired.harmonics.clone());
+            s.harmonic_rates.push(vec![HarmonicRates::default(); m.desired.harmonics.len()]);
             ys.push(m.y);
             zs.push(m.z);
         }
@@ -219,8 +228,8 @@ impl DenseCpg {
             }),
             graph.motoneurons.iter().map(|m| KernelMotoneuron {
                 driver: m.driver,
-                y: 0.0,
-                z: 0.0,
+                y: m.initial_y,
+                z: m.initial_z,
                 desired: &m.desired,
                 gains: m.gains,
             }),
@@ -329,7 +338,29 @@ impl CpgSystem {
             ParameterRef::Offset { motoneuron } => ParameterSlot::Offset(motoneuron),
             ParameterRef::TimeConstant { motoneuron } => ParameterSlot::TimeConstant(motoneuron),
             ParameterRef::Gain { motoneuron } => ParameterSlot::Gain(motoneuron),
+            ParameterRef::HarmonicSin { motoneuron, order } => {
+                ParameterSlot::HarmonicSin(motoneuron, self.harmonic_index(motoneuron, order)?)
+            }
+            ParameterRef::HarmonicCos { motoneuron, order } => {
+                ParameterSlot::HarmonicCos(motoneuron, self.harmonic_index(motoneuron, order)?)
+            }
+            // The mask acts on the commands, outside the kernel.
+            ParameterRef::Mask(_) => return None,
         })
+    }
+
+    /// Index of motoneuron `j`'s harmonic of order `order`.
+    fn harmonic_index(&self, j: usize, order: u32) -> Option<usize> {
+        self.harmonics.get(j)?.iter().position(|h| h.order == order)
+    }
+
+    /// Replace motoneuron `j`'s harmonics (their coefficients come to rest).
+    pub fn set_harmonics(&mut self, j: usize, harmonics: &[Harmonic]) {
+        if self.harmonics[j] != harmonics {
+            self.harmonics[j].clear();
+            self.harmonics[j].extend_from_slice(harmonics);
+            self.harmonic_rates[j] = vec![HarmonicRates::default(); harmonics.len()];
+        }
     }
 
     /// `ϕ` of edge `e`.
@@ -355,6 +386,8 @@ impl CpgSystem {
             ParameterSlot::Offset(j) => self.offset[j].value,
             ParameterSlot::TimeConstant(j) => self.gains[j].tau,
             ParameterSlot::Gain(j) => self.gains[j].alpha,
+            ParameterSlot::HarmonicSin(j, i) => self.harmonics[j][i].sin,
+            ParameterSlot::HarmonicCos(j, i) => self.harmonics[j][i].cos,
         }
     }
 
@@ -377,6 +410,16 @@ impl CpgSystem {
             ParameterSlot::Offset(j) => self.offset[j] = p,
             ParameterSlot::TimeConstant(j) => self.set_gains(j, DmpGains { tau: p.value, ..self.gains[j] }),
             ParameterSlot::Gain(j) => self.set_gains(j, DmpGains { alpha: p.value, ..self.gains[j] }),
+            ParameterSlot::HarmonicSin(j, i) => {
+                self.harmonics[j][i].sin = p.value;
+                let r = &mut self.harmonic_rates[j][i];
+                (r.sin_rate, r.sin_acceleration) = (p.rate, p.acceleration);
+            }
+            ParameterSlot::HarmonicCos(j, i) => {
+                self.harmonics[j][i].cos = p.value;
+                let r = &mut self.harmonic_rates[j][i];
+                (r.cos_rate, r.cos_acceleration) = (p.rate, p.acceleration);
+            }
         }
     }
 
@@ -534,7 +577,8 @@ impl OdeSystem for CpgSystem {
         // (Every per-motoneuron slice is cut to `m` so indexing by `j < m` is
         // checked once, not per access.)
         let (driver, amplitude, offset) = (&self.driver[..m], &self.amplitude[..m], &self.offset[..m]);
-        let (gains, harmonics) = (&self.gains[..m], &self.harmonics[..m]);
+        let (gains, harmonics, harmonic_rates) =
+            (&self.gains[..m], &self.harmonics[..m], &self.harmonic_rates[..m]);
         let (y, z, dy, dz) = (&y[..m], &z[..m], &mut dy[..m], &mut dz[..m]);
         let phase_sc = &phase_sc[..n];
         let (omega_rate, theta, phase_input) = (&self.omega_rate[..n], &theta[..n], &self.phase_input[..n]);
@@ -561,6 +605,7 @@ impl OdeSystem for CpgSystem {
                 amplitude[j],
                 offset[j],
                 &harmonics[j],
+                &harmonic_rates[j],
             );
             (dy[j], dz[j]) = transformation_rhs(&gains[j], y[j], z[j], &desired);
         }

@@ -69,6 +69,14 @@ pub struct UnitSpec {
     pub joints: Vec<JointSpec>,
 }
 
+impl UnitSpec {
+    /// `(w_P, Δ)` of the pair joints `k − 1` and `k` form (`k ≥ 1`).
+    pub fn pair(&self, k: usize) -> (f64, f64) {
+        let joint = &self.joints[k];
+        (joint.weight.unwrap_or(self.weight), joint.lag.unwrap_or(self.lag))
+    }
+}
+
 /// One joint: its PGL neuron and its motoneuron.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointSpec {
@@ -80,6 +88,15 @@ pub struct JointSpec {
     pub desired: DesiredFunction,
     /// The motoneuron's `τ`, `α` and mode.
     pub gains: DmpGains,
+    /// `w_P` of the pair this joint forms with the previous one (joints `k − 1`
+    /// and `k`, both directions); `None`: the unit's. Not used for joint 0.
+    pub weight: Option<f64>,
+    /// `Δ` of that pair (joint `k` lags joint `k − 1` by `Δ`); `None`: the unit's.
+    pub lag: Option<f64>,
+    /// Initial motoneuron output `y(0)` (rad).
+    pub initial_y: f64,
+    /// Initial motoneuron velocity state `z(0) = τ·ẏ(0)` (rad).
+    pub initial_z: f64,
 }
 
 /// A bidirectional RGL coupling: at lock unit `b` leads unit `a` by `phase_bias`.
@@ -101,6 +118,8 @@ pub struct RhythmCoupling {
 pub enum UnitParameter {
     /// `f` of the RGL neuron and of every PGL neuron of the unit (Hz).
     Frequency,
+    /// `f` of the RGL neuron alone (Hz).
+    RhythmFrequency,
     /// `w_P` of the PGL chain.
     Weight,
     /// `w_RP` of the RGL → PGL drive.
@@ -117,6 +136,10 @@ pub enum UnitParameter {
     TimeConstant,
     /// `α` of every motoneuron of the unit.
     Gain,
+    /// `a_m` of the harmonic of order `m` of every motoneuron of the unit.
+    HarmonicSin(u32),
+    /// `b_m` of the harmonic of order `m` of every motoneuron of the unit.
+    HarmonicCos(u32),
 }
 
 /// A parameter of one joint.
@@ -133,6 +156,24 @@ pub enum JointParameter {
     TimeConstant,
     /// `α` of the joint's motoneuron.
     Gain,
+    /// `w_P` of the pair with the previous joint (joint ≥ 1).
+    Weight,
+    /// `Δ` of the pair with the previous joint (joint ≥ 1).
+    Lag,
+    /// `a_m` of the joint's harmonic of order `m`.
+    HarmonicSin(u32),
+    /// `b_m` of the joint's harmonic of order `m`.
+    HarmonicCos(u32),
+}
+
+/// A parameter of the start-up mask `σ(κ(t − μ))`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum MaskParameter {
+    /// `κ` (1/s).
+    Steepness,
+    /// `μ` (s).
+    Midpoint,
 }
 
 /// A parameter of an RGL coupling.
@@ -170,6 +211,11 @@ pub enum TransitionTarget {
         coupling: usize,
         /// Which parameter.
         parameter: CouplingParameter,
+    },
+    /// A parameter of the network's start-up mask.
+    Mask {
+        /// Which parameter.
+        parameter: MaskParameter,
     },
 }
 
@@ -240,6 +286,10 @@ pub struct MotoneuronNode {
     pub desired: DesiredFunction,
     /// `τ`, `α`, mode.
     pub gains: DmpGains,
+    /// `y(0)`.
+    pub initial_y: f64,
+    /// `z(0)`.
+    pub initial_z: f64,
 }
 
 /// Neurons (RGL first, in unit order, then PGL in unit and body order) and
@@ -294,6 +344,22 @@ pub enum ParameterRef {
         /// Motoneuron index.
         motoneuron: usize,
     },
+    /// `a_m` of motoneuron `motoneuron`'s harmonic of order `order`.
+    HarmonicSin {
+        /// Motoneuron index.
+        motoneuron: usize,
+        /// `m`.
+        order: u32,
+    },
+    /// `b_m` of motoneuron `motoneuron`'s harmonic of order `order`.
+    HarmonicCos {
+        /// Motoneuron index.
+        motoneuron: usize,
+        /// `m`.
+        order: u32,
+    },
+    /// A parameter of the network's start-up mask.
+    Mask(MaskParameter),
 }
 
 impl NetworkSpec {
@@ -357,18 +423,12 @@ impl NetworkSpec {
                         phase_bias: unit.drive_phase_bias,
                     });
                 } else {
-                    couplings.push(CouplingEdge {
-                        source: index - 1,
-                        weight: unit.weight,
-                        phase_bias: unit.lag,
-                    });
+                    let (weight, lag) = unit.pair(k);
+                    couplings.push(CouplingEdge { source: index - 1, weight, phase_bias: lag });
                 }
                 if k + 1 < n {
-                    couplings.push(CouplingEdge {
-                        source: index + 1,
-                        weight: unit.weight,
-                        phase_bias: -unit.lag,
-                    });
+                    let (weight, lag) = unit.pair(k + 1);
+                    couplings.push(CouplingEdge { source: index + 1, weight, phase_bias: -lag });
                 }
                 neurons.push(NeuronNode {
                     role: NeuronRole::Pattern { unit: u, joint: k },
@@ -382,6 +442,8 @@ impl NetworkSpec {
                     driver: index,
                     desired: joint.desired.clone(),
                     gains: joint.gains,
+                    initial_y: joint.initial_y,
+                    initial_z: joint.initial_z,
                 });
             }
         }
@@ -410,6 +472,9 @@ impl NetworkSpec {
                             out.push((ParameterRef::Frequency { neuron: self.pattern_index(unit, k) }, tr));
                         }
                     }
+                    UnitParameter::RhythmFrequency => {
+                        out.push((ParameterRef::Frequency { neuron: self.rhythm_index(unit) }, tr));
+                    }
                     UnitParameter::Weight => {
                         for (a, b) in chain() {
                             out.push((ParameterRef::CouplingWeight { neuron: a, source: b }, tr));
@@ -434,7 +499,9 @@ impl NetworkSpec {
                     UnitParameter::Amplitude
                     | UnitParameter::Offset
                     | UnitParameter::TimeConstant
-                    | UnitParameter::Gain => {
+                    | UnitParameter::Gain
+                    | UnitParameter::HarmonicSin(_)
+                    | UnitParameter::HarmonicCos(_) => {
                         for motoneuron in motoneurons {
                             out.push((motoneuron_parameter(parameter_of_unit(parameter), motoneuron), tr));
                         }
@@ -445,8 +512,21 @@ impl NetworkSpec {
                 JointParameter::Frequency => {
                     out.push((ParameterRef::Frequency { neuron: self.pattern_index(unit, joint) }, tr));
                 }
+                JointParameter::Weight | JointParameter::Lag if joint > 0 => {
+                    let (a, b) = (self.pattern_index(unit, joint - 1), self.pattern_index(unit, joint));
+                    if parameter == JointParameter::Weight {
+                        out.push((ParameterRef::CouplingWeight { neuron: a, source: b }, tr));
+                        out.push((ParameterRef::CouplingWeight { neuron: b, source: a }, tr));
+                    } else {
+                        out.push((ParameterRef::CouplingPhaseBias { neuron: a, source: b }, negated));
+                        out.push((ParameterRef::CouplingPhaseBias { neuron: b, source: a }, tr));
+                    }
+                }
+                // Joint 0 has no previous joint (validation refuses it).
+                JointParameter::Weight | JointParameter::Lag => {}
                 other => out.push((motoneuron_parameter(other, self.motoneuron_index(unit, joint)), tr)),
             },
+            TransitionTarget::Mask { parameter } => out.push((ParameterRef::Mask(parameter), tr)),
             TransitionTarget::Coupling { coupling, parameter } => {
                 let c = self.rhythm_couplings[coupling];
                 match parameter {
@@ -477,10 +557,18 @@ impl NetworkSpec {
                         u.frequency = value;
                         u.joints.iter_mut().for_each(|j| j.frequency = value);
                     }
-                    UnitParameter::Weight => u.weight = value,
+                    UnitParameter::RhythmFrequency => u.frequency = value,
+                    // Every pair of the chain, as a transition of it moves every pair.
+                    UnitParameter::Weight => {
+                        u.weight = value;
+                        u.joints.iter_mut().for_each(|j| j.weight = None);
+                    }
                     UnitParameter::DriveWeight => u.drive_weight = value,
                     UnitParameter::DrivePhaseBias => u.drive_phase_bias = value,
-                    UnitParameter::Lag => u.lag = value,
+                    UnitParameter::Lag => {
+                        u.lag = value;
+                        u.joints.iter_mut().for_each(|j| j.lag = None);
+                    }
                     other => {
                         let joint = parameter_of_unit(other);
                         u.joints.iter_mut().for_each(|j| set_joint(j, joint, value));
@@ -500,6 +588,10 @@ impl NetworkSpec {
                     CouplingParameter::PhaseBias => c.phase_bias = value,
                 }
             }
+            TransitionTarget::Mask { parameter } => match parameter {
+                MaskParameter::Steepness => self.mask.steepness = value,
+                MaskParameter::Midpoint => self.mask.midpoint = value,
+            },
         }
         true
     }
@@ -593,6 +685,13 @@ impl NetworkSpec {
                 }
                 check_positive(&mut err, at("gains.tau"), joint.gains.tau);
                 check_positive(&mut err, at("gains.alpha"), joint.gains.alpha);
+                for (field, value) in [("weight", joint.weight), ("lag", joint.lag)] {
+                    if let Some(v) = value {
+                        check_finite(&mut err, at(field), v);
+                    }
+                }
+                check_finite(&mut err, at("initial_y"), joint.initial_y);
+                check_finite(&mut err, at("initial_z"), joint.initial_z);
             }
         }
         for (i, c) in self.rhythm_couplings.iter().enumerate() {
@@ -629,6 +728,13 @@ impl NetworkSpec {
             }
             if !self.names(s.target) {
                 err(at("target"), format!("{:?} names nothing in this network", s.target));
+            } else if let Some(problem) = self.target_problem(s.target) {
+                err(at("target"), problem);
+            }
+            if s.target == (TransitionTarget::Mask { parameter: MaskParameter::Steepness })
+                && (tr.to <= 0.0 || tr.to.is_nan())
+            {
+                err(at("to"), format!("the mask's steepness must stay > 0, got {}", tr.to));
             }
             let positive = matches!(
                 s.target,
@@ -643,8 +749,10 @@ impl NetworkSpec {
             }
             let frequency = matches!(
                 s.target,
-                TransitionTarget::Unit { parameter: UnitParameter::Frequency, .. }
-                    | TransitionTarget::Joint { parameter: JointParameter::Frequency, .. }
+                TransitionTarget::Unit {
+                    parameter: UnitParameter::Frequency | UnitParameter::RhythmFrequency,
+                    ..
+                } | TransitionTarget::Joint { parameter: JointParameter::Frequency, .. }
             );
             if frequency && tr.to < 0.0 {
                 err(at("to"), format!("a frequency must stay ≥ 0 Hz, got {}", tr.to));
@@ -703,6 +811,32 @@ impl NetworkSpec {
                 unit < self.units.len() && joint < self.units[unit].joints.len()
             }
             TransitionTarget::Coupling { coupling, .. } => coupling < self.rhythm_couplings.len(),
+            TransitionTarget::Mask { .. } => true,
+        }
+    }
+
+    /// Why `target` cannot be moved, if it cannot: a pair parameter of joint
+    /// 0, or a harmonic order some joint it names does not have.
+    pub fn target_problem(&self, target: TransitionTarget) -> Option<String> {
+        let missing = |unit: usize, joints: std::ops::Range<usize>, order: u32| {
+            let u = &self.units[unit];
+            joints.into_iter().find(|&k| !u.joints[k].desired.harmonics.iter().any(|h| h.order == order)).map(|k| {
+                format!("joint {k} of unit `{}` has no harmonic of order {order} (add `(order: {order})` to its harmonics)", u.name)
+            })
+        };
+        match target {
+            TransitionTarget::Joint { joint: 0, parameter: JointParameter::Weight | JointParameter::Lag, .. } => {
+                Some("joint 0 has no previous joint in its unit; the drive from the RGL neuron is the unit's `DriveWeight` and `DrivePhaseBias`".into())
+            }
+            TransitionTarget::Joint {
+                unit,
+                joint,
+                parameter: JointParameter::HarmonicSin(m) | JointParameter::HarmonicCos(m),
+            } => missing(unit, joint..joint + 1, m),
+            TransitionTarget::Unit { unit, parameter: UnitParameter::HarmonicSin(m) | UnitParameter::HarmonicCos(m) } => {
+                missing(unit, 0..self.units[unit].joints.len(), m)
+            }
+            _ => None,
         }
     }
 
@@ -719,6 +853,8 @@ fn parameter_of_unit(parameter: UnitParameter) -> JointParameter {
         UnitParameter::TimeConstant => JointParameter::TimeConstant,
         UnitParameter::Gain => JointParameter::Gain,
         UnitParameter::Frequency => JointParameter::Frequency,
+        UnitParameter::HarmonicSin(m) => JointParameter::HarmonicSin(m),
+        UnitParameter::HarmonicCos(m) => JointParameter::HarmonicCos(m),
         _ => unreachable!("not a motoneuron parameter: {parameter:?}"),
     }
 }
@@ -730,6 +866,17 @@ fn set_joint(joint: &mut JointSpec, parameter: JointParameter, value: f64) {
         JointParameter::Offset => joint.desired.offset = value,
         JointParameter::TimeConstant => joint.gains.tau = value,
         JointParameter::Gain => joint.gains.alpha = value,
+        JointParameter::Weight => joint.weight = Some(value),
+        JointParameter::Lag => joint.lag = Some(value),
+        JointParameter::HarmonicSin(m) | JointParameter::HarmonicCos(m) => {
+            if let Some(h) = joint.desired.harmonics.iter_mut().find(|h| h.order == m) {
+                if matches!(parameter, JointParameter::HarmonicSin(_)) {
+                    h.sin = value;
+                } else {
+                    h.cos = value;
+                }
+            }
+        }
     }
 }
 
@@ -739,7 +886,11 @@ fn motoneuron_parameter(parameter: JointParameter, motoneuron: usize) -> Paramet
         JointParameter::Offset => ParameterRef::Offset { motoneuron },
         JointParameter::TimeConstant => ParameterRef::TimeConstant { motoneuron },
         JointParameter::Gain => ParameterRef::Gain { motoneuron },
-        JointParameter::Frequency => unreachable!("frequency belongs to the PGL neuron"),
+        JointParameter::HarmonicSin(order) => ParameterRef::HarmonicSin { motoneuron, order },
+        JointParameter::HarmonicCos(order) => ParameterRef::HarmonicCos { motoneuron, order },
+        JointParameter::Frequency | JointParameter::Weight | JointParameter::Lag => {
+            unreachable!("{parameter:?} belongs to the PGL neurons")
+        }
     }
 }
 
@@ -823,6 +974,7 @@ enum NamedTarget {
     Unit(String, UnitParameter),
     Joint(String, usize, JointParameter),
     Coupling(String, String, CouplingParameter),
+    Mask(MaskParameter),
 }
 
 impl NetworkBuilder {
@@ -868,6 +1020,12 @@ impl NetworkBuilder {
     /// Set the start-up mask.
     pub fn mask(mut self, mask: StartupMask) -> Self {
         self.mask = mask;
+        self
+    }
+
+    /// Schedule a transition of a parameter of the start-up mask.
+    pub fn mask_transition(mut self, parameter: MaskParameter, transition: Transition) -> Self {
+        self.transitions.push((NamedTarget::Mask(parameter), transition));
         self
     }
 
@@ -934,6 +1092,7 @@ impl NetworkBuilder {
                 NamedTarget::Joint(u, joint, parameter) => find(u)
                     .map(|unit| TransitionTarget::Joint { unit, joint: *joint, parameter: *parameter })
                     .ok_or_else(|| unknown(u)),
+                NamedTarget::Mask(parameter) => Ok(TransitionTarget::Mask { parameter: *parameter }),
                 NamedTarget::Coupling(a, b, parameter) => {
                     let (ia, ib) = (find(a), find(b));
                     match rhythm_couplings.iter().position(|c| (Some(c.a), Some(c.b)) == (ia, ib)) {
@@ -989,6 +1148,10 @@ struct JointOverrides {
     gains: Option<DmpGains>,
     frequency: Option<f64>,
     initial_phase: f64,
+    weight: Option<f64>,
+    lag: Option<f64>,
+    initial_y: f64,
+    initial_z: f64,
 }
 
 impl UnitBuilder {
@@ -1097,6 +1260,21 @@ impl UnitBuilder {
         self.with_joint(k, |j| j.initial_phase = phase)
     }
 
+    /// `w_P` of the pair joint `k` forms with joint `k − 1` (`k ≥ 1`), both directions.
+    pub fn joint_weight(self, k: usize, weight: f64) -> Self {
+        self.with_joint(k, |j| j.weight = Some(weight))
+    }
+
+    /// `Δ` of the pair joint `k` forms with joint `k − 1` (`k ≥ 1`): `k` lags `k − 1` by `Δ`.
+    pub fn joint_lag(self, k: usize, lag: f64) -> Self {
+        self.with_joint(k, |j| j.lag = Some(lag))
+    }
+
+    /// Initial motoneuron state `y(0)`, `z(0)` of joint `k`.
+    pub fn joint_initial_state(self, k: usize, y: f64, z: f64) -> Self {
+        self.with_joint(k, |j| (j.initial_y, j.initial_z) = (y, z))
+    }
+
     fn into_spec(self) -> UnitSpec {
         let joints = self
             .joints
@@ -1106,6 +1284,10 @@ impl UnitBuilder {
                 initial_phase: j.initial_phase,
                 desired: j.desired.clone().unwrap_or_else(|| self.desired.clone()),
                 gains: j.gains.unwrap_or(self.gains),
+                weight: j.weight,
+                lag: j.lag,
+                initial_y: j.initial_y,
+                initial_z: j.initial_z,
             })
             .collect();
         UnitSpec {

@@ -236,6 +236,19 @@ impl Schedule {
     }
 }
 
+/// What [`ParameterSchedule::advance`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Advance {
+    /// Nothing acts yet.
+    Idle,
+    /// The parameter the schedule moves is gone; every member was retired.
+    Gone,
+    /// Every member is over: this value holds for good.
+    Finished(f64),
+    /// Running: the value at `t`, and the schedule to evaluate within the step.
+    Running(f64, Schedule),
+}
+
 /// A schedule of one parameter while it runs: its transitions (each with an
 /// identifier `Id` of the caller's) in schedule order, and the value it starts
 /// from once it acts.
@@ -314,6 +327,37 @@ impl<Id: Copy + PartialEq> ParameterSchedule<Id> {
         self.members.drain(..drop).for_each(|(id, _)| retired(id));
         self.base = Some(if drop == 0 { base } else { new_base });
         self.members.is_empty().then_some(new_base)
+    }
+
+    /// One step's bookkeeping at `t` for a step of `dt`: start if due, from the
+    /// parameter's value `current()` (`None`: the parameter is gone), retire
+    /// what no longer acts (ids to `retired`), and say what holds now.
+    pub fn advance(
+        &mut self,
+        t: f64,
+        dt: f64,
+        current: impl FnOnce() -> Option<f64>,
+        mut retired: impl FnMut(Id),
+    ) -> Advance {
+        if !self.is_due(t, dt) {
+            return Advance::Idle;
+        }
+        if !self.is_active() {
+            match current() {
+                Some(value) => self.activate(value),
+                None => {
+                    self.members.drain(..).for_each(|(id, _)| retired(id));
+                    return Advance::Gone;
+                }
+            }
+        }
+        match self.retire(t, &mut retired) {
+            Some(end) => Advance::Finished(end),
+            None => {
+                let schedule = self.resolved();
+                Advance::Running(schedule.at(t).value, schedule)
+            }
+        }
     }
 
     /// The schedule with every member's `p0` (base `NaN` before activation).

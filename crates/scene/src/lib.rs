@@ -383,6 +383,7 @@ pub(crate) fn resolve_target(file: &SceneFile, target: &TargetSettings) -> Optio
                 validate::couplings(file).iter().position(|c| (&c.between.0, &c.between.1) == (a, b))?;
             TransitionTarget::Coupling { coupling, parameter: *parameter }
         }
+        TargetSettings::Mask(parameter) => TransitionTarget::Mask { parameter: *parameter },
     })
 }
 
@@ -436,6 +437,15 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
             if let Some(f) = o.frequency {
                 b = b.joint_frequency(k, f);
             }
+            if let Some(w) = o.weight {
+                b = b.joint_weight(k, w);
+            }
+            if let Some(lag) = o.lag {
+                b = b.joint_lag(k, lag);
+            }
+            if o.initial_y.is_some() || o.initial_z.is_some() {
+                b = b.joint_initial_state(k, o.initial_y.unwrap_or(0.0), o.initial_z.unwrap_or(0.0));
+            }
         }
         builder = builder.unit(b);
     }
@@ -457,6 +467,7 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
             TargetSettings::Unit(u, p) => builder.unit_transition(u, *p, transition),
             TargetSettings::Joint(u, k, p) => builder.joint_transition(u, *k, *p, transition),
             TargetSettings::Coupling(a, b, p) => builder.coupling_transition(a, b, *p, transition),
+            TargetSettings::Mask(p) => builder.mask_transition(*p, transition),
         };
     }
     let (controllers, phase) = resolve_feedback(file);

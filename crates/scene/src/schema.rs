@@ -6,7 +6,7 @@ use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
 use serpens_model::dmp::{DmpGains, DmpMode};
 pub use serpens_model::feedback::PhaseSignal;
 use serpens_model::mask::StartupMask;
-use serpens_model::network::{CouplingParameter, JointParameter, UnitParameter};
+use serpens_model::network::{CouplingParameter, JointParameter, MaskParameter, UnitParameter};
 
 /// A whole scene file.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -298,6 +298,18 @@ pub struct JointOverride {
     /// Initial phase of the PGL neuron (rad).
     #[serde(default)]
     pub initial_phase: Option<f64>,
+    /// `w_P` of the pair this joint forms with the previous one (joint ≥ 1).
+    #[serde(default)]
+    pub weight: Option<f64>,
+    /// `Δ` of that pair (rad): this joint lags the previous one by `Δ` (joint ≥ 1).
+    #[serde(default)]
+    pub lag: Option<f64>,
+    /// Initial motoneuron output `y(0)` (rad). Default 0.
+    #[serde(default)]
+    pub initial_y: Option<f64>,
+    /// Initial motoneuron state `z(0) = τ·ẏ(0)` (rad). Default 0.
+    #[serde(default)]
+    pub initial_z: Option<f64>,
 }
 
 /// `motoneuron: (tau: …, alpha: …, mode: …)` of one joint: each field left out
@@ -391,6 +403,8 @@ pub enum TargetSettings {
     Joint(String, usize, JointParameter),
     /// `Coupling("pitch", "yaw", PhaseBias)`: the coupling `between: ("pitch", "yaw")`.
     Coupling(String, String, CouplingParameter),
+    /// `Mask(Steepness)` or `Mask(Midpoint)`: the start-up mask's `κ` or `μ`.
+    Mask(MaskParameter),
 }
 
 /// Shape of a transition.

@@ -80,6 +80,7 @@ fn label(target: &TargetSettings) -> String {
         TargetSettings::Unit(u, p) => format!("{u}.{p:?}"),
         TargetSettings::Joint(u, k, p) => format!("{u}.{k}.{p:?}"),
         TargetSettings::Coupling(a, b, p) => format!("{a}-{b}.{p:?}"),
+        TargetSettings::Mask(p) => format!("mask.{p:?}"),
     }
 }
 

@@ -218,12 +218,26 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
                     ),
                 );
             }
-            for (field, value) in
-                [("amplitude", o.amplitude), ("offset", o.offset), ("initial_phase", o.initial_phase)]
-            {
+            for (field, value) in [
+                ("amplitude", o.amplitude),
+                ("offset", o.offset),
+                ("initial_phase", o.initial_phase),
+                ("lag", o.lag),
+                ("initial_y", o.initial_y),
+                ("initial_z", o.initial_z),
+            ] {
                 if let Some(v) = value {
                     p.finite(format!("{at}.{field}"), v);
                 }
+            }
+            if let Some(w) = o.weight {
+                p.non_negative(format!("{at}.weight"), w, "");
+            }
+            if k == 0 && (o.weight.is_some() || o.lag.is_some()) {
+                p.add(
+                    format!("{at}.{}", if o.weight.is_some() { "weight" } else { "lag" }),
+                    "joint 0 has no previous joint in its unit; its drive from the RGL neuron is the unit's `drive_weight` and `drive_phase_bias`".to_string(),
+                );
             }
             if let Some(f) = o.frequency {
                 p.non_negative(format!("{at}.frequency"), f, " Hz");
@@ -457,9 +471,15 @@ fn check_target(
                 ),
                 Some(_) => {}
             }
+            if *k == 0 && matches!(parameter, JointParameter::Weight | JointParameter::Lag) {
+                p.add(
+                    field.to_string(),
+                    format!("joint 0 has no previous joint in its unit: `{parameter:?}` names the pair of a joint ≥ 1 with the one before it (the drive from the RGL neuron is the unit's `DriveWeight`, `DrivePhaseBias`)"),
+                );
+            }
             (
                 matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
-                matches!(parameter, JointParameter::Frequency),
+                matches!(parameter, JointParameter::Frequency | JointParameter::Weight),
             )
         }
         TargetSettings::Coupling(a, b, parameter) => {
@@ -474,6 +494,9 @@ fn check_target(
                 p.add(field.to_string(), format!("no coupling between (\"{a}\", \"{b}\"){hint}"));
             }
             (false, matches!(parameter, serpens_model::network::CouplingParameter::Weight))
+        }
+        TargetSettings::Mask(parameter) => {
+            (matches!(parameter, serpens_model::network::MaskParameter::Steepness), false)
         }
     }
 }

@@ -44,12 +44,20 @@ pub struct NetworkLayout {
 /// The entities of a network in its spec's graph order: how a
 /// [`ParameterRef`](serpens_model::network::ParameterRef) of that spec names
 /// an entity (see [`NetworkIndex::resolve`](crate::transitions)).
-#[derive(Component, Clone, Debug, Default, PartialEq)]
+#[derive(Component, Clone, Debug, PartialEq)]
 pub struct NetworkIndex {
+    /// The network's root entity (it holds the [`NetworkMask`]).
+    pub network: Entity,
     /// Interneurons, by graph neuron index.
     pub neurons: Vec<Entity>,
     /// Motoneurons, by graph motoneuron index.
     pub motoneurons: Vec<Entity>,
+}
+
+impl Default for NetworkIndex {
+    fn default() -> Self {
+        Self { network: Entity::PLACEHOLDER, neurons: Vec::new(), motoneurons: Vec::new() }
+    }
 }
 
 /// The entities of one functional unit.

@@ -49,6 +49,8 @@ pub struct CpgKernel {
     motoneuron_network: Vec<Option<u32>>,
     /// Start-up mask and spawn time of each network.
     masks: Vec<(StartupMask, f64)>,
+    /// The root entity of each network, as `masks`.
+    mask_networks: Vec<Entity>,
     /// The index no longer matches the entities (set by component hooks).
     stale: bool,
     built: bool,
@@ -77,8 +79,21 @@ impl CpgKernel {
     }
 
     /// The mask factors `(m, ṁ)` of every network at time `t`.
-    pub(crate) fn mask_factors(&self, t: f64) -> Vec<(f64, f64)> {
-        self.masks.iter().map(|(mask, spawned)| mask.factors(t - spawned)).collect()
+    /// `(m, ṁ)` of every network's mask at time `t`, with `κ` and `μ` on their
+    /// running schedules where they are in transition.
+    pub(crate) fn mask_factors(&self, t: f64, schedules: &TransitionSchedules) -> Vec<(f64, f64)> {
+        self.masks
+            .iter()
+            .zip(&self.mask_networks)
+            .map(|((mask, spawned), &network)| {
+                let moving = |parameter| schedules.running_of(network, parameter).map(|s| s.at(t));
+                mask.factors_moving(
+                    t - spawned,
+                    moving(NeuronParameter::MaskSteepness),
+                    moving(NeuronParameter::MaskMidpoint),
+                )
+            })
+            .collect()
     }
 
     /// Which network (index into [`Self::mask_factors`]) a motoneuron slot belongs to.
@@ -114,6 +129,16 @@ impl CpgKernel {
             NeuronParameter::Offset => ParameterSlot::Offset(motoneuron()?),
             NeuronParameter::TimeConstant => ParameterSlot::TimeConstant(motoneuron()?),
             NeuronParameter::Gain => ParameterSlot::Gain(motoneuron()?),
+            NeuronParameter::HarmonicSin { order } => {
+                let j = motoneuron()?;
+                ParameterSlot::HarmonicSin(j, system.harmonics[j].iter().position(|h| h.order == order)?)
+            }
+            NeuronParameter::HarmonicCos { order } => {
+                let j = motoneuron()?;
+                ParameterSlot::HarmonicCos(j, system.harmonics[j].iter().position(|h| h.order == order)?)
+            }
+            // The mask acts on the commands, after the kernel (`apply_startup_mask`).
+            NeuronParameter::MaskSteepness | NeuronParameter::MaskMidpoint => return None,
         })
     }
 }
@@ -281,6 +306,7 @@ fn rebuild(
     kernel.motoneurons = motor_entities;
     kernel.neuron_slots = neuron_slots;
     kernel.motoneuron_network = motor_network;
+    kernel.mask_networks = network_list.iter().map(|(e, _, _)| *e).collect();
     kernel.masks = network_list.into_iter().map(|(_, m, t)| (m, t)).collect();
     kernel.built = true;
     kernel.stale = false;
@@ -332,9 +358,7 @@ fn gather(
         if desired.is_changed() {
             sys.amplitude[j] = Moving::at_rest(desired.0.amplitude);
             sys.offset[j] = Moving::at_rest(desired.0.offset);
-            if sys.harmonics[j] != desired.0.harmonics {
-                sys.harmonics[j].clone_from(&desired.0.harmonics);
-            }
+            sys.set_harmonics(j, &desired.0.harmonics);
         }
         if gains.is_changed() {
             sys.set_gains(j, gains.0);
@@ -353,7 +377,7 @@ pub fn integrate_cpg(
     mut motoneurons: MotoneuronQuery,
     networks: Query<(Entity, &CpgNetwork, &NetworkMask)>,
     schedules: Res<TransitionSchedules>,
-    changed_masks: Query<(), Changed<NetworkMask>>,
+    changed_masks: Query<(Entity, &NetworkMask), Changed<NetworkMask>>,
     phase_inputs: Query<(Entity, Ref<PhaseInput>)>,
     mut motor_slots: Local<EntityHashMap<u32>>,
 ) {
@@ -364,7 +388,13 @@ pub fn integrate_cpg(
     let fail = |kind| Some(CpgError { time: t, kind });
     let kernel = &mut *kernel;
     let mut fresh = false;
-    if !kernel.built || kernel.stale || !changed_masks.is_empty() {
+    // A mask changed (by hand or by a transition): only the commands use it.
+    for (network, mask) in &changed_masks {
+        if let Some(i) = kernel.mask_networks.iter().position(|&e| e == network) {
+            kernel.masks[i].0 = mask.0;
+        }
+    }
+    if !kernel.built || kernel.stale {
         match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
             Ok(slots) => *motor_slots = slots,
             Err(kind) => return fault.0 = fail(kind),
@@ -420,9 +450,10 @@ pub fn integrate_cpg(
 pub fn apply_startup_mask(
     kernel: Res<CpgKernel>,
     clock: Res<SimClock>,
+    schedules: Res<TransitionSchedules>,
     mut motoneurons: Query<(&MotoneuronSlot, &MotoneuronState, &MotoneuronGains, &mut MotorCommand)>,
 ) {
-    let factors = kernel.mask_factors(clock.time());
+    let factors = kernel.mask_factors(clock.time(), &schedules);
     for (slot, state, gains, mut command) in &mut motoneurons {
         let Some(j) = Some(slot.0 as usize).filter(|&j| j < kernel.motoneurons.len()) else { continue };
         let f = kernel.network_of(j).map_or((1.0, 0.0), |k| factors[k as usize]);

@@ -63,13 +63,13 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
                     DrivenBy(neurons[m.driver]),
                     DesiredOutput(m.desired.clone()),
                     MotoneuronGains(m.gains),
-                    MotoneuronState::default(),
+                    MotoneuronState { y: m.initial_y, z: m.initial_z },
                     InNetwork(root),
                 ))
                 .id()
         })
         .collect();
-    let index = NetworkIndex { neurons, motoneurons };
+    let index = NetworkIndex { network: root, neurons, motoneurons };
     for scheduled in &spec.transitions {
         for (parameter, mut transition) in spec.expand_transition(scheduled) {
             transition.start += now;

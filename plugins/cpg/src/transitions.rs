@@ -28,12 +28,16 @@
 use std::collections::BTreeMap;
 
 use bevy_ecs::prelude::*;
-use serpens_model::transition::{ParameterSchedule, Schedule, Transition, TransitionCurve};
+use serpens_model::transition::{Advance, ParameterSchedule, Schedule, Transition, TransitionCurve};
 
 use crate::clock::SimClock;
 use serpens_model::network::ParameterRef;
 
-use crate::components::{Couplings, DesiredOutput, IntrinsicFrequency, MotoneuronGains, NetworkIndex};
+use crate::components::{
+    Couplings, DesiredOutput, IntrinsicFrequency, MotoneuronGains, NetworkIndex, NetworkMask,
+};
+use serpens_model::dmp::{DesiredFunction, Harmonic};
+use serpens_model::network::MaskParameter;
 
 /// Which parameter of its target entity a transition moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -58,6 +62,20 @@ pub enum NeuronParameter {
     TimeConstant,
     /// `α` of a motoneuron's [`MotoneuronGains`].
     Gain,
+    /// `a_m` of the harmonic of order `order` of a motoneuron's [`DesiredOutput`].
+    HarmonicSin {
+        /// `m`.
+        order: u32,
+    },
+    /// `b_m` of that harmonic.
+    HarmonicCos {
+        /// `m`.
+        order: u32,
+    },
+    /// `κ` of a network's [`NetworkMask`] (the target is the network's root).
+    MaskSteepness,
+    /// `μ` of a network's [`NetworkMask`].
+    MaskMidpoint,
 }
 
 /// Where a transition is in its life.
@@ -85,6 +103,11 @@ impl TransitionSchedules {
     /// resolved transitions.
     pub fn running(&self) -> impl Iterator<Item = (Entity, NeuronParameter, &Schedule)> {
         self.running.iter().map(|(e, p, s)| (*e, *p, s))
+    }
+
+    /// The running schedule of `parameter` of `target`, if it is in transition.
+    pub fn running_of(&self, target: Entity, parameter: NeuronParameter) -> Option<&Schedule> {
+        self.running.iter().find(|(e, p, _)| (*e, *p) == (target, parameter)).map(|(_, _, s)| s)
     }
 }
 
@@ -132,6 +155,14 @@ impl NetworkIndex {
             ParameterRef::Offset { motoneuron } => (m[motoneuron], NeuronParameter::Offset),
             ParameterRef::TimeConstant { motoneuron } => (m[motoneuron], NeuronParameter::TimeConstant),
             ParameterRef::Gain { motoneuron } => (m[motoneuron], NeuronParameter::Gain),
+            ParameterRef::HarmonicSin { motoneuron, order } => {
+                (m[motoneuron], NeuronParameter::HarmonicSin { order })
+            }
+            ParameterRef::HarmonicCos { motoneuron, order } => {
+                (m[motoneuron], NeuronParameter::HarmonicCos { order })
+            }
+            ParameterRef::Mask(MaskParameter::Steepness) => (self.network, NeuronParameter::MaskSteepness),
+            ParameterRef::Mask(MaskParameter::Midpoint) => (self.network, NeuronParameter::MaskMidpoint),
         }
     }
 }
@@ -152,7 +183,19 @@ pub fn read_parameter(world: &World, target: Entity, parameter: NeuronParameter)
         NeuronParameter::Offset => entity.get::<DesiredOutput>().map(|d| d.0.offset),
         NeuronParameter::TimeConstant => entity.get::<MotoneuronGains>().map(|g| g.0.tau),
         NeuronParameter::Gain => entity.get::<MotoneuronGains>().map(|g| g.0.alpha),
+        NeuronParameter::HarmonicSin { order } => {
+            harmonic(&entity.get::<DesiredOutput>()?.0, order).map(|h| h.sin)
+        }
+        NeuronParameter::HarmonicCos { order } => {
+            harmonic(&entity.get::<DesiredOutput>()?.0, order).map(|h| h.cos)
+        }
+        NeuronParameter::MaskSteepness => entity.get::<NetworkMask>().map(|m| m.0.steepness),
+        NeuronParameter::MaskMidpoint => entity.get::<NetworkMask>().map(|m| m.0.midpoint),
     }
+}
+
+fn harmonic(desired: &DesiredFunction, order: u32) -> Option<&Harmonic> {
+    desired.harmonics.iter().find(|h| h.order == order)
 }
 
 /// Mutable access to every parameter a transition can move.
@@ -164,6 +207,7 @@ pub type ParameterQuery<'w, 's> = Query<
         Option<&'static mut Couplings>,
         Option<&'static mut DesiredOutput>,
         Option<&'static mut MotoneuronGains>,
+        Option<&'static mut NetworkMask>,
     ),
 >;
 
@@ -175,7 +219,7 @@ fn access(
     parameter: NeuronParameter,
     value: Option<f64>,
 ) -> Option<f64> {
-    let (frequency, couplings, desired, gains) = targets.get_mut(target).ok()?;
+    let (frequency, couplings, desired, gains, mask) = targets.get_mut(target).ok()?;
     let slot: &mut f64 = match parameter {
         NeuronParameter::Frequency => &mut frequency?.into_inner().0,
         NeuronParameter::CouplingWeight { source } => {
@@ -188,6 +232,14 @@ fn access(
         NeuronParameter::Offset => &mut desired?.into_inner().0.offset,
         NeuronParameter::TimeConstant => &mut gains?.into_inner().0.tau,
         NeuronParameter::Gain => &mut gains?.into_inner().0.alpha,
+        NeuronParameter::HarmonicSin { order } => {
+            &mut desired?.into_inner().0.harmonics.iter_mut().find(|h| h.order == order)?.sin
+        }
+        NeuronParameter::HarmonicCos { order } => {
+            &mut desired?.into_inner().0.harmonics.iter_mut().find(|h| h.order == order)?.cos
+        }
+        NeuronParameter::MaskSteepness => &mut mask?.into_inner().0.steepness,
+        NeuronParameter::MaskMidpoint => &mut mask?.into_inner().0.midpoint,
     };
     if let Some(v) = value {
         *slot = v;
@@ -256,35 +308,39 @@ pub fn advance_transitions(
             finished.push((target, parameter));
             continue;
         }
-        if !schedule.is_active() {
-            match access(&mut targets, target, parameter, None) {
-                Some(value) => schedule.activate(value),
-                None => {
-                    // The target is gone or lacks the parameter: nothing to move.
+        let current = || access(&mut targets, target, parameter, None);
+        let resolved = match schedule.advance(t, dt, current, |e| retired.push(e)) {
+            Advance::Idle => continue,
+            // The target is gone or lacks the parameter: nothing to move.
+            Advance::Gone => {
+                finished.push((target, parameter));
+                continue;
+            }
+            Advance::Finished(end) => {
+                access(&mut targets, target, parameter, Some(end));
+                finished.push((target, parameter));
+                continue;
+            }
+            Advance::Running(value, resolved) => {
+                if access(&mut targets, target, parameter, Some(value)).is_none() {
                     retired.extend(schedule.members().iter().map(|(e, _)| *e));
                     finished.push((target, parameter));
                     continue;
                 }
+                resolved
             }
-        }
-        let end = schedule.retire(t, |e| retired.push(e));
-        let value = match end {
-            Some(end) => end,
-            None => schedule.resolved().at(t).value,
         };
-        if access(&mut targets, target, parameter, Some(value)).is_none() || end.is_some() {
-            retired.extend(schedule.members().iter().map(|(e, _)| *e));
-            finished.push((target, parameter));
-            continue;
-        }
-        let resolved = schedule.resolved();
         for ((entity, transition), curve) in schedule.members().iter().zip(resolved.curves()) {
             if let Ok((_, mut tr)) = transitions.get_mut(*entity) {
-                tr.state = if transition.is_due(t, dt) {
+                let state = if transition.is_due(t, dt) {
                     TransitionState::Running(*curve)
                 } else {
                     TransitionState::Pending
                 };
+                // Marked changed only when the state differs.
+                if tr.state != state {
+                    tr.state = state;
+                }
             }
         }
         book.running.push((target, parameter, resolved));

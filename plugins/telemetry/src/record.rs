@@ -282,6 +282,10 @@ fn parameter_name(parameter: NeuronParameter, names: &HashMap<Entity, (String, S
         NeuronParameter::Offset => "offset".into(),
         NeuronParameter::TimeConstant => "time constant".into(),
         NeuronParameter::Gain => "gain".into(),
+        NeuronParameter::HarmonicSin { order } => format!("harmonic {order} sine coefficient"),
+        NeuronParameter::HarmonicCos { order } => format!("harmonic {order} cosine coefficient"),
+        NeuronParameter::MaskSteepness => "mask steepness".into(),
+        NeuronParameter::MaskMidpoint => "mask midpoint".into(),
     }
 }
 
