@@ -142,8 +142,8 @@ fn amplitudes_beyond_the_joint_limit_warn_and_run() {
     );
 }
 
-#[test]
-fn ctrl_c_keeps_a_csv_of_whole_rows() {
+/// `serpens run` stopped by `signal` after 1.5 s: exit 130, a CSV of whole rows, nothing else left.
+fn a_signal_keeps_a_csv_of_whole_rows(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("long.csv");
     let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
@@ -155,11 +155,11 @@ fn ctrl_c_keeps_a_csv_of_whole_rows() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let status = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
     let (code, line) = failure(out);
-    assert_eq!(code, 130, "{line}");
+    assert_eq!(code, 130, "{signal}: {line}");
     assert!(
         line.starts_with("error: interrupted at t = ") && line.contains("holds every row up to then"),
         "{line}"
@@ -173,6 +173,141 @@ fn ctrl_c_keeps_a_csv_of_whole_rows() {
         rows.iter().all(|r| r.split(',').count() == width && r.split(',').all(|v| v.parse::<f64>().is_ok()))
     );
     assert_eq!(leftovers(dir.path(), &["long.csv"]), Vec::<String>::new());
+}
+
+#[test]
+fn ctrl_c_keeps_a_csv_of_whole_rows() {
+    a_signal_keeps_a_csv_of_whole_rows("-INT");
+}
+
+#[test]
+fn sigterm_and_sighup_stop_a_run_as_ctrl_c_does() {
+    a_signal_keeps_a_csv_of_whole_rows("-TERM");
+    a_signal_keeps_a_csv_of_whole_rows("-HUP");
+}
+
+#[test]
+fn sigterm_stops_a_sweep_and_keeps_the_rows_of_finished_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    // 40 runs of 30 s each, one thread: a few finish in 4 s, most do not.
+    let sweep = r#"(scene: "s.ron", duration: 30.0, axes: [(target: Unit("yaw", Amplitude), values: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]), (target: Unit("pitch", Amplitude), values: [0.1, 0.2, 0.3, 0.4])])"#;
+    std::fs::write(d.join("grid.ron"), sweep).unwrap();
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
+        .current_dir(d)
+        .args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "table.csv"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(4000));
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (code, line) = failure(child.wait_with_output().unwrap());
+    assert_eq!(code, 130, "{line}");
+    assert!(line.contains("interrupted:") && line.contains("of 40 runs finished"), "{line}");
+    let text = std::fs::read_to_string(d.join("table.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(!rows.is_empty() && rows.len() < 40, "{} rows", rows.len());
+    assert!(rows.iter().all(|r| r.ends_with(",ok")), "{text}");
+    assert_eq!(leftovers(d, &["s.ron", "grid.ron", "table.csv"]), Vec::<String>::new());
+}
+
+#[test]
+fn hostile_inputs_are_refused_without_aborting_hanging_or_echoing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fig8 = std::fs::read_to_string(preset("sidewinding.ron")).unwrap();
+    std::fs::write(d.join("fig8.ron"), &fig8).unwrap();
+    // A scene naming itself, and two naming each other.
+    let robots = |other: &str| format!(r#"(robots: [(name: "a", scene: "{other}")])"#);
+    std::fs::write(d.join("self.ron"), robots("self.ron")).unwrap();
+    std::fs::write(d.join("ping.ron"), robots("pong.ron")).unwrap();
+    std::fs::write(d.join("pong.ron"), robots("ping.ron")).unwrap();
+    // A referenced file that is not a scene: its content is never echoed.
+    std::fs::write(d.join("secret.txt"), "root:x:0:0\n").unwrap();
+    std::fs::write(d.join("peek.ron"), robots("secret.txt")).unwrap();
+    // Names with control characters.
+    std::fs::write(
+        d.join("escape.ron"),
+        fig8.replacen("name: \"sidewinding\"", "name: \"side\\u{1b}[31mwinding\"", 1),
+    )
+    .unwrap();
+    // A sweep of 10¹¹ samples and one of a 10-axis grid of 10 values.
+    std::fs::write(
+        d.join("huge.ron"),
+        r#"(scene: "fig8.ron", samples: 100000000000, axes: [(target: Unit("yaw", Amplitude), range: (0.1, 0.5))])"#,
+    )
+    .unwrap();
+    let axis =
+        r#"(target: Unit("yaw", Amplitude), values: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0])"#;
+    std::fs::write(d.join("grid.ron"), format!(r#"(scene: "fig8.ron", axes: [{}])"#, [axis; 10].join(", ")))
+        .unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (&["check", "self.ron"], "a cycle of scene references"),
+        (&["check", "ping.ron"], "pong.ron → "),
+        (&["check", "peek.ron"], "must name a `.ron` scene file"),
+        (&["check", "/dev/zero"], "not a regular file"),
+        (&["check", "escape.ron"], "a control character"),
+        (&["sweep", "huge.ron"], "at most 1000000"),
+        (&["sweep", "grid.ron"], "at most 1000000"),
+    ];
+    for (args, expected) in cases {
+        let started = std::time::Instant::now();
+        let out = serpens(d).args(args).output().unwrap();
+        let (code, line) = failure(out);
+        assert_eq!(code, 2, "{args:?}: {line}");
+        assert!(line.contains(expected), "{args:?}: `{expected}` not in {line}");
+        assert!(!line.contains("root:x"), "{line}");
+        assert!(!line.contains('\u{1b}'), "no raw escape in {line:?}");
+        assert!(started.elapsed().as_secs() < 10, "{args:?} took {:?}", started.elapsed());
+    }
+    // A FIFO as the scene is refused at once instead of blocking.
+    if std::process::Command::new("mkfifo").arg(d.join("pipe.ron")).status().is_ok_and(|s| s.success()) {
+        let (code, line) = failure(serpens(d).args(["check", "pipe.ron"]).output().unwrap());
+        assert_eq!((code, line.contains("not a regular file")), (2, true), "{line}");
+    }
+}
+
+#[test]
+fn more_threads_than_runs_are_not_started_and_a_huge_csv_still_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("fig8.ron")).unwrap();
+    std::fs::write(
+        d.join("small.ron"),
+        r#"(scene: "fig8.ron", duration: 0.5, physics: false, axes: [(target: Unit("yaw", Amplitude), values: [0.1, 0.2])])"#,
+    )
+    .unwrap();
+    let started = std::time::Instant::now();
+    let out = serpens(d).args(["sweep", "small.ron", "--threads", "100000", "--quiet"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(started.elapsed().as_secs() < 20, "{:?}", started.elapsed());
+    // A CSV whose columns span ±1e308 (a diverged run) gives a figure.
+    let run = serpens(d)
+        .args(["run", "fig8.ron", "--duration", "1", "--no-rrd", "--quiet", "--csv", "r.csv"])
+        .output();
+    assert!(run.unwrap().status.success());
+    let text = std::fs::read_to_string(d.join("r.csv")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let width = lines[0].split(',').count();
+    for (k, line) in lines.iter_mut().enumerate().skip(1).take(4) {
+        let mut cells: Vec<String> = line.split(',').map(String::from).collect();
+        for cell in cells.iter_mut().skip(1) {
+            *cell = if k % 2 == 0 { "1e308".into() } else { "-1e308".into() };
+        }
+        assert_eq!(cells.len(), width);
+        *line = cells.join(",");
+    }
+    std::fs::write(d.join("huge.csv"), lines.join("\n") + "\n").unwrap();
+    let out = serpens(d).args(["plot", "huge.csv", "-o", "huge.png"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::metadata(d.join("huge.png")).unwrap().len() > 1000);
 }
 
 #[test]
@@ -226,4 +361,76 @@ fn an_output_symlink_is_written_through_and_a_device_is_never_replaced() {
     assert!(line.contains("not a regular file"), "{line}");
     assert_eq!(std::fs::read_link(d.join("null.csv")).unwrap(), Path::new("/dev/null"));
     assert_eq!(leftovers(d, &["data", "link.csv", "null.csv"]), Vec::<String>::new());
+}
+
+#[test]
+fn a_sweep_stopped_by_sigterm_and_resumed_gives_the_uninterrupted_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    let values: Vec<String> = (1..=12).map(|k| format!("{}", 0.1 * k as f64)).collect();
+    let sweep = format!(
+        r#"(scene: "s.ron", duration: 6.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
+        values.join(", ")
+    );
+    std::fs::write(d.join("grid.ron"), sweep).unwrap();
+    let full =
+        serpens(d).args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "full.csv"]).output();
+    assert!(full.unwrap().status.success());
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
+        .current_dir(d)
+        .args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "part.csv", "--resume"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (code, line) = failure(child.wait_with_output().unwrap());
+    assert_eq!(code, 130, "{line}");
+    let partial = std::fs::read_to_string(d.join("part.csv")).unwrap();
+    let finished = partial.lines().count() - 1;
+    assert!(finished < 12, "{line}");
+    // The same command again continues where it stopped.
+    let mut again = serpens(d);
+    again.args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "part.csv", "--resume"]);
+    let out = again.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read(d.join("part.csv")).unwrap(), std::fs::read(d.join("full.csv")).unwrap());
+    // The table of another sweep is not resumed from.
+    std::fs::write(d.join("other.csv"), "run,x,status\n0,1,ok\n").unwrap();
+    let out =
+        serpens(d).args(["sweep", "grid.ron", "--quiet", "--csv", "other.csv", "--resume"]).output().unwrap();
+    let (code, line) = failure(out);
+    assert_eq!((code, line.contains("not this sweep's")), (2, true), "{line}");
+}
+
+#[test]
+fn a_run_without_a_steady_window_says_so_instead_of_reporting_zeros() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    let out = serpens(d).args(["run", "s.ron", "--duration", "1.5", "--no-rrd"]).output().unwrap();
+    assert!(out.status.success());
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stderr.contains("before its steady window"), "{stderr}");
+    assert!(!stdout.contains("mean velocity"), "{stdout}");
+    std::fs::write(
+        d.join("short.ron"),
+        r#"(scene: "s.ron", duration: 1.5, axes: [(target: Unit("yaw", Amplitude), values: [0.6])])"#,
+    )
+    .unwrap();
+    let out = serpens(d).args(["sweep", "short.ron", "--quiet"]).output().unwrap();
+    assert!(out.status.success());
+    let table = String::from_utf8_lossy(&out.stdout);
+    let row = table.lines().nth(1).unwrap();
+    assert!(
+        row.contains(",NaN,") && row.ends_with("no steady window (a run must last more than 2 s)"),
+        "{row}"
+    );
 }

@@ -36,5 +36,8 @@ fn sweep() -> Sweep {
 fn eight_runs(bencher: Bencher, threads: usize) {
     let sweep = sweep();
     let runs: Vec<usize> = (0..sweep.runs.len()).collect();
-    bencher.bench_local(|| run_many(&sweep, &runs, threads, || {}).expect("threads start"));
+    bencher.bench_local(|| {
+        run_many(&sweep, &runs, threads, &std::sync::atomic::AtomicBool::new(false), || {})
+            .expect("threads start")
+    });
 }

@@ -1,12 +1,15 @@
 //! The `serpens` command line (DESIGN §3.2).
 //!
 //! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
-//!   [--connect [URL]] [--spawn] [--no-physics] [--quiet]`
+//!   [--connect [URL]] [--spawn] [--no-physics] [--no-footer] [--quiet] [--timing]`
 //! - `serpens check SCENE`
 //! - `serpens plot RUN.csv -o FIG.png [--width W] [--height H] [--robot NAME]`
+//! - `serpens sweep SWEEP [--csv FILE [--resume]] [--threads N] [--shard I/N] [--quiet]`
+//! - `serpens export-mjcf SCENE -o FILE`
 //!
 //! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
-//! that failed (the CPG diverged or could not step). Errors are one line per
+//! that failed (the CPG diverged or could not step), 130 a run or sweep stopped
+//! by SIGINT, SIGTERM or SIGHUP (what it wrote is kept). Errors are one line per
 //! problem on stderr, starting with `error:`; nothing panics and no partial
 //! output file is left behind.
 
@@ -177,17 +180,23 @@ fn load(path: &std::path::Path, quiet: bool) -> Result<Scene, Failure> {
     Ok(scene)
 }
 
+/// A flag that SIGINT (Ctrl-C), SIGTERM and SIGHUP (what batch schedulers
+/// send on preemption or timeout) set instead of ending the process, so a
+/// command can stop between two steps and keep what it wrote.
+pub(crate) fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = interrupted.clone();
+    // Fails only if a handler is already set (e.g. embedded): then the signals keep their default.
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    interrupted
+}
+
 fn run(args: RunArgs) -> Result<(), Failure> {
-    // Ctrl-C stops the run between two steps: the CSV keeps every whole row
+    // A signal stops the run between two steps: the CSV keeps every whole row
     // written so far and the recording every sample; both are moved into
     // place; the exit code is 130. Installed first, so that no moment of the
     // run is left to the default handler (which would leave temporary files).
-    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // Fails only if a handler is already set (e.g. embedded): then Ctrl-C keeps its default.
-        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
-    }
+    let interrupted = interrupt_flag();
     if !(args.sample_hz > 0.0 && args.sample_hz.is_finite()) {
         return Err(bad_input(format!("--sample-hz must be a number > 0, got {}", args.sample_hz)));
     }
@@ -347,9 +356,16 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             }
             report += &summary.render(&robot.network, t_end);
             let frequency = robot.network.units.first().map_or(0.0, |u| u.frequency);
-            if let Some(m) = sim.robot_metrics(i, robot.body.length(), frequency) {
-                report += "\n";
-                report += &summary::render_metrics(&m, &robot.network, &robot.body);
+            match sim.robot_metrics(i, robot.body.length(), frequency) {
+                Some(m) if m.window > 0.0 => {
+                    report += "\n";
+                    report += &summary::render_metrics(&m, &robot.network, &robot.body);
+                }
+                Some(_) if !args.quiet => eprintln!(
+                    "warning: the run ended at {t_end} s, before its steady window (after {} s): no gait metrics",
+                    serpens_physics::STEADY_AFTER
+                ),
+                _ => {}
             }
         }
         if let Some(path) = &args.csv {

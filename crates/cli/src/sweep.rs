@@ -4,6 +4,7 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Args;
 use rayon::prelude::*;
@@ -28,6 +29,11 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Keep the rows of the runs already in the --csv file (left by an
+    /// interrupted run of the same command) and run only the others: the
+    /// table is byte-identical to one uninterrupted run.
+    #[arg(long, requires = "csv")]
+    resume: bool,
 }
 
 /// The metric columns of a run.
@@ -52,18 +58,40 @@ fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
     if i < n { Ok((i, n)) } else { Err(bad()) }
 }
 
-/// One run: its metrics, or why it failed.
-pub fn run_one(sweep: &Sweep, run: usize) -> Result<Vec<f64>, String> {
-    let scene = sweep.scene(run)?;
-    let mut sim = Simulation::new(&scene, sweep.physics)?;
+/// A finished run's metrics, or why it failed.
+pub type RunResult = Result<Vec<f64>, String>;
+
+/// One run: its metrics, or why it failed; `None` if `stop` was set before it ended.
+pub fn run_one(sweep: &Sweep, run: usize, stop: &AtomicBool) -> Option<RunResult> {
+    if stop.load(Ordering::Relaxed) {
+        return None;
+    }
+    let scene = match sweep.scene(run) {
+        Ok(scene) => scene,
+        Err(e) => return Some(Err(e)),
+    };
+    let mut sim = match Simulation::new(&scene, sweep.physics) {
+        Ok(sim) => sim,
+        Err(e) => return Some(Err(e)),
+    };
     let dt = scene.simulation().dt;
     let steps = (sweep.duration / dt - 1e-9).ceil().max(1.0) as u64;
     for _ in 0..steps {
-        sim.step()?;
+        if stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        if let Err(e) = sim.step() {
+            return Some(Err(e));
+        }
     }
+    Some(Ok(metrics_of(&sim, &scene)))
+}
+
+/// The metric columns of a finished run (NaN where there is no steady window).
+fn metrics_of(sim: &Simulation, scene: &serpens_scene::Scene) -> Vec<f64> {
     let frequency = scene.network().units.first().map_or(0.0, |u| u.frequency);
     let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-    Ok(match sim.metrics(scene.body().length(), frequency) {
+    match sim.metrics(scene.body().length(), frequency).filter(|m| m.window > 0.0) {
         Some(m) => vec![
             m.speed,
             m.velocity[0],
@@ -78,17 +106,19 @@ pub fn run_one(sweep: &Sweep, run: usize) -> Result<Vec<f64>, String> {
             max(&m.peak_command_acceleration),
         ],
         None => vec![f64::NAN; METRICS.len()],
-    })
+    }
 }
 
 /// Run `runs` of `sweep` on `threads` worker threads (0: every core); the
-/// results come back in the order of `runs`. `done` is called after each run.
+/// results come back in the order of `runs`, `None` for the runs `stop`
+/// interrupted or never started. `done` is called after each finished run.
 pub fn run_many(
     sweep: &Sweep,
     runs: &[usize],
     threads: usize,
+    stop: &AtomicBool,
     done: impl Fn() + Sync,
-) -> Result<Vec<Result<Vec<f64>, String>>, String> {
+) -> Result<Vec<Option<RunResult>>, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -96,8 +126,10 @@ pub fn run_many(
     Ok(pool.install(|| {
         runs.par_iter()
             .map(|&i| {
-                let r = run_one(sweep, i);
-                done();
+                let r = run_one(sweep, i, stop);
+                if r.is_some() {
+                    done();
+                }
                 r
             })
             .collect()
@@ -106,6 +138,9 @@ pub fn run_many(
 
 /// The `serpens sweep` command.
 pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
+    // SIGINT, SIGTERM, SIGHUP: the runs in progress stop, none starts, the rows
+    // of every finished run are written, exit 130.
+    let interrupted = crate::interrupt_flag();
     let sweep = Sweep::load(&args.sweep).map_err(|e| bad_input(e.to_string()))?;
     let (shard, shards) = args.shard.as_deref().map(parse_shard).transpose()?.unwrap_or((0, 1));
     if args.threads == Some(0) {
@@ -114,10 +149,19 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     if let Some(csv) = &args.csv {
         serpens_files::refuse_same_files(&[("sweep", &args.sweep)], &[("--csv", csv)]).map_err(bad_input)?;
     }
-    let mut out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
     let runs: Vec<usize> = (0..sweep.runs.len()).filter(|i| i % shards == shard).collect();
+    let mut header = vec!["run".to_string()];
+    header.extend(sweep.axes.iter().map(|(label, _)| label.clone()));
+    header.extend(METRICS.iter().map(|m| m.to_string()));
+    header.push("status".into());
+    let kept = match (&args.csv, args.resume) {
+        (Some(csv), true) if csv.exists() => earlier_rows(csv, &header.join(","), &runs)?,
+        _ => std::collections::BTreeMap::new(),
+    };
+    let mut out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
+    let todo: Vec<usize> = runs.iter().copied().filter(|i| !kept.contains_key(i)).collect();
     let progress = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = indicatif::ProgressBar::new(runs.len() as u64);
+        let bar = indicatif::ProgressBar::new(todo.len() as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
@@ -126,7 +170,9 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         );
         bar
     });
-    let results = run_many(&sweep, &runs, args.threads.unwrap_or(0), || {
+    // More threads than runs (or than a machine can use) would only wait.
+    let threads = args.threads.map_or(0, |t| t.min(runs.len().max(1)).min(MAX_THREADS));
+    let results = run_many(&sweep, &todo, threads, &interrupted, || {
         if let Some(bar) = &progress {
             bar.inc(1);
         }
@@ -135,10 +181,6 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    let mut header = vec!["run".to_string()];
-    header.extend(sweep.axes.iter().map(|(label, _)| label.clone()));
-    header.extend(METRICS.iter().map(|m| m.to_string()));
-    header.push("status".into());
     let mut table = String::new();
     let mut push = |cells: Vec<String>| -> Result<(), Failure> {
         match out.as_mut() {
@@ -151,10 +193,24 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         }
     };
     push(header)?;
-    for (&i, result) in runs.iter().zip(&results) {
+    let mut fresh = todo.iter().zip(&results);
+    let mut finished = 0;
+    for &i in &runs {
+        if let Some(row) = kept.get(&i) {
+            push(vec![row.clone()])?;
+            finished += 1;
+            continue;
+        }
+        let Some((_, Some(result))) = fresh.next() else { continue };
+        finished += 1;
         let mut cells = vec![i.to_string()];
         cells.extend(sweep.runs[i].iter().map(f64::to_string));
         let (metrics, status) = match result {
+            // Only a run with physics and a steady window has gait metrics.
+            Ok(m) if sweep.physics && m.iter().all(|v| v.is_nan()) => (
+                m.clone(),
+                format!("no steady window (a run must last more than {} s)", serpens_physics::STEADY_AFTER),
+            ),
             Ok(m) => (m.clone(), "ok".to_string()),
             Err(e) => (vec![f64::NAN; METRICS.len()], e.replace([',', '\n'], ";")),
         };
@@ -166,5 +222,45 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         Some(csv) => csv.finish().map_err(run_failure)?,
         None => emit(&table),
     }
+    if finished < runs.len() {
+        return Err(Failure {
+            code: 130,
+            message: format!(
+                "interrupted: {finished} of {} runs finished; the table has their rows",
+                runs.len()
+            ),
+        });
+    }
     Ok(())
 }
+
+/// The rows of `csv` (an earlier table of this sweep: same `header`), by run;
+/// each must be one of `runs`.
+fn earlier_rows(
+    csv: &std::path::Path,
+    header: &str,
+    runs: &[usize],
+) -> Result<std::collections::BTreeMap<usize, String>, Failure> {
+    let fail = |why: String| bad_input(format!("--resume: {}: {why}", csv.display()));
+    let text = std::fs::read_to_string(csv).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(header) {
+        return Err(fail("its header is not this sweep's: it is the table of another sweep".into()));
+    }
+    let mut rows = std::collections::BTreeMap::new();
+    for (n, line) in lines.enumerate() {
+        let run = line.split(',').next().and_then(|r| r.parse::<usize>().ok());
+        match run {
+            Some(i)
+                if runs.binary_search(&i).is_ok() && line.split(',').count() == header.split(',').count() =>
+            {
+                rows.insert(i, line.to_string());
+            }
+            _ => return Err(fail(format!("line {} is not a row of this sweep (or this shard)", n + 2))),
+        }
+    }
+    Ok(rows)
+}
+
+/// Most worker threads `--threads` starts.
+const MAX_THREADS: usize = 256;

@@ -156,9 +156,16 @@ impl RunTable {
     }
 }
 
+/// Values beyond `±PLOT_LIMIT` are drawn at it (the panel's title says so):
+/// a diverged column still gives a figure, with finite axes.
+const PLOT_LIMIT: f64 = 1e9;
+
 /// One line of a panel.
 struct Line {
+    /// Finite points only, each coordinate within `±PLOT_LIMIT`.
     values: Vec<(f64, f64)>,
+    /// Whether some value was beyond `±PLOT_LIMIT`.
+    clipped: bool,
     colour: RGBColor,
     width: u32,
     /// Legend entry (one per unit, not per joint).
@@ -172,7 +179,19 @@ fn line(
     width: u32,
     label: Option<String>,
 ) -> Line {
-    Line { values: xs.iter().copied().zip(ys).collect(), colour, width, label }
+    let mut clipped = false;
+    let mut clip = |v: f64| {
+        clipped |= v.abs() > PLOT_LIMIT;
+        v.clamp(-PLOT_LIMIT, PLOT_LIMIT)
+    };
+    let values = xs
+        .iter()
+        .copied()
+        .zip(ys)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (clip(x), clip(y)))
+        .collect();
+    Line { values, clipped, colour, width, label }
 }
 
 /// Unit colours: distinct, readable on white.
@@ -225,6 +244,10 @@ fn panel(
     let all = || lines.iter().flat_map(|l| l.values.iter());
     let x = x.unwrap_or_else(|| span(all().map(|p| p.0)));
     let y = span(all().map(|p| p.1));
+    let title = match lines.iter().any(|l| l.clipped) {
+        true => format!("{title} (values beyond ±{PLOT_LIMIT:e} clipped)"),
+        false => title.to_string(),
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22))
         .margin(12)

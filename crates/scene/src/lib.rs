@@ -104,13 +104,19 @@ impl fmt::Display for SceneErrors {
             if i > 0 {
                 writeln!(f)?;
             }
-            let origin = &self.origin;
-            match e {
-                SceneError::Io { message } => write!(f, "{origin}: {message}")?,
+            // Control characters (a hostile name, a path) are shown escaped, never raw.
+            let line = match e {
+                SceneError::Io { message } => format!("{}: {message}", self.origin),
                 SceneError::Syntax { line, column, message } => {
-                    write!(f, "{origin}:{line}:{column}: {message}")?
+                    format!("{}:{line}:{column}: {message}", self.origin)
                 }
-                SceneError::Semantic { path, message } => write!(f, "{origin}: {path}: {message}")?,
+                SceneError::Semantic { path, message } => format!("{}: {path}: {message}", self.origin),
+            };
+            for c in line.chars() {
+                match c {
+                    c if c.is_control() => write!(f, "{}", c.escape_debug())?,
+                    c => write!(f, "{c}")?,
+                }
             }
         }
         Ok(())
@@ -128,18 +134,8 @@ impl Scene {
             origin: origin.clone(),
             errors: vec![SceneError::Io { message }],
         };
-        if path.is_dir() {
-            return Err(io("is a directory, not a scene file".into()));
-        }
-        let bytes = std::fs::read(path).map_err(|e| io(format!("cannot read: {e}")))?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let at = e.utf8_error().valid_up_to();
-            let bytes = e.as_bytes();
-            let before = String::from_utf8_lossy(&bytes[..at]);
-            let line = before.matches('\n').count() + 1;
-            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-            io(format!("not UTF-8 text: byte 0x{:02X} at line {line}, column {column}", bytes[at]))
-        })?;
+        let text = read_input(path).map_err(io)?;
+        let _loading = Loading::enter(path);
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         Self::parse_named(&text, &origin, stem)
     }
@@ -297,10 +293,120 @@ impl Scene {
     }
 }
 
+/// Largest scene or sweep file read, in bytes.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// The text of an input file: a regular file (not a directory, pipe, device
+/// or socket) of at most [`MAX_INPUT_BYTES`], UTF-8, a leading byte-order mark
+/// skipped. Errors say what is wrong, without the path.
+pub fn read_input(path: &Path) -> Result<String, String> {
+    use std::io::Read as _;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if meta.is_dir() {
+        return Err("is a directory, not a scene file".into());
+    }
+    if !meta.is_file() {
+        return Err("is not a regular file (a pipe, device or socket): name a file".into());
+    }
+    let too_large = |size: u64| format!("is {size} bytes long; an input may have at most {MAX_INPUT_BYTES}");
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(too_large(meta.len()));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_large(bytes.len() as u64));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = String::from_utf8_lossy(&bytes[..at]);
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        format!("not UTF-8 text: byte 0x{:02X} at line {line}, column {column}", bytes[at])
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
+
+/// The scene files being loaded on this thread, outermost first (to find
+/// cycles of references), and the robots read during the outermost load (a
+/// file named many times is read once).
+#[derive(Default)]
+struct LoadState {
+    chain: Vec<std::path::PathBuf>,
+    robots: std::collections::HashMap<std::path::PathBuf, Result<(NetworkSpec, BodySpec), Vec<SceneError>>>,
+}
+
+thread_local! {
+    static LOADING: std::cell::RefCell<LoadState> = std::cell::RefCell::new(LoadState::default());
+}
+
+/// A file's identity for [`LoadState`]: its canonical path (or the path as given).
+fn identity(path: &Path) -> std::path::PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// Membership of one file in the chain of loads, left when dropped.
+struct Loading;
+
+impl Loading {
+    fn enter(path: &Path) -> Loading {
+        LOADING.with(|l| l.borrow_mut().chain.push(identity(path)));
+        Loading
+    }
+}
+
+impl Drop for Loading {
+    fn drop(&mut self) {
+        LOADING.with(|l| {
+            let mut l = l.borrow_mut();
+            l.chain.pop();
+            if l.chain.is_empty() {
+                l.robots.clear();
+            }
+        });
+    }
+}
+
 /// The robot of the scene file at `path`, for `robots[i].scene` (its errors
-/// are reported at `at`); a file that places robots itself is refused.
+/// are reported at `at`); a file that places robots itself is refused, and
+/// so is a file that is not a `.ron` scene (its content is never echoed) or
+/// that is already being loaded (a cycle, named file by file).
 fn robot_of(path: &Path, at: &str) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
     let semantic = |message: String| SceneError::Semantic { path: at.to_string(), message };
+    if path.extension().is_none_or(|e| e != "ron") {
+        return Err(vec![semantic(format!("{}: must name a `.ron` scene file", path.display()))]);
+    }
+    let id = identity(path);
+    let (cycle, cached) = LOADING.with(|l| {
+        let l = l.borrow();
+        let cycle = l.chain.iter().position(|p| *p == id).map(|start| {
+            let files: Vec<String> =
+                l.chain[start..].iter().chain([&id]).map(|p| p.display().to_string()).collect();
+            files.join(" → ")
+        });
+        (cycle, l.robots.get(&id).cloned())
+    });
+    if let Some(cycle) = cycle {
+        return Err(vec![semantic(format!("a cycle of scene references: {cycle}"))]);
+    }
+    if let Some(cached) = cached {
+        return cached;
+    }
+    let robot = read_robot(path, &semantic);
+    LOADING.with(|l| l.borrow_mut().robots.insert(id, robot.clone()));
+    robot
+}
+
+fn read_robot(
+    path: &Path,
+    semantic: &dyn Fn(String) -> SceneError,
+) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
     let scene = Scene::load(path).map_err(|e| vec![semantic(e.to_string().replace('\n', "; "))])?;
     if scene.file.robots.is_some() {
         return Err(vec![semantic(format!(

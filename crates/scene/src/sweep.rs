@@ -24,6 +24,9 @@ use serpens_model::network::TransitionTarget;
 
 use crate::{Scene, SceneError, SceneErrors, SplitMix64, TargetSettings, parse_ron, resolve_target};
 
+/// Most runs a sweep may have (grid or samples).
+pub const MAX_RUNS: usize = 1_000_000;
+
 /// A sweep file.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -90,10 +93,16 @@ impl Sweep {
         let path = path.as_ref();
         let origin = path.display().to_string();
         let fail = |errors| SceneErrors { origin: origin.clone(), errors };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| fail(vec![SceneError::Io { message: format!("cannot read: {e}") }]))?;
+        let text = crate::read_input(path).map_err(|message| fail(vec![SceneError::Io { message }]))?;
         let file: SweepFile = parse_ron(&text).map_err(|e| fail(vec![e]))?;
-        let base = Scene::load(path.parent().unwrap_or(Path::new(".")).join(&file.scene))?;
+        let scene_path = path.parent().unwrap_or(Path::new(".")).join(&file.scene);
+        if scene_path.extension().is_none_or(|e| e != "ron") {
+            return Err(fail(vec![SceneError::Semantic {
+                path: "scene".into(),
+                message: format!("{}: must name a `.ron` scene file", scene_path.display()),
+            }]));
+        }
+        let base = Scene::load(scene_path)?;
         let mut errors = Vec::new();
         let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
         if base.robots().len() > 1 {
@@ -141,6 +150,21 @@ impl Sweep {
         }
         if file.samples == Some(0) {
             err("samples".into(), "must be ≥ 1".into());
+        }
+        // Count the runs before making them: a grid's size is the product of its axes.
+        let count = match file.samples {
+            Some(n) => Some(n),
+            None => file.axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.values.len())),
+        };
+        match count {
+            Some(n) if n <= MAX_RUNS => {}
+            Some(n) => err(
+                if file.samples.is_some() { "samples" } else { "axes" }.into(),
+                format!("{n} runs; a sweep may have at most {MAX_RUNS} (split it, or use `samples`)"),
+            ),
+            None => {
+                err("axes".into(), format!("the grid has more runs than can be counted; at most {MAX_RUNS}"))
+            }
         }
         if !errors.is_empty() {
             return Err(fail(errors));

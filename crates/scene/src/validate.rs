@@ -11,6 +11,10 @@ use crate::schema::*;
 /// `joints: 60000000`, which would try to allocate gigabytes).
 pub const MAX_JOINTS: usize = 100_000;
 
+/// Most joints a scene may have over all its units (a guard against memory
+/// exhaustion: each costs kilobytes in the network, the body and the kernel).
+pub const MAX_TOTAL_JOINTS: usize = 100_000;
+
 /// Collects problems with their paths.
 struct Problems(Vec<SceneError>);
 
@@ -91,9 +95,13 @@ pub(crate) fn joint_order(file: &SceneFile) -> Vec<usize> {
 /// `<robot>.…`), if it cannot: a comma, a quote or a line break would
 /// split or break the header.
 fn unfit_for_columns(name: &str) -> Option<String> {
-    name.chars()
-        .find(|c| matches!(c, ',' | '"' | '\n' | '\r'))
-        .map(|c| format!("`{}` must not contain {c:?}: names become CSV column names", name.escape_debug()))
+    name.chars().find(|c| matches!(c, ',' | '"') || c.is_control()).map(|c| {
+        let what = if c.is_control() { "a control character " } else { "" };
+        format!(
+            "`{}` must not contain {what}{c:?}: names are printed and become CSV column names",
+            name.escape_debug()
+        )
+    })
 }
 
 /// Every semantic problem of the file.
@@ -105,10 +113,21 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     if sim.dt.is_finite() && sim.duration.is_finite() && sim.dt > sim.duration && sim.duration > 0.0 {
         p.add("simulation.dt", format!("{} s is longer than the whole run ({} s)", sim.dt, sim.duration));
     }
-    if let Some(name) = &file.name
-        && name.trim().is_empty()
-    {
-        p.add("name", "must not be empty");
+    if let Some(name) = &file.name {
+        if name.trim().is_empty() {
+            p.add("name", "must not be empty");
+        } else if let Some(c) = name.chars().find(|c| c.is_control()) {
+            // The scene's name is printed and names the recording (not a CSV column).
+            p.add("name", format!("`{}` must not contain a control character {c:?}", name.escape_debug()));
+        }
+    }
+    let total_joints = file.units.iter().map(|u| u.joints).fold(0usize, usize::saturating_add);
+    // (A unit beyond MAX_JOINTS is reported on its own.)
+    if total_joints > MAX_TOTAL_JOINTS && file.units.iter().all(|u| u.joints <= MAX_JOINTS) {
+        p.add(
+            "units",
+            format!("at most {MAX_TOTAL_JOINTS} joints in all, got {total_joints} (memory grows with each)"),
+        );
     }
 
     if file.units.len() > MAX_JOINTS {
@@ -417,7 +436,9 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     }
     let names = feedback_names(file);
     for (k, (name, at)) in names.iter().enumerate() {
-        if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
+        if let Some(why) = unfit_for_columns(name) {
+            p.add(format!("{at}.name"), why);
+        } else if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
             p.add(format!("{at}.name"), format!("`{name}` names {first} already"));
         }
     }
