@@ -136,10 +136,12 @@ fn amplitudes_beyond_the_joint_limit_warn_and_run() {
     let out = serpens(dir.path()).args(["run", "wide.ron"]).output().unwrap();
     assert_eq!(out.status.code(), Some(0));
     let err = String::from_utf8_lossy(&out.stderr);
+    // One line for the unit, not one per joint.
     assert!(
-        err.contains("warning: wide.ron: units[0] (`yaw`) joint 0: the desired motion reaches 1.9000 rad, beyond the joint limit ±1.5708 rad"),
+        err.contains("warning: wide.ron: units[0] (`yaw`) joints 0–1: the desired motion reaches up to 1.9000 rad, beyond the joint limit ±1.5708 rad"),
         "{err}"
     );
+    assert_eq!(err.matches("beyond the joint limit").count(), 1, "{err}");
 }
 
 /// `serpens run` stopped by `signal` after 1.5 s: exit 130, a CSV of whole rows, nothing else left.
@@ -432,5 +434,34 @@ fn a_run_without_a_steady_window_says_so_instead_of_reporting_zeros() {
     assert!(
         row.contains(",NaN,") && row.ends_with("no steady window (a run must last more than 2 s)"),
         "{row}"
+    );
+}
+
+#[test]
+fn sweep_values_are_checked_as_the_scene_fields_they_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    let sweep = |axes: &str| format!(r#"(scene: "s.ron", duration: 2.5, axes: [{axes}])"#);
+    std::fs::write(
+        d.join("negative.ron"),
+        sweep(r#"(target: Coupling("pitch", "yaw", Weight), values: [80.0, -5.0])"#),
+    )
+    .unwrap();
+    let (code, line) = failure(serpens(d).args(["sweep", "negative.ron"]).output().unwrap());
+    assert_eq!(code, 2);
+    assert!(line.contains("axes[0].values[1]: must be ≥ 0"), "{line}");
+    std::fs::write(d.join("tau.ron"), sweep(r#"(target: Unit("yaw", TimeConstant), values: [0.0])"#))
+        .unwrap();
+    let (code, line) = failure(serpens(d).args(["sweep", "tau.ron"]).output().unwrap());
+    assert_eq!((code, line.contains("axes[0].values[0]: must be > 0")), (2, true), "{line}");
+    // A value beyond the joint limit runs, and its row says so.
+    std::fs::write(d.join("reach.ron"), sweep(r#"(target: Unit("yaw", Amplitude), values: [1e9])"#)).unwrap();
+    let out = serpens(d).args(["sweep", "reach.ron", "--quiet"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.lines().nth(1).unwrap().contains("ok; warning: ") && table.contains("beyond the joint limit"),
+        "{table}"
     );
 }

@@ -603,24 +603,50 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
                 a.normal, a.tangential
             ))
         );
+        outln!(
+            out,
+            "  solver: {} substep(s) of {} Gauss–Seidel sweep(s) per step",
+            body.solver_iterations,
+            body.pgs_iterations
+        );
+        if !spec.feedback.is_empty() || !spec.phase_feedback.is_empty() {
+            outln!(out, "\nfeedback:");
+        }
+        for f in &spec.feedback {
+            let l = &f.law;
+            outln!(
+                out,
+                "  {:<12} {:?} → {}  kp {} ki {}  [{}, {}]  every {} s from {} s",
+                f.name,
+                f.signal,
+                target_name(spec, f.output),
+                l.kp,
+                l.ki,
+                l.min,
+                l.max,
+                f.period,
+                f.start
+            );
+        }
+        for f in &spec.phase_feedback {
+            let units: Vec<&str> = f.units.iter().map(|&u| spec.units[u].name.as_str()).collect();
+            outln!(
+                out,
+                "  {:<12} {:?} → PGL phases of {}  σ {}  low-pass {} s from {} s",
+                f.name,
+                f.signal,
+                units.join(", "),
+                f.sigma,
+                f.time_constant,
+                f.start
+            );
+        }
         outln!(out, "\ntransitions:");
         if spec.transitions.is_empty() {
             outln!(out, "  none");
         }
         for t in &spec.transitions {
-            let target = match t.target {
-                TransitionTarget::Unit { unit, parameter } => {
-                    format!("{}.{parameter:?}", spec.units[unit].name)
-                }
-                TransitionTarget::Joint { unit, joint, parameter } => {
-                    format!("{}[{joint}].{parameter:?}", spec.units[unit].name)
-                }
-                TransitionTarget::Coupling { coupling, parameter } => {
-                    let c = &spec.rhythm_couplings[coupling];
-                    format!("{}↔{}.{parameter:?}", spec.units[c.a].name, spec.units[c.b].name)
-                }
-                TransitionTarget::Mask { parameter } => format!("mask.{parameter:?}"),
-            };
+            let target = target_name(spec, t.target);
             let tr = &t.transition;
             outln!(
                 out,
@@ -635,6 +661,21 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
     outln!(out, "\nok");
     emit(&out);
     Ok(())
+}
+
+/// `yaw.Amplitude`, `yaw[3].Lag`, `pitch↔yaw.PhaseBias`, `mask.Midpoint`.
+fn target_name(spec: &serpens_model::network::NetworkSpec, target: TransitionTarget) -> String {
+    match target {
+        TransitionTarget::Unit { unit, parameter } => format!("{}.{parameter:?}", spec.units[unit].name),
+        TransitionTarget::Joint { unit, joint, parameter } => {
+            format!("{}[{joint}].{parameter:?}", spec.units[unit].name)
+        }
+        TransitionTarget::Coupling { coupling, parameter } => {
+            let c = &spec.rhythm_couplings[coupling];
+            format!("{}↔{}.{parameter:?}", spec.units[c.a].name, spec.units[c.b].name)
+        }
+        TransitionTarget::Mask { parameter } => format!("mask.{parameter:?}"),
+    }
 }
 
 /// What joint `k` of `unit` sets differently from the unit's first joint (and

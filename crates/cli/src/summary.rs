@@ -69,14 +69,14 @@ impl Summary {
             let lag = if lags.is_empty() {
                 "—".to_string()
             } else {
-                format!("{:.4} rad", lags.iter().sum::<f64>() / lags.len() as f64)
+                format!("{:.4} rad", Num(lags.iter().sum::<f64>() / lags.len() as f64))
             };
             let locked = match self.unlocked_at.get(u) {
                 Some(&t) if t >= t_end => "not locked".to_string(),
                 Some(&t) => format!("{t:.2} s"),
                 None => "—".to_string(),
             };
-            let _ = writeln!(out, "{:<12} {:>8.4} Hz {:>18} {:>14}", unit.name, f, lag, locked);
+            let _ = writeln!(out, "{:<12} {:>8.4} Hz {:>18} {:>14}", unit.name, Num(f), lag, locked);
         }
         if !spec.rhythm_couplings.is_empty() {
             let _ = writeln!(out, "\n{:<24} {:>12} {:>14}", "rhythm coupling", "phase bias", "measured lead");
@@ -86,8 +86,8 @@ impl Summary {
                     out,
                     "{:<24} {:>12.4} {:>14.4}",
                     format!("{} → {}", a.name, b.name),
-                    c.phase_bias,
-                    wrap(b.rhythm_phase - a.rhythm_phase)
+                    Num(c.phase_bias),
+                    Num(wrap(b.rhythm_phase - a.rhythm_phase))
                 );
             }
         }
@@ -109,8 +109,8 @@ impl Summary {
                     out,
                     "{:<16} {:>10.4} {:>10.4}",
                     format!("{}[{k}]", unit.name),
-                    (hi - lo) / 2.0,
-                    (hi + lo) / 2.0
+                    Num((hi - lo) / 2.0),
+                    Num((hi + lo) / 2.0)
                 );
             }
         }
@@ -130,25 +130,25 @@ pub fn render_metrics(
     let _ = writeln!(
         out,
         "  mean velocity     {:.4} m/s ({:.1} mm/s), {:.3} body lengths per cycle",
-        m.speed,
-        1e3 * m.speed,
-        m.body_lengths_per_cycle
+        Num(m.speed),
+        Num(1e3 * m.speed),
+        Num(m.body_lengths_per_cycle)
     );
     let _ =
         writeln!(out, "  path speed        {:.1} mm/s (COM path sampled once per cycle)", 1e3 * m.path_speed);
     let _ = writeln!(
         out,
         "  direction         {:+.1}° from the body axis (0 = towards the head, ±90 = sideways)",
-        m.travel_angle
+        Num(m.travel_angle)
     );
-    let _ = writeln!(out, "  heading rate      {:+.2} °/s", m.heading_rate);
+    let _ = writeln!(out, "  heading rate      {:+.2} °/s", Num(m.heading_rate));
     let _ = writeln!(
         out,
         "  final COM         ({:.3}, {:.3}, {:.3}) m, heading {:.1}°",
-        m.com[0],
-        m.com[1],
-        m.com[2],
-        m.heading.to_degrees()
+        Num(m.com[0]),
+        Num(m.com[1]),
+        Num(m.com[2]),
+        Num(m.heading.to_degrees())
     );
     let _ = writeln!(out, "  energy            {:.3} J", m.energy);
     let _ = writeln!(
@@ -167,4 +167,29 @@ pub fn render_metrics(
         );
     }
     out
+}
+
+/// A number for the tables: formatted as `f64` with the given width,
+/// precision and sign flag, except that a value that rounds to zero prints
+/// as `0.0000`, never `-0.0000`.
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let scale = 10f64.powi(f.precision().unwrap_or(6) as i32);
+        let v = if (self.0 * scale).round() == 0.0 { 0.0 } else { self.0 };
+        std::fmt::Display::fmt(&v, f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    #[test]
+    fn no_negative_zero_in_tables() {
+        assert_eq!(format!("{:>10.4}", Num(-0.00001)), "    0.0000");
+        assert_eq!(format!("{:+.1}", Num(-0.01)), "+0.0");
+        assert_eq!(format!("{:.4}", Num(-0.5)), "-0.5000");
+    }
 }

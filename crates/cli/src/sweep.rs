@@ -58,8 +58,8 @@ fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
     if i < n { Ok((i, n)) } else { Err(bad()) }
 }
 
-/// A finished run's metrics, or why it failed.
-pub type RunResult = Result<Vec<f64>, String>;
+/// A finished run's metrics and its scene's warnings, or why it failed.
+pub type RunResult = Result<(Vec<f64>, Vec<String>), String>;
 
 /// One run: its metrics, or why it failed; `None` if `stop` was set before it ended.
 pub fn run_one(sweep: &Sweep, run: usize, stop: &AtomicBool) -> Option<RunResult> {
@@ -84,7 +84,7 @@ pub fn run_one(sweep: &Sweep, run: usize, stop: &AtomicBool) -> Option<RunResult
             return Some(Err(e));
         }
     }
-    Some(Ok(metrics_of(&sim, &scene)))
+    Some(Ok((metrics_of(&sim, &scene), scene.warnings())))
 }
 
 /// The metric columns of a finished run (NaN where there is no steady window).
@@ -207,11 +207,14 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         cells.extend(sweep.runs[i].iter().map(f64::to_string));
         let (metrics, status) = match result {
             // Only a run with physics and a steady window has gait metrics.
-            Ok(m) if sweep.physics && m.iter().all(|v| v.is_nan()) => (
+            Ok((m, _)) if sweep.physics && m.iter().all(|v| v.is_nan()) => (
                 m.clone(),
                 format!("no steady window (a run must last more than {} s)", serpens_physics::STEADY_AFTER),
             ),
-            Ok(m) => (m.clone(), "ok".to_string()),
+            Ok((m, warnings)) if !warnings.is_empty() => {
+                (m.clone(), format!("ok; warning: {}", warnings.join("; ").replace([',', '\n'], ";")))
+            }
+            Ok((m, _)) => (m.clone(), "ok".to_string()),
             Err(e) => (vec![f64::NAN; METRICS.len()], e.replace([',', '\n'], ";")),
         };
         cells.extend(metrics.iter().map(f64::to_string));

@@ -32,6 +32,34 @@ pub mod serpenoid;
 pub mod transition;
 pub mod trig;
 
+/// A number as messages show it: between 10⁻³ and 10¹⁵ in magnitude its
+/// shortest decimal, or six significant digits if that is long
+/// (`0.00347222`); scientific beyond (`1e308`, not 309 digits; `2.0833e-7`,
+/// not `0.000000`).
+pub fn readable(v: f64) -> String {
+    let magnitude = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e15).contains(&magnitude) {
+        let shortest = format!("{v}");
+        if shortest.len() <= 10 {
+            return shortest;
+        }
+        // Six significant digits, trailing zeros dropped.
+        let decimals = (5 - magnitude.log10().floor() as i32).max(0) as usize;
+        let fixed = format!("{v:.decimals$}");
+        if fixed.contains('.') {
+            fixed.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            fixed
+        }
+    } else if magnitude < 1e-3 {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// The types needed to describe and run a network.
 pub mod prelude {
     pub use crate::dmp::{DesiredFunction, DmpGains, DmpMode, Harmonic};
@@ -44,4 +72,19 @@ pub mod prelude {
     };
     pub use crate::serpenoid::{JointWave, SerpenoidShape};
     pub use crate::transition::{Transition, TransitionShape};
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn readable_numbers() {
+        use super::readable;
+        assert_eq!(readable(1e308), "1e308");
+        assert_eq!(readable(-1e308), "-1e308");
+        assert_eq!(readable(2.0833333e-7), "2.0833e-7");
+        assert_eq!(readable(1.0 / 288.0), "0.00347222");
+        assert_eq!(readable(0.25), "0.25");
+        assert_eq!(readable(80.0), "80");
+        assert_eq!(readable(0.0), "0");
+    }
 }

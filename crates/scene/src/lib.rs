@@ -170,7 +170,9 @@ impl Scene {
             (dt > max_dt).then(|| SceneError::Semantic {
                 path,
                 message: format!(
-                    "{dt} s is unstable for these couplings and gains: RK4 needs dt ≤ {max_dt:.6} s (lower dt or the weights)"
+                    "{} s is unstable for these couplings and gains: RK4 needs dt ≤ {} s (lower dt or the weights)",
+                    serpens_model::readable(dt),
+                    serpens_model::readable(max_dt)
                 ),
             })
         };
@@ -272,7 +274,12 @@ impl Scene {
         network.validate().map_err(|e| e.to_string())?;
         let (dt, max_dt) = (self.simulation().dt, network.max_stable_dt());
         if dt > max_dt {
-            return Err(format!("with {value}, dt = {dt} s is unstable (RK4 needs dt ≤ {max_dt:.6} s)"));
+            let (value, dt, max_dt) = (
+                serpens_model::readable(value),
+                serpens_model::readable(dt),
+                serpens_model::readable(max_dt),
+            );
+            return Err(format!("with {value}, dt = {dt} s is unstable (RK4 needs dt ≤ {max_dt} s)"));
         }
         Ok(scene)
     }
@@ -423,19 +430,33 @@ fn reach_warnings(network: &NetworkSpec, body: &BodySpec) -> Vec<String> {
     let limit = body.joint_limit;
     let mut out = Vec::new();
     for (u, unit) in network.units.iter().enumerate() {
-        for (k, joint) in unit.joints.iter().enumerate() {
-            let d = &joint.desired;
-            let reach = d.offset.abs()
-                + d.amplitude.abs()
-                + d.harmonics.iter().map(|h| h.sin.abs() + h.cos.abs()).sum::<f64>();
-            if reach > limit {
-                let reach = if reach < 1e4 { format!("{reach:.4}") } else { format!("{reach:.3e}") };
-                out.push(format!(
-                    "units[{u}] (`{}`) joint {k}: the desired motion reaches {reach} rad, beyond the joint limit ±{limit:.4} rad; the joint will run into its stop",
-                    unit.name
-                ));
-            }
-        }
+        // One line per unit: the joints that reach beyond the limit, and how far.
+        let reaches: Vec<(usize, f64)> = unit
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, joint)| {
+                let d = &joint.desired;
+                let harmonics: f64 = d.harmonics.iter().map(|h| h.sin.abs() + h.cos.abs()).sum();
+                (k, d.offset.abs() + d.amplitude.abs() + harmonics)
+            })
+            .filter(|&(_, reach)| reach > limit)
+            .collect();
+        let Some(furthest) = reaches.iter().map(|r| r.1).reduce(f64::max) else { continue };
+        let reach = if furthest < 1e4 { format!("{furthest:.4}") } else { format!("{furthest:.3e}") };
+        let joints = if reaches.len() == unit.joints.len() && reaches.len() > 1 {
+            format!("joints 0–{}", reaches.len() - 1)
+        } else if let [(k, _)] = reaches[..] {
+            format!("joint {k}")
+        } else {
+            let list: Vec<String> = reaches.iter().map(|(k, _)| k.to_string()).collect();
+            format!("joints {}", list.join(", "))
+        };
+        let up_to = if reaches.len() > 1 { "up to " } else { "" };
+        out.push(format!(
+            "units[{u}] (`{}`) {joints}: the desired motion reaches {up_to}{reach} rad, beyond the joint limit ±{limit:.4} rad; the joints will run into their stops",
+            unit.name
+        ));
     }
     out
 }

@@ -127,8 +127,20 @@ impl Sweep {
                     format!("{:?} names nothing in {}", axis.target, base.origin),
                 ),
             }
-            if axis.values.iter().any(|v| !v.is_finite()) {
-                err(format!("axes[{i}].values"), "must be finite numbers".into());
+            // Each value as the scene's own field would be checked.
+            let (positive, non_negative) = crate::validate::value_bounds(&axis.target);
+            let range = axis.range.map(|(lo, hi)| [("range.0", lo), ("range.1", hi)]);
+            let values = axis.values.iter().enumerate().map(|(j, &v)| (format!("values[{j}]"), v));
+            let ends = range.into_iter().flatten().map(|(f, v)| (f.to_string(), v));
+            for (field, v) in values.chain(ends) {
+                let at = format!("axes[{i}].{field}");
+                if !v.is_finite() {
+                    err(at, format!("must be a finite number, got {v}"));
+                } else if positive && v <= 0.0 {
+                    err(at, format!("must be > 0 (τ, α, the mask's steepness), got {v}"));
+                } else if non_negative && v < 0.0 {
+                    err(at, format!("must be ≥ 0 (frequencies and weights), got {v}"));
+                }
             }
             match (file.samples, &axis.range) {
                 (None, _) if axis.values.is_empty() => {

@@ -26,7 +26,7 @@ impl Problems {
     fn finite(&mut self, path: impl Into<String>, value: f64) -> bool {
         let ok = value.is_finite();
         if !ok {
-            self.add(path, format!("must be a finite number, got {value}"));
+            self.add(path, format!("must be a finite number, got {}", serpens_model::readable(value)));
         }
         ok
     }
@@ -34,14 +34,14 @@ impl Problems {
     fn positive(&mut self, path: impl Into<String>, value: f64, unit: &str) {
         let path = path.into();
         if self.finite(path.clone(), value) && value <= 0.0 {
-            self.add(path, format!("must be > 0{unit}, got {value}"));
+            self.add(path, format!("must be > 0{unit}, got {}", serpens_model::readable(value)));
         }
     }
 
     fn non_negative(&mut self, path: impl Into<String>, value: f64, unit: &str) {
         let path = path.into();
         if self.finite(path.clone(), value) && value < 0.0 {
-            self.add(path, format!("must be ≥ 0{unit}, got {value}"));
+            self.add(path, format!("must be ≥ 0{unit}, got {}", serpens_model::readable(value)));
         }
     }
 
@@ -111,7 +111,8 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     p.positive("simulation.dt", sim.dt, " s");
     p.positive("simulation.duration", sim.duration, " s");
     if sim.dt.is_finite() && sim.duration.is_finite() && sim.dt > sim.duration && sim.duration > 0.0 {
-        p.add("simulation.dt", format!("{} s is longer than the whole run ({} s)", sim.dt, sim.duration));
+        let (dt, duration) = (serpens_model::readable(sim.dt), serpens_model::readable(sim.duration));
+        p.add("simulation.dt", format!("{dt} s is longer than the whole run ({duration} s)"));
     }
     if let Some(name) = &file.name {
         if name.trim().is_empty() {
@@ -471,17 +472,10 @@ fn check_target(
 ) -> (bool, bool) {
     let known = |name: &str| unit_index.contains_key(name);
     match target {
-        TargetSettings::Unit(name, parameter) => {
+        TargetSettings::Unit(name, _) => {
             if !known(name) {
                 p.add(field.to_string(), format!("unknown unit `{name}`"));
             }
-            (
-                matches!(parameter, UnitParameter::TimeConstant | UnitParameter::Gain),
-                matches!(
-                    parameter,
-                    UnitParameter::Frequency | UnitParameter::Weight | UnitParameter::DriveWeight
-                ),
-            )
         }
         TargetSettings::Joint(name, k, parameter) => {
             match unit_index.get(name.as_str()) {
@@ -498,12 +492,8 @@ fn check_target(
                     format!("joint 0 has no previous joint in its unit: `{parameter:?}` names the pair of a joint ≥ 1 with the one before it (the drive from the RGL neuron is the unit's `DriveWeight`, `DrivePhaseBias`)"),
                 );
             }
-            (
-                matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
-                matches!(parameter, JointParameter::Frequency | JointParameter::Weight),
-            )
         }
-        TargetSettings::Coupling(a, b, parameter) => {
+        TargetSettings::Coupling(a, b, _) => {
             let exists = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (a, b));
             if !exists {
                 let reversed = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (b, a));
@@ -514,10 +504,33 @@ fn check_target(
                 };
                 p.add(field.to_string(), format!("no coupling between (\"{a}\", \"{b}\"){hint}"));
             }
-            (false, matches!(parameter, serpens_model::network::CouplingParameter::Weight))
         }
-        TargetSettings::Mask(parameter) => {
-            (matches!(parameter, serpens_model::network::MaskParameter::Steepness), false)
-        }
+        TargetSettings::Mask(_) => {}
+    }
+    value_bounds(target)
+}
+
+/// Whether a target's values must be `> 0` (τ, α, the mask's steepness) and
+/// whether `≥ 0` (frequencies, weights), for transitions, controllers and
+/// sweep axes alike.
+pub(crate) fn value_bounds(target: &TargetSettings) -> (bool, bool) {
+    use serpens_model::network::{CouplingParameter, MaskParameter};
+    match target {
+        TargetSettings::Unit(_, parameter) => (
+            matches!(parameter, UnitParameter::TimeConstant | UnitParameter::Gain),
+            matches!(
+                parameter,
+                UnitParameter::Frequency
+                    | UnitParameter::RhythmFrequency
+                    | UnitParameter::Weight
+                    | UnitParameter::DriveWeight
+            ),
+        ),
+        TargetSettings::Joint(_, _, parameter) => (
+            matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
+            matches!(parameter, JointParameter::Frequency | JointParameter::Weight),
+        ),
+        TargetSettings::Coupling(_, _, parameter) => (false, *parameter == CouplingParameter::Weight),
+        TargetSettings::Mask(parameter) => (*parameter == MaskParameter::Steepness, false),
     }
 }
