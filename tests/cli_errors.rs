@@ -303,6 +303,10 @@ fn more_threads_than_runs_are_not_started_and_a_huge_csv_still_plots() {
         for cell in cells.iter_mut().skip(1) {
             *cell = if k % 2 == 0 { "1e308".into() } else { "-1e308".into() };
         }
+        // And a time far beyond the others (found by tests/fuzz.rs: it overflowed plotters).
+        if k == 2 {
+            cells[0] = "1e308".into();
+        }
         assert_eq!(cells.len(), width);
         *line = cells.join(",");
     }
@@ -464,4 +468,29 @@ fn sweep_values_are_checked_as_the_scene_fields_they_set() {
         table.lines().nth(1).unwrap().contains("ok; warning: ") && table.contains("beyond the joint limit"),
         "{table}"
     );
+}
+
+#[test]
+fn a_csv_of_dash_streams_to_standard_output_and_the_summary_to_standard_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = serpens(d)
+        .args(["run"])
+        .arg(preset("sidewinding.ron"))
+        .args(["--duration", "2.5", "--no-rrd", "--csv", "-"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.starts_with("t,"), "{stdout:.200}");
+    let width = stdout.lines().next().unwrap().split(',').count();
+    assert!(
+        stdout
+            .lines()
+            .skip(1)
+            .all(|r| r.split(',').count() == width && r.split(',').all(|v| v.parse::<f64>().is_ok()))
+    );
+    assert_eq!(stdout.lines().count(), 1 + 251, "t = 0 to 2.5 s at 100 Hz");
+    assert!(stderr.contains("mean velocity"), "the summary is on stderr: {stderr}");
+    assert_eq!(leftovers(d, &[]), Vec::<String>::new(), "no file named `-`");
 }

@@ -147,9 +147,11 @@ fn a_sweep_as_a_slurm_job_array_survives_preemption_and_merges_byte_identical() 
     let serpens = assert_cmd::cargo::cargo_bin("serpens");
     std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"), d.join("s.ron"))
         .unwrap();
-    let values: Vec<String> = (1..=12).map(|k| format!("{}", 0.1 * k as f64)).collect();
+    // 24 runs, eight per task: preempted after 3 s, a task has some done and some not
+    // on machines from half to twice this one's speed.
+    let values: Vec<String> = (1..=24).map(|k| format!("{}", 0.05 * k as f64)).collect();
     let sweep = format!(
-        r#"(scene: "s.ron", duration: 40.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
+        r#"(scene: "s.ron", duration: 20.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
         values.join(", ")
     );
     std::fs::write(d.join("grid.ron"), sweep).unwrap();
@@ -157,7 +159,7 @@ fn a_sweep_as_a_slurm_job_array_survives_preemption_and_merges_byte_identical() 
     let mut full = Command::new(&serpens);
     full.current_dir(d).args(["sweep", "grid.ron", "--quiet", "--csv", "full.csv"]);
     assert!(full.status().unwrap().success());
-    // Three array tasks of four runs each, every task its own shard.
+    // Three array tasks of eight runs each, every task its own shard.
     let script = format!(
         "#!/bin/sh\n#SBATCH --output={d}/task-%a.out\n#SBATCH --error={d}/task-%a.err\n\
          cd {d}\nexec {} sweep grid.ron --shard ${{SLURM_ARRAY_TASK_ID}}/3 --csv part-${{SLURM_ARRAY_TASK_ID}}.csv --resume --quiet --threads 1\n",
@@ -183,7 +185,7 @@ fn a_sweep_as_a_slurm_job_array_survives_preemption_and_merges_byte_identical() 
     let _ = cluster.run(Command::new("scancel").args(["--full", "--signal=TERM", &task0]));
     cluster.wait_gone(&job, Duration::from_secs(300));
     let err = std::fs::read_to_string(d.join("task-0.err")).unwrap();
-    assert!(err.contains("interrupted:") && err.contains("of 4 runs finished"), "task 0: {err}");
+    assert!(err.contains("interrupted:") && err.contains("of 8 runs finished"), "task 0: {err}");
     // The scheduler runs it again: the same command continues where it stopped.
     let again =
         cluster.run(Command::new("sbatch").args(["--parsable", "--array=0"]).arg(d.join("job.sh"))).unwrap();

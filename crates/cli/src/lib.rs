@@ -327,11 +327,15 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     if args.timing && stepped > 0 {
         let per_step = stepping.as_secs_f64() / stepped as f64;
-        emit(&format!(
+        let line = format!(
             "timing: {:.3} us/step over {stepped} steps ({:.0}× real time)\n",
             per_step * 1e6,
             dt / per_step
-        ));
+        );
+        match args.csv.as_deref().is_some_and(output::is_stdout) {
+            true => eprint!("{line}"),
+            false => emit(&line),
+        }
     }
     if !args.quiet {
         let t_end = sim.time();
@@ -368,14 +372,18 @@ fn run(args: RunArgs) -> Result<(), Failure> {
                 _ => {}
             }
         }
-        if let Some(path) = &args.csv {
+        if let Some(path) = args.csv.as_deref().filter(|p| !output::is_stdout(p)) {
             let _ = writeln!(report, "\nCSV: {}", path.display());
         }
         if let Some(path) = &recorded {
             let _ =
                 writeln!(report, "recording: {} (open it with `rerun {}`)", path.display(), path.display());
         }
-        emit(&report);
+        // With the CSV on standard output, the summary goes to standard error.
+        match args.csv.as_deref().is_some_and(output::is_stdout) {
+            true => eprint!("{report}"),
+            false => emit(&report),
+        }
     }
     Ok(())
 }

@@ -2,8 +2,8 @@
 //! export; the PNG of `plot`): bytes go to a hidden temporary file beside the
 //! target, which is renamed into place only when the command succeeds
 //! ([`serpens_files::PartialFile`]). A failed run leaves no half-written file.
+//! The path `-` is standard output (written as it goes).
 
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -13,15 +13,26 @@ use serpens_files::PartialFile;
 pub struct OutputFile {
     target: PathBuf,
     partial: Option<PartialFile>,
-    out: Option<BufWriter<File>>,
+    out: Option<BufWriter<Box<dyn Write>>>,
+}
+
+/// Whether `path` means standard output.
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
 }
 
 impl OutputFile {
     /// Open the temporary file now, so an unwritable path fails before the run
-    /// (symbolic links written through, devices refused: see `serpens_files`).
+    /// (symbolic links written through, devices refused: see `serpens_files`);
+    /// `-` writes to standard output.
     pub fn create(target: &Path) -> Result<Self, String> {
+        if is_stdout(target) {
+            let out: Box<dyn Write> = Box::new(std::io::stdout());
+            return Ok(Self { target: target.to_path_buf(), partial: None, out: Some(BufWriter::new(out)) });
+        }
         let (partial, file) = PartialFile::create(target, false)?;
-        Ok(Self { target: target.to_path_buf(), partial: Some(partial), out: Some(BufWriter::new(file)) })
+        let out: Box<dyn Write> = Box::new(file);
+        Ok(Self { target: target.to_path_buf(), partial: Some(partial), out: Some(BufWriter::new(out)) })
     }
 
     /// Write one row (values joined by commas, f64 in shortest round-trip form).
@@ -51,8 +62,14 @@ impl OutputFile {
     /// Flush, sync and move into place.
     pub fn finish(mut self) -> Result<(), String> {
         let out = self.out.take().expect("open until finished");
-        out.into_inner()
+        let mut inner = out
+            .into_inner()
             .map_err(|e| format!("{}: write failed: {}", self.target.display(), e.into_error()))?;
-        self.partial.take().expect("open until finished").finish()
+        inner.flush().map_err(|e| format!("{}: write failed: {e}", self.target.display()))?;
+        drop(inner);
+        match self.partial.take() {
+            Some(partial) => partial.finish(),
+            None => Ok(()),
+        }
     }
 }

@@ -276,7 +276,13 @@ fn panel(
     }
     for l in lines {
         let style = ShapeStyle::from(&l.colour).stroke_width(l.width);
-        let series = chart.draw_series(LineSeries::new(l.values.iter().copied(), style)).map_err(draw_err)?;
+        // Points outside the axes are drawn on their edge: plotters maps every
+        // point to pixels, and one far outside would overflow the mapping.
+        let (xr, yr) = (chart.x_range(), chart.y_range());
+        let (x_lo, x_hi) = (xr.start.min(xr.end), xr.start.max(xr.end));
+        let (y_lo, y_hi) = (yr.start.min(yr.end), yr.start.max(yr.end));
+        let inside = l.values.iter().map(|&(px, py)| (px.clamp(x_lo, x_hi), py.clamp(y_lo, y_hi)));
+        let series = chart.draw_series(LineSeries::new(inside, style)).map_err(draw_err)?;
         if let Some(label) = &l.label {
             let colour = l.colour;
             series
@@ -316,7 +322,8 @@ pub fn render_png(table: &RunTable, title: &str, width: u32, height: u32) -> Res
         let root = root.titled(title, ("sans-serif", 28)).map_err(draw_err)?;
         let panels = root.split_evenly((2, 2));
         let t = table.time();
-        let t_range = Some(t[0]..t[t.len() - 1]);
+        // The time axis of the finite times (a corrupted CSV may hold any value).
+        let t_range = Some(span(t.iter().map(|v| v.clamp(-PLOT_LIMIT, PLOT_LIMIT))));
         let units = table.units();
 
         let mut cpg = Vec::new();

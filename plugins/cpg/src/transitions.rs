@@ -25,7 +25,11 @@
 //! `Transition::start` is absolute simulation time here (the scene and the
 //! network builder give it the same way).
 
-use std::collections::BTreeMap;
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+
+use bevy_ecs::lifecycle::HookContext;
+use bevy_ecs::world::DeferredWorld;
 
 use bevy_ecs::prelude::*;
 use serpens_model::transition::{Advance, ParameterSchedule, Schedule, Transition, TransitionCurve};
@@ -92,10 +96,40 @@ pub enum TransitionState {
 /// The schedule of every parameter that has transitions, keyed by target
 /// entity and parameter (see the module docs); the running ones with their
 /// resolved curves, which the integrator evaluates at each RK4 stage.
+///
+/// Work per step is in proportion to the schedules that act: new transitions
+/// arrive through a component hook, waiting schedules sit in a queue ordered
+/// by when their first curve moves.
 #[derive(Resource, Debug, Default)]
 pub struct TransitionSchedules {
-    schedules: BTreeMap<(Entity, NeuronParameter), ParameterSchedule<Entity>>,
+    schedules: BTreeMap<ScheduleKey, ParameterSchedule<Entity>>,
     running: Vec<(Entity, NeuronParameter, Schedule)>,
+    /// Transitions inserted since the last step (by [`transition_inserted`]).
+    inserted: Vec<Entity>,
+    /// Schedules by the instant a member's curve first moves (earliest first;
+    /// stale entries are harmless).
+    waiting: BinaryHeap<Reverse<(u64, ScheduleKey)>>,
+    /// The schedules that act (started, or due within the step).
+    active: BTreeSet<ScheduleKey>,
+    /// Whether every existing transition was looked at once (those spawned
+    /// before this resource existed, which the hook could not record).
+    scanned: bool,
+}
+
+/// A schedule's parameter: target entity and which parameter.
+type ScheduleKey = (Entity, NeuronParameter);
+
+/// `x`'s position in the total order of `f64` as an unsigned integer.
+fn order_key(x: f64) -> u64 {
+    let bits = x.to_bits();
+    if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
+}
+
+/// Hook of [`ParameterTransition`]: record the entity for the next step.
+fn transition_inserted(mut world: DeferredWorld, context: HookContext) {
+    if let Some(mut book) = world.get_resource_mut::<TransitionSchedules>() {
+        book.inserted.push(context.entity);
+    }
 }
 
 impl TransitionSchedules {
@@ -113,6 +147,7 @@ impl TransitionSchedules {
 
 /// A scheduled move of one parameter of one entity.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[component(on_insert = transition_inserted)]
 pub struct ParameterTransition {
     /// The neuron or motoneuron whose parameter moves.
     pub target: Entity,
@@ -258,28 +293,49 @@ pub fn advance_transitions(
     let (t, dt) = (clock.time(), clock.dt());
     let book = &mut *book;
     // 1. New transitions join their parameter's schedule, by start then entity.
-    // (A tick comparison per transition; reading through `Mut` marks nothing changed.)
-    let mut fresh: Vec<(f64, Entity)> = transitions
-        .iter_mut()
+    let mut inserted = std::mem::take(&mut book.inserted);
+    if !book.scanned {
+        inserted.extend(transitions.iter().map(|(e, _)| e));
+        book.scanned = true;
+    }
+    let mut fresh: Vec<(f64, Entity)> = inserted
+        .into_iter()
+        .filter_map(|e| transitions.get(e).ok())
         .filter(|(e, tr)| {
-            tr.is_added()
-                && tr.state == TransitionState::Pending
+            tr.state == TransitionState::Pending
                 && !book.schedules.get(&(tr.target, tr.parameter)).is_some_and(|s| s.contains(*e))
         })
         .map(|(e, tr)| (tr.transition.start, e))
         .collect();
     fresh.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    fresh.dedup_by_key(|f| f.1);
     for (_, entity) in fresh {
         let Ok((_, tr)) = transitions.get(entity) else { continue };
-        let schedule = book.schedules.entry((tr.target, tr.parameter)).or_default();
-        schedule.insert(entity, tr.transition.on_step_grid(dt));
+        let key = (tr.target, tr.parameter);
+        let transition = tr.transition.on_step_grid(dt);
+        book.schedules.entry(key).or_default().insert(entity, transition);
+        book.waiting.push(Reverse((order_key(transition.begins()), key)));
+    }
+    // Waiting schedules whose first curve moves within this step start acting.
+    while let Some(Reverse((begins, key))) = book.waiting.peek().copied() {
+        if begins >= order_key(t + dt) {
+            break;
+        }
+        book.waiting.pop();
+        if book.schedules.contains_key(&key) {
+            book.active.insert(key);
+        }
     }
     // 2–3. Start, retire and apply.
     book.running.clear();
     let mut retired = Vec::new();
     let mut finished = Vec::new();
-    for (&(target, parameter), schedule) in &mut book.schedules {
-        // Work per step only for the schedules that act.
+    let active: Vec<ScheduleKey> = book.active.iter().copied().collect();
+    for (target, parameter) in active {
+        let Some(schedule) = book.schedules.get_mut(&(target, parameter)) else {
+            book.active.remove(&(target, parameter));
+            continue;
+        };
         if !schedule.is_due(t, dt) {
             continue;
         }
@@ -347,6 +403,7 @@ pub fn advance_transitions(
     }
     for key in finished {
         book.schedules.remove(&key);
+        book.active.remove(&key);
     }
     for entity in retired {
         if let Ok((_, mut tr)) = transitions.get_mut(entity) {
