@@ -467,11 +467,27 @@ pub(crate) fn parse_ron<T: serde::de::DeserializeOwned>(text: &str) -> Result<T,
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .with_recursion_limit(64)
         .from_str(text)
-        .map_err(|e| SceneError::Syntax {
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
+        .map_err(|e| {
+            let (line, column) = (e.span.start.line, e.span.start.col);
+            let message = fraction_for_integer(text, line, column).unwrap_or_else(|| e.code.to_string());
+            SceneError::Syntax { line, column, message }
         })
+}
+
+/// A clearer message for RON's "Expected comma" at the `.` of a number where
+/// a whole number is expected (`joints: 6.5`): the parser read `6` and then
+/// stopped at the fraction.
+fn fraction_for_integer(text: &str, line: usize, column: usize) -> Option<String> {
+    let row: Vec<char> = text.lines().nth(line.checked_sub(1)?)?.chars().collect();
+    let at = column.checked_sub(1)?;
+    if row.get(at) != Some(&'.') || !row.get(at.checked_sub(1)?)?.is_ascii_digit() {
+        return None;
+    }
+    let is_number = |c: &char| c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '+' | '-');
+    let start = row[..at].iter().rposition(|c| !is_number(c)).map_or(0, |p| p + 1);
+    let end = row[at..].iter().position(|c| !is_number(c)).map_or(row.len(), |p| at + p);
+    let number: String = row[start..end].iter().collect();
+    Some(format!("expected a whole number here, found `{number}`"))
 }
 
 /// SplitMix64: a small, seedable, portable generator (initial phases, sweep samples).
