@@ -1,6 +1,7 @@
 //! Every error path of the command line gives exit 2 (bad input) or 1 (a run
 //! that failed) with one clear `error:` line, no panic, and no partial output.
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -144,23 +145,30 @@ fn amplitudes_beyond_the_joint_limit_warn_and_run() {
     assert_eq!(err.matches("beyond the joint limit").count(), 1, "{err}");
 }
 
+/// `serpens ARGS` in `dir`, sent `signal` (`-TERM`, …) after `after_ms`: its
+/// exit code and its one `error:` line.
+fn signalled(dir: &Path, args: &[&OsStr], signal: &str, after_ms: u64) -> (i32, String) {
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
+        .current_dir(dir)
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(after_ms));
+    let status = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    failure(child.wait_with_output().unwrap())
+}
+
 /// `serpens run` stopped by `signal` after 1.5 s: exit 130, a CSV of whole rows, nothing else left.
 fn a_signal_keeps_a_csv_of_whole_rows(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("long.csv");
-    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
-        .arg("run")
-        .arg(preset("sidewinding.ron"))
-        .args(["--duration", "100000", "--quiet", "--no-rrd", "--csv"])
-        .arg(&csv)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let status = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    let (code, line) = failure(out);
+    let scene = preset("sidewinding.ron");
+    let args = [OsStr::new("run"), scene.as_os_str(), "--duration".as_ref(), "100000".as_ref()];
+    let args =
+        [&args[..], &["--quiet".as_ref(), "--no-rrd".as_ref(), "--csv".as_ref(), csv.as_os_str()]].concat();
+    let (code, line) = signalled(dir.path(), &args, signal, 1500);
     assert_eq!(code, 130, "{signal}: {line}");
     assert!(
         line.starts_with("error: interrupted at t = ") && line.contains("holds every row up to then"),
@@ -196,21 +204,8 @@ fn sigterm_stops_a_sweep_and_keeps_the_rows_of_finished_runs() {
     // 40 runs of 30 s each, one thread: a few finish in 4 s, most do not.
     let sweep = r#"(scene: "s.ron", duration: 30.0, axes: [(target: Unit("yaw", Amplitude), values: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]), (target: Unit("pitch", Amplitude), values: [0.1, 0.2, 0.3, 0.4])])"#;
     std::fs::write(d.join("grid.ron"), sweep).unwrap();
-    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
-        .current_dir(d)
-        .args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "table.csv"])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(4000));
-    assert!(
-        std::process::Command::new("kill")
-            .args(["-TERM", &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let (code, line) = failure(child.wait_with_output().unwrap());
+    let args = ["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "table.csv"].map(OsStr::new);
+    let (code, line) = signalled(d, &args, "-TERM", 4000);
     assert_eq!(code, 130, "{line}");
     assert!(line.contains("interrupted:") && line.contains("of 40 runs finished"), "{line}");
     let text = std::fs::read_to_string(d.join("table.csv")).unwrap();
@@ -383,21 +378,9 @@ fn a_sweep_stopped_by_sigterm_and_resumed_gives_the_uninterrupted_table() {
     let full =
         serpens(d).args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "full.csv"]).output();
     assert!(full.unwrap().status.success());
-    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
-        .current_dir(d)
-        .args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "part.csv", "--resume"])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(2500));
-    assert!(
-        std::process::Command::new("kill")
-            .args(["-TERM", &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let (code, line) = failure(child.wait_with_output().unwrap());
+    let args =
+        ["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "part.csv", "--resume"].map(OsStr::new);
+    let (code, line) = signalled(d, &args, "-TERM", 2500);
     assert_eq!(code, 130, "{line}");
     let partial = std::fs::read_to_string(d.join("part.csv")).unwrap();
     let finished = partial.lines().count() - 1;

@@ -11,16 +11,18 @@ use serpens::prelude::*;
 
 const DT: f64 = 1.0 / 240.0;
 
+/// The paper's Sigmoid from `start` over 2 s to `to`.
+fn sigmoid(start: f64, to: f64) -> Transition {
+    Transition { shape: TransitionShape::Sigmoid { steepness: None }, start, duration: 2.0, to }
+}
+
+/// A Smootherstep from `start` over `duration` to `to`.
+fn smootherstep(start: f64, duration: f64, to: f64) -> Transition {
+    Transition { shape: TransitionShape::Smootherstep, start, duration, to }
+}
+
 /// Figure 8 with transitions of every kind of parameter.
 fn busy_network() -> NetworkSpec {
-    let sigmoid = |start: f64, to: f64| Transition {
-        shape: TransitionShape::Sigmoid { steepness: None },
-        start,
-        duration: 2.0,
-        to,
-    };
-    let smooth =
-        |start: f64, to: f64| Transition { shape: TransitionShape::Smootherstep, start, duration: 1.5, to };
     let mut builder = NetworkBuilder::new("busy")
         .unit(UnitBuilder::new("pitch", 3).amplitude(0.3).lag(0.5).joint_desired(
             2,
@@ -41,13 +43,13 @@ fn busy_network() -> NetworkSpec {
         )
         .rhythm_coupling("pitch", "yaw", 60.0, 0.7)
         .coupling_transition("pitch", "yaw", CouplingParameter::PhaseBias, sigmoid(3.0, FRAC_PI_2))
-        .unit_transition("pitch", UnitParameter::Lag, smooth(2.0, 1.0))
+        .unit_transition("pitch", UnitParameter::Lag, smootherstep(2.0, 1.5, 1.0))
         .unit_transition("yaw", UnitParameter::Frequency, sigmoid(4.0, 0.5))
-        .unit_transition("yaw", UnitParameter::Offset, smooth(5.0, 0.2))
-        .joint_transition("pitch", 1, JointParameter::Amplitude, smooth(1.0, 0.5))
-        .coupling_transition("pitch", "yaw", CouplingParameter::Weight, smooth(6.0, 30.0));
+        .unit_transition("yaw", UnitParameter::Offset, smootherstep(5.0, 1.5, 0.2))
+        .joint_transition("pitch", 1, JointParameter::Amplitude, smootherstep(1.0, 1.5, 0.5))
+        .coupling_transition("pitch", "yaw", CouplingParameter::Weight, smootherstep(6.0, 1.5, 30.0));
     // A later transition of the same parameter takes over at its start.
-    builder = builder.unit_transition("pitch", UnitParameter::Lag, smooth(2.5, -0.3));
+    builder = builder.unit_transition("pitch", UnitParameter::Lag, smootherstep(2.5, 1.5, -0.3));
     schedules(builder).build().unwrap()
 }
 
@@ -55,27 +57,19 @@ fn busy_network() -> NetworkSpec {
 /// moves before an earlier one is over, a Sigmoid after a Smootherstep, and a
 /// Step between two steps of dt.
 fn schedules(builder: NetworkBuilder) -> NetworkBuilder {
-    let sigmoid = |start: f64, to: f64| Transition {
-        shape: TransitionShape::Sigmoid { steepness: None },
-        start,
-        duration: 2.0,
-        to,
-    };
-    let smooth =
-        |start: f64, to: f64| Transition { shape: TransitionShape::Smootherstep, start, duration: 2.0, to };
     let step = |start: f64, to: f64| Transition { shape: TransitionShape::Step, start, duration: 1.0, to };
     builder
         // Every parameter of the model a scene can now move.
-        .unit_transition("yaw", UnitParameter::RhythmFrequency, smooth(2.0, 0.4))
+        .unit_transition("yaw", UnitParameter::RhythmFrequency, smootherstep(2.0, 2.0, 0.4))
         .joint_transition("yaw", 2, JointParameter::Lag, sigmoid(3.0, 1.2))
-        .joint_transition("yaw", 3, JointParameter::Weight, smooth(1.0, 40.0))
-        .joint_transition("pitch", 2, JointParameter::HarmonicSin(2), smooth(1.5, 0.15))
+        .joint_transition("yaw", 3, JointParameter::Weight, smootherstep(1.0, 2.0, 40.0))
+        .joint_transition("pitch", 2, JointParameter::HarmonicSin(2), smootherstep(1.5, 2.0, 0.15))
         .joint_transition("pitch", 2, JointParameter::HarmonicCos(2), sigmoid(2.5, -0.1))
-        .mask_transition(MaskParameter::Midpoint, smooth(0.2, 1.5))
-        .mask_transition(MaskParameter::Steepness, smooth(0.5, 4.0))
+        .mask_transition(MaskParameter::Midpoint, smootherstep(0.2, 2.0, 1.5))
+        .mask_transition(MaskParameter::Steepness, smootherstep(0.5, 2.0, 4.0))
         .unit_transition("yaw", UnitParameter::Amplitude, sigmoid(7.0, 0.2))
         .unit_transition("yaw", UnitParameter::Amplitude, sigmoid(3.0, 0.55))
-        .unit_transition("pitch", UnitParameter::Amplitude, smooth(4.0, 0.5))
+        .unit_transition("pitch", UnitParameter::Amplitude, smootherstep(4.0, 2.0, 0.5))
         .unit_transition("pitch", UnitParameter::Amplitude, sigmoid(8.0, 0.15))
         .unit_transition("pitch", UnitParameter::Frequency, step(6.001, 0.4))
 }

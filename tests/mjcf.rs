@@ -5,20 +5,25 @@
 use std::path::Path;
 use std::process::Command;
 
+/// `serpens export-mjcf SCENE -o XML`, which must succeed.
+fn export(scene: &Path, xml: &Path) {
+    let out = assert_cmd::Command::cargo_bin("serpens")
+        .unwrap()
+        .args(["export-mjcf"])
+        .arg(scene)
+        .arg("-o")
+        .arg(xml)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
 #[test]
 fn the_exported_model_loads_with_the_right_joints_and_limits() {
     let dir = tempfile::tempdir().unwrap();
     let xml = dir.path().join("robot.xml");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron");
-    let out = assert_cmd::Command::cargo_bin("serpens")
-        .unwrap()
-        .args(["export-mjcf"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&xml)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    export(&scene, &xml);
     let check = r#"
 import sys, xml.etree.ElementTree as E
 root = E.parse(sys.argv[1]).getroot()
@@ -55,15 +60,7 @@ fn a_hostile_scene_name_is_escaped_and_stays_a_literal_name() {
     let scene = dir.path().join("hostile.ron");
     std::fs::write(&scene, text).unwrap();
     let xml = dir.path().join("robot.xml");
-    let out = assert_cmd::Command::cargo_bin("serpens")
-        .unwrap()
-        .args(["export-mjcf"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&xml)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    export(&scene, &xml);
     let check = r#"
 import sys, xml.etree.ElementTree as E
 root = E.parse(sys.argv[1]).getroot()

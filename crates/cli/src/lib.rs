@@ -197,6 +197,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     // place; the exit code is 130. Installed first, so that no moment of the
     // run is left to the default handler (which would leave temporary files).
     let interrupted = interrupt_flag();
+    // With the CSV on standard output, the timing line and the summary go to standard error.
+    let csv_on_stdout = args.csv.as_deref().is_some_and(output::is_stdout);
+    let report_out = |text: &str| if csv_on_stdout { eprint!("{text}") } else { emit(text) };
     if !(args.sample_hz > 0.0 && args.sample_hz.is_finite()) {
         return Err(bad_input(format!("--sample-hz must be a number > 0, got {}", args.sample_hz)));
     }
@@ -332,10 +335,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             per_step * 1e6,
             dt / per_step
         );
-        match args.csv.as_deref().is_some_and(output::is_stdout) {
-            true => eprint!("{line}"),
-            false => emit(&line),
-        }
+        report_out(&line);
     }
     if !args.quiet {
         let t_end = sim.time();
@@ -379,11 +379,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             let _ =
                 writeln!(report, "recording: {} (open it with `rerun {}`)", path.display(), path.display());
         }
-        // With the CSV on standard output, the summary goes to standard error.
-        match args.csv.as_deref().is_some_and(output::is_stdout) {
-            true => eprint!("{report}"),
-            false => emit(&report),
-        }
+        report_out(&report);
     }
     Ok(())
 }

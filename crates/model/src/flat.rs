@@ -103,43 +103,23 @@ impl FlatCpg {
         let dt = self.dt;
         let system = &mut self.cpg.system;
         let mut drivers = Vec::new();
-        self.schedules.retain_mut(|(slot, schedule)| {
-            match schedule.advance(t, dt, || Some(system.read(*slot)), |()| {}) {
-                Advance::Idle => true,
-                Advance::Gone => false,
-                Advance::Finished(end) => {
-                    system.write(*slot, Moving::at_rest(end));
-                    false
-                }
-                Advance::Running(value, resolved) => {
-                    system.write(*slot, Moving::at_rest(value));
-                    drivers.push((*slot, resolved));
-                    true
-                }
+        advance_schedules(&mut self.schedules, t, dt, &mut drivers, |slot, value| match value {
+            Some(v) => {
+                system.write(slot, Moving::at_rest(v));
+                v
             }
+            None => system.read(slot),
         });
         system.set_drivers(drivers);
         let mask = &mut self.mask;
         self.running_mask.clear();
-        let running_mask = &mut self.running_mask;
-        self.mask_schedules.retain_mut(|(which, schedule)| {
+        advance_schedules(&mut self.mask_schedules, t, dt, &mut self.running_mask, |which, value| {
             let slot = match which {
                 MaskParameter::Steepness => &mut mask.steepness,
                 MaskParameter::Midpoint => &mut mask.midpoint,
             };
-            match schedule.advance(t, dt, || Some(*slot), |()| {}) {
-                Advance::Idle => true,
-                Advance::Gone => false,
-                Advance::Finished(end) => {
-                    *slot = end;
-                    false
-                }
-                Advance::Running(value, resolved) => {
-                    *slot = value;
-                    running_mask.push((*which, resolved));
-                    true
-                }
-            }
+            *slot = value.unwrap_or(*slot);
+            *slot
         });
         self.cpg.step(t, dt)?;
         self.steps += 1;
@@ -150,6 +130,32 @@ impl FlatCpg {
         }
         Ok(())
     }
+}
+
+/// One step's bookkeeping of every schedule in `list` (see
+/// [`ParameterSchedule::advance`]): `access(key, Some(v))` sets the parameter,
+/// `access(key, None)` reads it; finished schedules leave `list`, running ones
+/// are pushed onto `running` to be evaluated within the step.
+fn advance_schedules<K: Copy>(
+    list: &mut Vec<(K, ParameterSchedule<()>)>,
+    t: f64,
+    dt: f64,
+    running: &mut Vec<(K, Schedule)>,
+    mut access: impl FnMut(K, Option<f64>) -> f64,
+) {
+    list.retain_mut(|(key, schedule)| match schedule.advance(t, dt, || Some(access(*key, None)), |()| {}) {
+        Advance::Idle => true,
+        Advance::Gone => false,
+        Advance::Finished(end) => {
+            access(*key, Some(end));
+            false
+        }
+        Advance::Running(value, resolved) => {
+            access(*key, Some(value));
+            running.push((*key, resolved));
+            true
+        }
+    });
 }
 
 /// The schedule of `key` in `list`, added at the end if new.

@@ -280,6 +280,13 @@ impl<Id: Copy + PartialEq> ParameterSchedule<Id> {
         self.begins = self.begins.min(transition.begins());
     }
 
+    /// Take member `id` out: the schedule goes on as if it had never been
+    /// scheduled (the others resolved again from the same base).
+    pub fn remove(&mut self, id: Id) {
+        self.members.retain(|(m, _)| *m != id);
+        self.begins = self.members.iter().map(|(_, m)| m.begins()).fold(f64::INFINITY, f64::min);
+    }
+
     /// Whether `id` is a member.
     pub fn contains(&self, id: Id) -> bool {
         self.members.iter().any(|(m, _)| *m == id)
@@ -311,21 +318,38 @@ impl<Id: Copy + PartialEq> ParameterSchedule<Id> {
     /// first remaining one's `p0` becomes the base), then the acting one if it
     /// is over (its `p1` becomes the base). Returns the value that holds for
     /// good once no member is left (then the schedule is finished).
-    pub fn retire(&mut self, t: f64, mut retired: impl FnMut(Id)) -> Option<f64> {
-        let base = self.base?;
+    pub fn retire(&mut self, t: f64, retired: impl FnMut(Id)) -> Option<f64> {
+        let mut resolved = self.resolved();
+        self.retire_resolved(t, &mut resolved, retired)
+    }
+
+    /// [`Self::retire`] given this schedule `resolved`, which is brought along:
+    /// the dropped members' curves leave it and its base becomes the new one
+    /// (the remaining curves' `p0` are the same resolved again, so nothing is
+    /// resolved twice).
+    fn retire_resolved(
+        &mut self,
+        t: f64,
+        resolved: &mut Schedule,
+        mut retired: impl FnMut(Id),
+    ) -> Option<f64> {
+        self.base?;
         let started = self.members.partition_point(|(_, m)| m.start <= t);
         if started == 0 {
             return None;
         }
-        let resolved = self.resolved();
         let acting = &resolved.curves[started - 1];
         let (drop, new_base) = if acting.transition.is_over(t) {
             (started, acting.transition.to)
         } else {
             (started - 1, acting.from)
         };
-        self.members.drain(..drop).for_each(|(id, _)| retired(id));
-        self.base = Some(if drop == 0 { base } else { new_base });
+        if drop > 0 {
+            self.members.drain(..drop).for_each(|(id, _)| retired(id));
+            resolved.curves.drain(..drop);
+            resolved.base = new_base;
+            self.base = Some(new_base);
+        }
         self.members.is_empty().then_some(new_base)
     }
 
@@ -351,12 +375,10 @@ impl<Id: Copy + PartialEq> ParameterSchedule<Id> {
                 }
             }
         }
-        match self.retire(t, &mut retired) {
+        let mut schedule = self.resolved();
+        match self.retire_resolved(t, &mut schedule, &mut retired) {
             Some(end) => Advance::Finished(end),
-            None => {
-                let schedule = self.resolved();
-                Advance::Running(schedule.at(t).value, schedule)
-            }
+            None => Advance::Running(schedule.at(t).value, schedule),
         }
     }
 

@@ -347,18 +347,8 @@ pub fn advance_transitions(
             .filter(|(e, _)| !transitions.get(*e).is_ok_and(|(_, tr)| alive(tr)))
             .map(|(e, _)| *e)
             .collect();
-        if !gone.is_empty() {
-            let kept: Vec<(Entity, Transition)> =
-                schedule.members().iter().copied().filter(|(e, _)| !gone.contains(e)).collect();
-            let mut rebuilt = ParameterSchedule::default();
-            for (e, tr) in kept {
-                rebuilt.insert(e, tr);
-            }
-            if schedule.is_active() {
-                let current = schedule.resolved().at(t).value;
-                rebuilt.activate(current);
-            }
-            *schedule = rebuilt;
+        for entity in gone {
+            schedule.remove(entity);
         }
         if schedule.members().is_empty() {
             finished.push((target, parameter));
