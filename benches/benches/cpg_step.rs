@@ -1,5 +1,7 @@
 //! One CPG step (RK4 over every θ, y, z, plus the start-up mask): the ECS
-//! plugin against a flat-array loop over the same model functions.
+//! plugin against a flat-array loop over the same kernel, and against the
+//! kernel's scalar reference (one neuron at a time, as the equations read:
+//! `RhsKernel::Reference`, the kernel before it worked in lanes).
 //!
 //! ```text
 //! cargo bench -p serpens_benches --bench cpg_step
@@ -10,6 +12,7 @@
 use divan::Bencher;
 use divan::counter::ItemsCount;
 use serpens::prelude::*;
+use serpens_model::kernel::RhsKernel;
 
 fn main() {
     divan::main();
@@ -35,6 +38,16 @@ const SIZES: [(usize, usize); 5] = [(2, 12), (2, 120), (2, 1200), (10, 120), (10
 #[divan::bench(args = SIZES)]
 fn flat(bencher: Bencher, (units, joints): (usize, usize)) {
     let mut cpg = FlatCpg::new(&network(units, joints), DT);
+    for _ in 0..240 {
+        cpg.step().unwrap();
+    }
+    bencher.counter(ItemsCount::new(joints)).bench_local(|| cpg.step().unwrap());
+}
+
+#[divan::bench(args = SIZES)]
+fn reference(bencher: Bencher, (units, joints): (usize, usize)) {
+    let mut cpg = FlatCpg::new(&network(units, joints), DT);
+    cpg.cpg.system.set_kernel(RhsKernel::Reference);
     for _ in 0..240 {
         cpg.step().unwrap();
     }

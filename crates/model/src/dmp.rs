@@ -144,6 +144,46 @@ impl Moving {
     }
 }
 
+/// The extra harmonics `h(θ) = Σ (a_m sin mθ + b_m cos mθ)` at one phase:
+/// `h`, `h′`, `h″`, and the terms of their coefficients' rates,
+/// `Σ (ȧ_m sin mθ + ḃ_m cos mθ)`, `Σ (ä_m sin mθ + b̈_m cos mθ)` and
+/// `Σ m(ȧ_m cos mθ − ḃ_m sin mθ)`. All zero without harmonics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HarmonicSums {
+    /// `h(θ)`.
+    pub value: f64,
+    /// `h′(θ)`.
+    pub slope: f64,
+    /// `h″(θ)`.
+    pub curvature: f64,
+    /// `Σ (ȧ_m sin mθ + ḃ_m cos mθ)`.
+    pub rate: f64,
+    /// `Σ (ä_m sin mθ + b̈_m cos mθ)`.
+    pub acceleration: f64,
+    /// `Σ m(ȧ_m cos mθ − ḃ_m sin mθ)`.
+    pub cross: f64,
+}
+
+/// [`HarmonicSums`] of `harmonics` at `θ` (`rates[i]` for `harmonics[i]`;
+/// missing ones are at rest).
+#[inline]
+pub fn harmonic_sums(theta: f64, harmonics: &[Harmonic], rates: &[HarmonicRates]) -> HarmonicSums {
+    let mut sums = HarmonicSums::default();
+    for (i, harmonic) in harmonics.iter().enumerate() {
+        let m = harmonic.order as f64;
+        let (sm, cm) = (m * theta).sin_cos();
+        sums.value += harmonic.sin * sm + harmonic.cos * cm;
+        sums.slope += m * (harmonic.sin * cm - harmonic.cos * sm);
+        sums.curvature -= m * m * (harmonic.sin * sm + harmonic.cos * cm);
+        if let Some(r) = rates.get(i) {
+            sums.rate += r.sin_rate * sm + r.cos_rate * cm;
+            sums.acceleration += r.sin_acceleration * sm + r.cos_acceleration * cm;
+            sums.cross += m * (r.sin_rate * cm - r.cos_rate * sm);
+        }
+    }
+    sums
+}
+
 /// The desired motion given the driving phase and its derivatives, with
 /// amplitude and offset possibly in transition:
 ///
@@ -167,33 +207,35 @@ pub fn desired_motion(
     harmonics: &[Harmonic],
     rates: &[HarmonicRates],
 ) -> DesiredMotion {
+    let sums = harmonic_sums(theta, harmonics, rates);
+    desired_motion_with(sin_cos, theta_rate, theta_acceleration, amplitude, offset, sums)
+}
+
+/// [`desired_motion`] with the harmonics already summed (branch-free, so
+/// that a loop of it vectorizes).
+#[inline(always)]
+pub fn desired_motion_with(
+    sin_cos: (f64, f64),
+    theta_rate: f64,
+    theta_acceleration: f64,
+    amplitude: Moving,
+    offset: Moving,
+    h: HarmonicSums,
+) -> DesiredMotion {
     let (s, c) = sin_cos;
-    let (mut h, mut dh, mut ddh) = (0.0, 0.0, 0.0);
-    let (mut h_rate, mut h_acceleration, mut h_cross) = (0.0, 0.0, 0.0);
-    for (i, harmonic) in harmonics.iter().enumerate() {
-        let m = harmonic.order as f64;
-        let (sm, cm) = (m * theta).sin_cos();
-        h += harmonic.sin * sm + harmonic.cos * cm;
-        dh += m * (harmonic.sin * cm - harmonic.cos * sm);
-        ddh -= m * m * (harmonic.sin * sm + harmonic.cos * cm);
-        if let Some(r) = rates.get(i) {
-            h_rate += r.sin_rate * sm + r.cos_rate * cm;
-            h_acceleration += r.sin_acceleration * sm + r.cos_acceleration * cm;
-            h_cross += m * (r.sin_rate * cm - r.cos_rate * sm);
-        }
-    }
-    let slope = amplitude.value * c + dh;
-    let curvature = -amplitude.value * s + ddh;
+    let two = 2.0;
+    let slope = amplitude.value * c + h.slope;
+    let curvature = -amplitude.value * s + h.curvature;
     DesiredMotion {
-        position: offset.value + amplitude.value * s + h,
-        velocity: offset.rate + amplitude.rate * s + slope * theta_rate + h_rate,
+        position: offset.value + amplitude.value * s + h.value,
+        velocity: offset.rate + amplitude.rate * s + slope * theta_rate + h.rate,
         acceleration: offset.acceleration
             + amplitude.acceleration * s
-            + 2.0 * amplitude.rate * c * theta_rate
+            + two * amplitude.rate * c * theta_rate
             + curvature * theta_rate * theta_rate
             + slope * theta_acceleration
-            + h_acceleration
-            + 2.0 * h_cross * theta_rate,
+            + h.acceleration
+            + two * h.cross * theta_rate,
     }
 }
 
@@ -203,19 +245,44 @@ pub fn desired_motion(
 /// `Filter`: `ż = α(β(y_des − y) − z)/τ`.
 #[inline]
 pub fn transformation_rhs(gains: &DmpGains, y: f64, z: f64, desired: &DesiredMotion) -> (f64, f64) {
+    let rates = transformation_rates(gains, y, z, desired);
+    match gains.mode {
+        DmpMode::Tracking => (rates.output, rates.tracking),
+        DmpMode::Filter => (rates.output, rates.filter),
+    }
+}
+
+/// `ẏ` and `ż` of the transformation system in either mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TransformationRates {
+    /// `ẏ = z/τ`.
+    pub output: f64,
+    /// `ż` in `Tracking` mode.
+    pub tracking: f64,
+    /// `ż` in `Filter` mode.
+    pub filter: f64,
+}
+
+/// [`transformation_rhs`] in both modes, with `β = α/4` (the kernel computes
+/// both and picks one, without a branch).
+#[inline(always)]
+pub fn transformation_rates(
+    gains: &DmpGains,
+    y: f64,
+    z: f64,
+    desired: &DesiredMotion,
+) -> TransformationRates {
+    let (tau, alpha) = (gains.tau, gains.alpha);
     let beta = gains.beta();
-    let tau = gains.tau;
     // One division, not two: both rates are over τ.
     let per_tau = 1.0 / tau;
     let spring = beta * (desired.position - y);
-    let z_rate = match gains.mode {
-        DmpMode::Tracking => {
-            (gains.alpha * (spring - (z - tau * desired.velocity)) + tau * tau * desired.acceleration)
-                * per_tau
-        }
-        DmpMode::Filter => gains.alpha * (spring - z) * per_tau,
-    };
-    (z * per_tau, z_rate)
+    TransformationRates {
+        output: z * per_tau,
+        tracking: (alpha * (spring - (z - tau * desired.velocity)) + tau * tau * desired.acceleration)
+            * per_tau,
+        filter: alpha * (spring - z) * per_tau,
+    }
 }
 
 #[cfg(test)]

@@ -13,8 +13,17 @@
 //!    reused by its motoneuron;
 //! 3. sums `θ̇_i = ω_i + Σ w_ij sin(·) + s_i cos θ_i` in each neuron's
 //!    coupling order (`s_i`: the sensory input, zero without feedback);
-//! 4. for each motoneuron, the analytic `θ̈` of its driving neuron
-//!    ([`crate::kuramoto`]), its desired motion and its DMP ([`crate::dmp`]).
+//! 4. forms the analytic `θ̈_i` of every neuron the same way ([`crate::kuramoto`]);
+//! 5. for each motoneuron, the desired motion at its driver's phase and its
+//!    DMP ([`crate::dmp`]).
+//!
+//! [`RhsKernel::Vectorized`] (the default) runs each of these as one pass
+//! over all neurons, couplings or motoneurons, loops without branches that
+//! the compiler vectorizes, built twice: for the build target (SSE2 on
+//! x86-64) and for AVX2, chosen at run time. [`RhsKernel::Reference`] goes
+//! neuron by neuron as the equations read. Every element does the same
+//! IEEE-754 operations in the same order in all of them, so the results are
+//! bit-identical whichever runs, on any x86-64 machine (tested).
 //!
 //! The ECS plugin and [`crate::flat::FlatCpg`] both drive this kernel, so both
 //! give the same numbers.
@@ -23,7 +32,8 @@ use std::f64::consts::TAU;
 use std::fmt;
 
 use crate::dmp::{
-    DesiredFunction, DmpGains, Harmonic, HarmonicRates, Moving, desired_motion, transformation_rhs,
+    DesiredFunction, DmpGains, DmpMode, Harmonic, HarmonicRates, HarmonicSums, Moving, desired_motion,
+    desired_motion_with, harmonic_sums, transformation_rates, transformation_rhs,
 };
 use crate::kuramoto::{
     coupling_acceleration, coupling_rate, coupling_sin_cos, sensory_acceleration, sensory_rate,
@@ -31,6 +41,7 @@ use crate::kuramoto::{
 use crate::network::{CouplingEdge, NetworkGraph, ParameterRef, RK4_STABILITY_LIMIT};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::transition::Schedule;
+use crate::trig::sin_cos_each;
 
 /// An interneuron as the kernel is built from it.
 #[derive(Clone, Copy, Debug)]
@@ -142,8 +153,9 @@ pub struct CpgSystem {
     weight: Vec<f64>,
     weight_rate: Vec<f64>,
     phase_bias: Vec<f64>,
-    /// `(sin ϕ, cos ϕ)` per edge, kept with `phase_bias`.
-    bias_sin_cos: Vec<(f64, f64)>,
+    /// `sin ϕ` and `cos ϕ` per edge, kept with `phase_bias`.
+    bias_sin: Vec<f64>,
+    bias_cos: Vec<f64>,
     phase_bias_rate: Vec<f64>,
     /// Driving neuron of each motoneuron.
     pub driver: Vec<u32>,
@@ -153,14 +165,47 @@ pub struct CpgSystem {
     pub offset: Vec<Moving>,
     gains: Vec<DmpGains>,
     /// Extra harmonics per motoneuron (set with [`CpgSystem::set_harmonics`]).
-    pub harmonics: Vec<Vec<Harmonic>>,
+    harmonics: Vec<Vec<Harmonic>>,
     /// Their coefficients' rates under transition, one per harmonic.
     harmonic_rates: Vec<Vec<HarmonicRates>>,
+    /// The motoneurons that have harmonics, in order.
+    harmonic_motoneurons: Vec<u32>,
     drivers: Vec<(ParameterSlot, Schedule)>,
     /// [`CpgSystem::stiffness`], kept until a weight, a gain or the drivers change.
     stiffness_cache: Option<(f64, StateRef)>,
-    phase_sin_cos: Vec<(f64, f64)>,
-    edge_sin_cos: Vec<(f64, f64)>,
+    kernel: RhsKernel,
+    /// Per stage: `sin θ`, `cos θ` and `θ̈` per neuron; `sin`, `cos` of each
+    /// coupling's argument and its term of `θ̇` or `θ̈` per edge; the
+    /// harmonics' sums per motoneuron (zero without harmonics).
+    phase_sin: Vec<f64>,
+    phase_cos: Vec<f64>,
+    phase_acceleration: Vec<f64>,
+    edge_sin: Vec<f64>,
+    edge_cos: Vec<f64>,
+    edge_term: Vec<f64>,
+    harmonic_sums: Vec<HarmonicSums>,
+    /// The driver's `sin θ`, `cos θ`, `θ̇`, `θ̈` copied out per motoneuron,
+    /// so that the DMP pass reads contiguous memory (and vectorizes).
+    gathered: [Vec<f64>; 4],
+}
+
+/// How the right-hand side is evaluated. All three give the same bits: a
+/// vectorized loop does each element's IEEE-754 operations in the scalar
+/// order (Rust never reassociates nor fuses a multiply and an add), so the
+/// results do not depend on the instruction set; they differ only in speed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RhsKernel {
+    /// Passes over all neurons, couplings and motoneurons, each a loop the
+    /// compiler vectorizes: four elements to an instruction with AVX2 where
+    /// the processor has it (detected at run time), two with SSE2 or NEON
+    /// otherwise.
+    #[default]
+    Vectorized,
+    /// As `Vectorized`, never with instructions beyond the build target's.
+    Portable,
+    /// One neuron, coupling and motoneuron at a time, in the order the
+    /// equations read: the reference the others are checked against.
+    Reference,
 }
 
 /// A CPG ready to integrate: [`CpgSystem`] plus its state and RK4 buffers.
@@ -191,12 +236,17 @@ impl DenseCpg {
                 s.edge_source.push(c.source as u32);
                 s.weight.push(c.weight);
                 s.phase_bias.push(c.phase_bias);
-                s.bias_sin_cos.push(c.phase_bias.sin_cos());
+                let (sin, cos) = c.phase_bias.sin_cos();
+                s.bias_sin.push(sin);
+                s.bias_cos.push(cos);
             }
             s.edge_offsets.push(s.edge_target.len() as u32);
         }
         let (mut ys, mut zs) = (Vec::new(), Vec::new());
-        for m in motoneurons {
+        for (j, m) in motoneurons.into_iter().enumerate() {
+            if !m.desired.harmonics.is_empty() {
+                s.harmonic_motoneurons.push(j as u32);
+            }
             s.driver.push(m.driver as u32);
             s.amplitude.push(Moving::at_rest(m.desired.amplitude));
             s.offset.push(Moving::at_rest(m.desired.offset));
@@ -211,8 +261,10 @@ impl DenseCpg {
         s.phase_input = vec![0.0; n];
         s.weight_rate = vec![0.0; e];
         s.phase_bias_rate = vec![0.0; e];
-        s.phase_sin_cos = vec![(0.0, 1.0); n];
-        s.edge_sin_cos = vec![(0.0, 1.0); e];
+        (s.phase_sin, s.phase_cos, s.phase_acceleration) = (vec![0.0; n], vec![1.0; n], vec![0.0; n]);
+        (s.edge_sin, s.edge_cos, s.edge_term) = (vec![0.0; e], vec![1.0; e], vec![0.0; e]);
+        s.harmonic_sums = vec![HarmonicSums::default(); s.driver.len()];
+        s.gathered = std::array::from_fn(|_| vec![0.0; s.driver.len()]);
         phases.extend(ys);
         phases.extend(zs);
         DenseCpg { system: s, state: phases, rk4: Rk4::default(), previous: Vec::new() }
@@ -354,13 +406,30 @@ impl CpgSystem {
         self.harmonics.get(j)?.iter().position(|h| h.order == order)
     }
 
+    /// Motoneuron `j`'s extra harmonics.
+    pub fn harmonics(&self, j: usize) -> &[Harmonic] {
+        &self.harmonics[j]
+    }
+
     /// Replace motoneuron `j`'s harmonics (their coefficients come to rest).
     pub fn set_harmonics(&mut self, j: usize, harmonics: &[Harmonic]) {
         if self.harmonics[j] != harmonics {
             self.harmonics[j].clear();
             self.harmonics[j].extend_from_slice(harmonics);
             self.harmonic_rates[j] = vec![HarmonicRates::default(); harmonics.len()];
+            self.harmonic_sums[j] = HarmonicSums::default();
+            let listed = self.harmonic_motoneurons.binary_search(&(j as u32));
+            match (listed, harmonics.is_empty()) {
+                (Err(at), false) => self.harmonic_motoneurons.insert(at, j as u32),
+                (Ok(at), true) => _ = self.harmonic_motoneurons.remove(at),
+                _ => {}
+            }
         }
+    }
+
+    /// How the right-hand side is evaluated (default [`RhsKernel::Vectorized`]).
+    pub fn set_kernel(&mut self, kernel: RhsKernel) {
+        self.kernel = kernel;
     }
 
     /// `ϕ` of edge `e`.
@@ -372,7 +441,7 @@ impl CpgSystem {
     pub fn set_phase_bias(&mut self, e: usize, phase_bias: f64) {
         if self.phase_bias[e] != phase_bias {
             self.phase_bias[e] = phase_bias;
-            self.bias_sin_cos[e] = phase_bias.sin_cos();
+            (self.bias_sin[e], self.bias_cos[e]) = phase_bias.sin_cos();
         }
     }
 
@@ -535,79 +604,163 @@ impl OdeSystem for CpgSystem {
             let (slot, value) = (self.drivers[k].0, self.drivers[k].1.at(t));
             self.write(slot, value);
         }
+        match self.kernel {
+            RhsKernel::Reference => self.rhs_reference(x, dx),
+            #[cfg(target_arch = "x86_64")]
+            RhsKernel::Vectorized if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: the processor has AVX2 (detected just now).
+                #[allow(unsafe_code)]
+                unsafe {
+                    self.rhs_avx2(x, dx)
+                }
+            }
+            RhsKernel::Vectorized | RhsKernel::Portable => self.rhs_vectorized(x, dx),
+        }
+    }
+}
+
+impl CpgSystem {
+    /// [`Self::rhs_vectorized`] compiled for AVX2: the same operations, four
+    /// neurons to an instruction instead of two.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn rhs_avx2(&mut self, x: &[f64], dx: &mut [f64]) {
+        self.rhs_vectorized(x, dx);
+    }
+
+    /// The right-hand side in passes over all neurons, couplings and
+    /// motoneurons (module docs), each a loop without branches that the
+    /// compiler vectorizes: every element computes exactly what
+    /// [`Self::rhs_reference`] computes for it, and the sums over a neuron's
+    /// couplings run in its coupling order.
+    #[inline(always)]
+    fn rhs_vectorized(&mut self, x: &[f64], dx: &mut [f64]) {
+        let (n, m, edges) = (self.omega.len(), self.driver.len(), self.edge_target.len());
+        let (theta, motor) = x.split_at(n);
+        let (y, z) = motor.split_at(m);
+        let (theta_rate, dmotor) = dx.split_at_mut(n);
+        let (dy, dz) = dmotor.split_at_mut(m);
+        sin_cos_each(theta, &mut self.phase_sin, &mut self.phase_cos);
+        let (sin, cos) = (&self.phase_sin[..n], &self.phase_cos[..n]);
+        // sin/cos(θ_j − θ_i − ϕ_ij) and w_ij·sin(·) per coupling.
+        let (target, source) = (&self.edge_target[..edges], &self.edge_source[..edges]);
+        let (bias_sin, bias_cos, weight) =
+            (&self.bias_sin[..edges], &self.bias_cos[..edges], &self.weight[..edges]);
+        let (edge_sin, edge_cos, edge_term) =
+            (&mut self.edge_sin[..edges], &mut self.edge_cos[..edges], &mut self.edge_term[..edges]);
+        for e in 0..edges {
+            let (i, j) = (target[e] as usize, source[e] as usize);
+            let (s, c) = coupling_sin_cos((sin[i], cos[i]), (sin[j], cos[j]), (bias_sin[e], bias_cos[e]));
+            (edge_sin[e], edge_cos[e], edge_term[e]) = (s, c, coupling_rate(weight[e], s));
+        }
+        // θ̇_i = ω_i + s_i cos θ_i + Σ_j w_ij sin(·), in coupling order.
+        let coupling_sum = |terms: &[f64], i: usize, start: f64| {
+            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
+            terms[range].iter().fold(start, |sum, &term| sum + term)
+        };
+        for i in 0..n {
+            let start = self.omega[i] + sensory_rate(self.phase_input[i], cos[i]);
+            theta_rate[i] = coupling_sum(edge_term, i, start);
+        }
+        let theta_rate: &[f64] = theta_rate;
+        // Each coupling's term of θ̈, then θ̈_i = ω̇_i − s_i sin θ_i θ̇_i + Σ_j (·).
+        let (weight_rate, bias_rate) = (&self.weight_rate[..edges], &self.phase_bias_rate[..edges]);
+        for e in 0..edges {
+            let (own, source) = (theta_rate[target[e] as usize], theta_rate[source[e] as usize]);
+            edge_term[e] = coupling_acceleration(
+                weight[e],
+                weight_rate[e],
+                edge_sin[e],
+                edge_cos[e],
+                own,
+                source,
+                bias_rate[e],
+            );
+        }
+        let acceleration = &mut self.phase_acceleration[..n];
+        for i in 0..n {
+            let start = self.omega_rate[i] + sensory_acceleration(self.phase_input[i], sin[i], theta_rate[i]);
+            acceleration[i] = coupling_sum(edge_term, i, start);
+        }
+        let acceleration: &[f64] = acceleration;
+        // Per motoneuron: the desired motion at its driver's phase, the DMP.
+        for &j in &self.harmonic_motoneurons {
+            let j = j as usize;
+            let d = self.driver[j] as usize;
+            self.harmonic_sums[j] = harmonic_sums(theta[d], &self.harmonics[j], &self.harmonic_rates[j]);
+        }
+        let driver = &self.driver[..m];
+        let [g0, g1, g2, g3] = &mut self.gathered;
+        let (g0, g1, g2, g3) = (&mut g0[..m], &mut g1[..m], &mut g2[..m], &mut g3[..m]);
+        for j in 0..m {
+            let d = driver[j] as usize;
+            (g0[j], g1[j], g2[j], g3[j]) = (sin[d], cos[d], theta_rate[d], acceleration[d]);
+        }
+        let (amplitude, offset, gains, sums) =
+            (&self.amplitude[..m], &self.offset[..m], &self.gains[..m], &self.harmonic_sums[..m]);
+        let (y, z, dy, dz) = (&y[..m], &z[..m], &mut dy[..m], &mut dz[..m]);
+        for j in 0..m {
+            let desired = desired_motion_with((g0[j], g1[j]), g2[j], g3[j], amplitude[j], offset[j], sums[j]);
+            let rates = transformation_rates(&gains[j], y[j], z[j], &desired);
+            dy[j] = rates.output;
+            dz[j] = if gains[j].mode == DmpMode::Tracking { rates.tracking } else { rates.filter };
+        }
+    }
+
+    /// The right-hand side one element at a time (module docs), as the
+    /// equations read: the reference [`RhsKernel::Vectorized`] is checked against.
+    #[allow(clippy::needless_range_loop)] // indices as in the equations
+    fn rhs_reference(&mut self, x: &[f64], dx: &mut [f64]) {
         let n = self.omega.len();
         let m = self.driver.len();
         let (theta, motor) = x.split_at(n);
         let (y, z) = motor.split_at(m);
-        let (dtheta, dmotor) = dx.split_at_mut(n);
+        let (theta_rate, dmotor) = dx.split_at_mut(n);
         let (dy, dz) = dmotor.split_at_mut(m);
-
-        // One sin_cos per neuron; every coupling's sin/cos from the identities,
-        // summed into θ̇ in each neuron's coupling order after the sensory
-        // term. (Zipped slices keep the loops free of bounds checks but for
-        // the source look-ups.)
-        for (sc, &th) in self.phase_sin_cos.iter_mut().zip(theta) {
-            *sc = crate::trig::sin_cos(th);
+        for i in 0..n {
+            (self.phase_sin[i], self.phase_cos[i]) = crate::trig::sin_cos(theta[i]);
         }
-        let phase_sc = &self.phase_sin_cos[..];
-        for ((((rate_out, &omega), &own), &input), bounds) in dtheta
-            .iter_mut()
-            .zip(&self.omega)
-            .zip(phase_sc)
-            .zip(&self.phase_input)
-            .zip(self.edge_offsets.windows(2))
-        {
-            let edges = bounds[0] as usize..bounds[1] as usize;
-            let mut rate = omega + sensory_rate(input, own.1);
-            for (((sc_out, &source), &bias), &w) in self.edge_sin_cos[edges.clone()]
-                .iter_mut()
-                .zip(&self.edge_source[edges.clone()])
-                .zip(&self.bias_sin_cos[edges.clone()])
-                .zip(&self.weight[edges])
-            {
-                let sc = coupling_sin_cos(own, phase_sc[source as usize], bias);
-                *sc_out = sc;
-                rate += coupling_rate(w, sc.0);
+        let phase = |i: usize| (self.phase_sin[i], self.phase_cos[i]);
+        let edges_of = |i: usize| self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
+        for i in 0..n {
+            let mut rate = self.omega[i] + sensory_rate(self.phase_input[i], self.phase_cos[i]);
+            for e in edges_of(i) {
+                let source = phase(self.edge_source[e] as usize);
+                let (sin, cos) = coupling_sin_cos(phase(i), source, (self.bias_sin[e], self.bias_cos[e]));
+                (self.edge_sin[e], self.edge_cos[e]) = (sin, cos);
+                rate += coupling_rate(self.weight[e], sin);
             }
-            *rate_out = rate;
+            theta_rate[i] = rate;
         }
-        let theta_rate: &[f64] = dtheta;
-
-        // Per motoneuron: θ̈ of its driving neuron, the desired motion, the DMP.
-        // (Every per-motoneuron slice is cut to `m` so indexing by `j < m` is
-        // checked once, not per access.)
-        let (driver, amplitude, offset) = (&self.driver[..m], &self.amplitude[..m], &self.offset[..m]);
-        let (gains, harmonics, harmonic_rates) =
-            (&self.gains[..m], &self.harmonics[..m], &self.harmonic_rates[..m]);
-        let (y, z, dy, dz) = (&y[..m], &z[..m], &mut dy[..m], &mut dz[..m]);
-        let phase_sc = &phase_sc[..n];
-        let (omega_rate, theta, phase_input) = (&self.omega_rate[..n], &theta[..n], &self.phase_input[..n]);
         for j in 0..m {
-            let d = driver[j] as usize;
+            let d = self.driver[j] as usize;
             let own = theta_rate[d];
-            let edges = self.edge_offsets[d] as usize..self.edge_offsets[d + 1] as usize;
-            let mut acceleration = omega_rate[d] + sensory_acceleration(phase_input[d], phase_sc[d].0, own);
-            for ((((&(s, c), &source), &w), &w_rate), &bias_rate) in self.edge_sin_cos[edges.clone()]
-                .iter()
-                .zip(&self.edge_source[edges.clone()])
-                .zip(&self.weight[edges.clone()])
-                .zip(&self.weight_rate[edges.clone()])
-                .zip(&self.phase_bias_rate[edges])
-            {
-                acceleration +=
-                    coupling_acceleration(w, w_rate, s, c, own, theta_rate[source as usize], bias_rate);
+            let mut acceleration =
+                self.omega_rate[d] + sensory_acceleration(self.phase_input[d], self.phase_sin[d], own);
+            for e in edges_of(d) {
+                let source = theta_rate[self.edge_source[e] as usize];
+                let (w, w_rate, bias_rate) = (self.weight[e], self.weight_rate[e], self.phase_bias_rate[e]);
+                acceleration += coupling_acceleration(
+                    w,
+                    w_rate,
+                    self.edge_sin[e],
+                    self.edge_cos[e],
+                    own,
+                    source,
+                    bias_rate,
+                );
             }
             let desired = desired_motion(
                 theta[d],
-                phase_sc[d],
+                phase(d),
                 own,
                 acceleration,
-                amplitude[j],
-                offset[j],
-                &harmonics[j],
-                &harmonic_rates[j],
+                self.amplitude[j],
+                self.offset[j],
+                &self.harmonics[j],
+                &self.harmonic_rates[j],
             );
-            (dy[j], dz[j]) = transformation_rhs(&gains[j], y[j], z[j], &desired);
+            (dy[j], dz[j]) = transformation_rhs(&self.gains[j], y[j], z[j], &desired);
         }
     }
 }
@@ -630,7 +783,7 @@ mod tests {
             let arg = x[cpg.system.edge_source[e] as usize]
                 - x[cpg.system.edge_target[e] as usize]
                 - cpg.system.phase_bias(e);
-            let (s, c) = cpg.system.edge_sin_cos[e];
+            let (s, c) = (cpg.system.edge_sin[e], cpg.system.edge_cos[e]);
             assert!((s - arg.sin()).abs() < 1e-15 && (c - arg.cos()).abs() < 1e-15, "edge {e}");
         }
     }
@@ -691,6 +844,112 @@ mod tests {
             let (y, _) = cpg.motoneuron_state(j);
             assert!((y - y_des).abs() < 1e-6, "motoneuron {j}: y {y} vs y_des {y_des}");
         }
+    }
+
+    /// Three units of 5, 7 and 2 joints (no count a multiple of the lane
+    /// width), harmonics and the filter mode on some joints, sensory inputs,
+    /// and every kind of parameter moving.
+    fn mixed_network() -> DenseCpg {
+        use crate::network::{NetworkBuilder, UnitBuilder};
+        let harmonic = DesiredFunction {
+            offset: 0.1,
+            amplitude: 0.4,
+            harmonics: vec![
+                Harmonic { order: 2, sin: 0.1, cos: -0.05 },
+                Harmonic { order: 3, sin: 0.02, cos: 0.03 },
+            ],
+        };
+        let filter = DmpGains { tau: 0.7, alpha: 6.0, mode: DmpMode::Filter };
+        let spec = NetworkBuilder::new("mixed")
+            .unit(UnitBuilder::new("a", 5).amplitude(0.5).lag(0.6).joint_desired(2, harmonic.clone()))
+            .unit(
+                UnitBuilder::new("b", 7)
+                    .amplitude(0.3)
+                    .lag(-0.4)
+                    .joint_gains(3, filter)
+                    .joint_gains(6, filter),
+            )
+            .unit(UnitBuilder::new("c", 2).amplitude(0.2).joint_desired(1, harmonic))
+            .rhythm_coupling("a", "b", 40.0, 0.8)
+            .rhythm_coupling("b", "c", 20.0, -1.1)
+            .rhythm_coupling("a", "c", 10.0, 0.3)
+            .build()
+            .unwrap();
+        let mut cpg = DenseCpg::from_graph(&spec.graph());
+        for i in 0..cpg.neuron_count() {
+            cpg.system.set_phase_input(i, 0.3 * (i as f64).sin());
+        }
+        let moving = |k: f64| Moving { value: 0.5 + 0.1 * k, rate: 0.2 - 0.03 * k, acceleration: -0.1 * k };
+        let s = &mut cpg.system;
+        for i in 0..s.omega.len() {
+            let f = s.read(ParameterSlot::Frequency(i));
+            s.write(ParameterSlot::Frequency(i), Moving { value: f, ..moving(i as f64) });
+        }
+        for e in 0..s.edge_target.len() {
+            s.write(ParameterSlot::Weight(e), Moving { value: s.weight(e), ..moving(e as f64) });
+            s.write(ParameterSlot::PhaseBias(e), Moving { value: s.phase_bias(e), ..moving(-(e as f64)) });
+        }
+        for j in 0..s.driver.len() {
+            s.write(ParameterSlot::Amplitude(j), moving(j as f64));
+            s.write(ParameterSlot::Offset(j), moving(0.5 * j as f64));
+        }
+        let with_harmonics = s.harmonic_motoneurons.clone();
+        for j in with_harmonics {
+            s.write(ParameterSlot::HarmonicSin(j as usize, 1), moving(2.0));
+            s.write(ParameterSlot::HarmonicCos(j as usize, 0), moving(3.0));
+        }
+        cpg
+    }
+
+    /// The vectorized kernels give the reference's bits, derivative by derivative
+    /// and over many steps, whatever the instruction set.
+    #[test]
+    fn every_kernel_gives_the_reference_bits() {
+        let cpg = mixed_network();
+        let x: Vec<f64> =
+            (0..cpg.state.len()).map(|k| 0.37 * k as f64 - 2.0 + 1e3 * (k % 3) as f64).collect();
+        let rhs = |kernel: RhsKernel| {
+            let mut system = cpg.system.clone();
+            system.set_kernel(kernel);
+            let mut dx = vec![0.0; x.len()];
+            system.rhs(0.3, &x, &mut dx);
+            dx.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let reference = rhs(RhsKernel::Reference);
+        assert_eq!(rhs(RhsKernel::Portable), reference);
+        assert_eq!(rhs(RhsKernel::Vectorized), reference);
+        let run = |kernel: RhsKernel| {
+            let mut cpg = mixed_network();
+            cpg.system.set_kernel(kernel);
+            let dt = 1.0 / 240.0;
+            for k in 0..600 {
+                cpg.step(k as f64 * dt, dt).unwrap();
+            }
+            cpg.state.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let reference = run(RhsKernel::Reference);
+        assert_eq!(run(RhsKernel::Portable), reference);
+        assert_eq!(run(RhsKernel::Vectorized), reference);
+    }
+
+    #[test]
+    fn harmonics_set_later_enter_the_vectorized_kernel() {
+        let mut vectorized = DenseCpg::from_graph(&figure8().graph());
+        let mut reference = vectorized.clone();
+        reference.system.set_kernel(RhsKernel::Reference);
+        let harmonics = [Harmonic { order: 2, sin: 0.2, cos: 0.1 }];
+        for cpg in [&mut vectorized, &mut reference] {
+            cpg.system.set_harmonics(3, &harmonics);
+            cpg.system.set_harmonics(0, &harmonics);
+            cpg.system.set_harmonics(3, &[]);
+        }
+        assert_eq!(vectorized.system.harmonic_motoneurons, [0]);
+        let dt = 1.0 / 240.0;
+        for k in 0..240 {
+            vectorized.step(k as f64 * dt, dt).unwrap();
+            reference.step(k as f64 * dt, dt).unwrap();
+        }
+        assert_eq!(vectorized.state, reference.state);
     }
 
     #[test]

@@ -7,7 +7,8 @@
 //! `|n| < 2²⁰`), evaluates the fdlibm minimax polynomials on `[−π/4, π/4]`
 //! (error below one ulp there) and picks the quadrant without branches.
 //! Beyond `|θ| ≤ 2²⁰·π/2 ≈ 1.6·10⁶` rad it hands over to [`f64::sin_cos`].
-//! Deterministic like everything else: a pure function of its argument.
+//! Deterministic like everything else: a pure function of its argument,
+//! whether [`sin_cos_each`] runs vectorized or not.
 
 use std::f64::consts::FRAC_2_PI;
 
@@ -43,9 +44,30 @@ const C: [f64; 6] = [
 /// `(sin θ, cos θ)` (see the module docs).
 #[inline]
 pub fn sin_cos(theta: f64) -> (f64, f64) {
-    if theta.is_nan() || theta.abs() > LIMIT {
-        return theta.sin_cos();
+    if theta.abs() <= LIMIT { reduced(theta) } else { theta.sin_cos() }
+}
+
+/// `(sin[i], cos[i]) = sin_cos(θ[i])` for every `i`. When every phase is in
+/// the reduced range (always, but for runs of days) the loop has no branch
+/// and the compiler vectorizes it.
+#[inline(always)]
+pub fn sin_cos_each(theta: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    let each = theta.iter().zip(sin).zip(cos);
+    if theta.iter().all(|t| t.abs() <= LIMIT) {
+        for ((&t, s), c) in each {
+            (*s, *c) = reduced(t);
+        }
+    } else {
+        for ((&t, s), c) in each {
+            (*s, *c) = sin_cos(t);
+        }
     }
+}
+
+/// Cody–Waite reduction by `π/2`, the fdlibm polynomials, the quadrant's
+/// signs (selects, no branches).
+#[inline(always)]
+fn reduced(theta: f64) -> (f64, f64) {
     // n = round(θ·2/π); r = θ − n·π/2 in [−π/4, π/4].
     let shifted = theta * FRAC_2_PI + ROUND;
     let quadrant = shifted.to_bits() & 3;
@@ -58,8 +80,10 @@ pub fn sin_cos(theta: f64) -> (f64, f64) {
     let w = 1.0 - half;
     let cos_r = w + (((1.0 - w) - half) + poly);
     // Quadrant q: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
-    let (s, c) = if quadrant & 1 == 1 { (cos_r, -sin_r) } else { (sin_r, cos_r) };
-    if quadrant & 2 == 2 { (-s, -c) } else { (s, c) }
+    let odd = quadrant & 1 == 1;
+    let (s, c) = (if odd { cos_r } else { sin_r }, if odd { -sin_r } else { cos_r });
+    let opposite = quadrant & 2 == 2;
+    (if opposite { -s } else { s }, if opposite { -c } else { c })
 }
 
 #[cfg(test)]
@@ -94,5 +118,20 @@ mod tests {
             assert_eq!(sin_cos(theta), theta.sin_cos(), "beyond the limit it is libm's");
         }
         assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
+    }
+
+    /// [`sin_cos_each`] is [`sin_cos`] of each phase, bit for bit, also
+    /// when some phase takes libm's path.
+    #[test]
+    fn each_is_the_scalar_bits() {
+        let long: Vec<f64> = (0..37).map(|k| 0.37 * k as f64 - 5.0 + 1e5 * (k % 4) as f64).collect();
+        for theta in [long.clone(), [long, vec![2e6, f64::NAN, -0.0, 1e300]].concat()] {
+            let (mut sin, mut cos) = (vec![0.0; theta.len()], vec![0.0; theta.len()]);
+            sin_cos_each(&theta, &mut sin, &mut cos);
+            for (k, &t) in theta.iter().enumerate() {
+                let (s0, c0) = sin_cos(t);
+                assert_eq!((sin[k].to_bits(), cos[k].to_bits()), (s0.to_bits(), c0.to_bits()), "{t}");
+            }
+        }
     }
 }

@@ -131,11 +131,11 @@ impl CpgKernel {
             NeuronParameter::Gain => ParameterSlot::Gain(motoneuron()?),
             NeuronParameter::HarmonicSin { order } => {
                 let j = motoneuron()?;
-                ParameterSlot::HarmonicSin(j, system.harmonics[j].iter().position(|h| h.order == order)?)
+                ParameterSlot::HarmonicSin(j, system.harmonics(j).iter().position(|h| h.order == order)?)
             }
             NeuronParameter::HarmonicCos { order } => {
                 let j = motoneuron()?;
-                ParameterSlot::HarmonicCos(j, system.harmonics[j].iter().position(|h| h.order == order)?)
+                ParameterSlot::HarmonicCos(j, system.harmonics(j).iter().position(|h| h.order == order)?)
             }
             // The mask acts on the commands, after the kernel (`apply_startup_mask`).
             NeuronParameter::MaskSteepness | NeuronParameter::MaskMidpoint => return None,
