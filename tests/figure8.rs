@@ -1,4 +1,4 @@
-//! The paper's Figure 8 network (DESIGN §1.7), run in the ECS for 20 s.
+//! The paper's Figure 8 network, run in the ECS for 20 s.
 
 mod common;
 

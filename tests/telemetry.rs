@@ -1,4 +1,4 @@
-//! Telemetry (DESIGN §3.4): the entity paths and their row counts, in memory
+//! Telemetry: the entity paths and their row counts, in memory
 //! and in a saved `.rrd`; transition lines; a recording cut by Ctrl-C; a
 //! viewer that goes away; `serpens plot`.
 

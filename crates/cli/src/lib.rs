@@ -1,4 +1,4 @@
-//! The `serpens` command line (DESIGN §3.2).
+//! The `serpens` command line.
 //!
 //! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
 //!   [--connect [URL]] [--spawn] [--no-physics] [--no-footer] [--quiet] [--timing]`

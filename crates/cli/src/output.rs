@@ -1,4 +1,4 @@
-//! Output files written atomically (the CSV of a run, DESIGN §3.3; the MJCF
+//! Output files written atomically (the CSV of a run; the MJCF
 //! export; the PNG of `plot`): bytes go to a hidden temporary file beside the
 //! target, which is renamed into place only when the command succeeds
 //! ([`serpens_files::PartialFile`]). A failed run leaves no half-written file.

@@ -156,7 +156,7 @@ impl Simulation {
         }
     }
 
-    /// Column names of the CSV (DESIGN §3.3): `t`, the CPG's, then with
+    /// Column names of the CSV: `t`, the CPG's, then with
     /// physics the joints' angle and torque, the COM and the heading. With
     /// several robots, each robot's columns in turn, prefixed `<robot>.`.
     pub fn columns(&self) -> Vec<String> {

@@ -1,4 +1,4 @@
-//! The robot's body as plain data (DESIGN §2): a chain of `J + 1` identical
+//! The robot's body as plain data: a chain of `J + 1` identical
 //! box links joined by `J` revolute joints, each joint belonging to a
 //! functional unit whose axis it turns about. The physics plugin builds it.
 //!

@@ -1,7 +1,6 @@
 //! The mathematics of the serpens triple-layered CPG.
 //!
-//! Three layers of neurons generate the joint commands of a snake robot
-//! (DESIGN §1):
+//! Three layers of neurons generate the joint commands of a snake robot:
 //!
 //! - the **rhythm generation layer** (RGL): one Kuramoto phase oscillator per
 //!   functional unit (e.g. the pitch joints, the yaw joints), mutually coupled —

@@ -2,7 +2,7 @@
 //! [`NetworkBuilder`] (or by the scene loader), and expanded into neurons and
 //! couplings by [`NetworkSpec::graph`].
 //!
-//! Topology (DESIGN §1.2–1.4), for units `u` with `J_u` joints each:
+//! Topology, for units `u` with `J_u` joints each:
 //!
 //! - one RGL neuron per unit; each [`RhythmCoupling`] `(a, b, w, ϕ)` adds
 //!   `w·sin(θ_Rb − θ_Ra − ϕ)` to `θ̇_Ra` and `w·sin(θ_Ra − θ_Rb + ϕ)` to `θ̇_Rb`;

@@ -1,4 +1,4 @@
-//! Smooth parameter transitions (DESIGN §1.6).
+//! Smooth parameter transitions.
 //!
 //! A parameter moves from `p0` to `p1` starting at `t1` over a duration `D`:
 //!

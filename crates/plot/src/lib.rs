@@ -1,4 +1,4 @@
-//! Figures of a run from its CSV (DESIGN §3.3), without a viewer.
+//! Figures of a run from its CSV, without a viewer.
 //!
 //! [`RunTable::parse`] reads the CSV; [`render_png`] draws four panels — the
 //! paper's kinds of figure:

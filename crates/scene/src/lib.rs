@@ -1,4 +1,4 @@
-//! The serpens scene format (DESIGN §3.1).
+//! The serpens scene format.
 //!
 //! A scene is a RON file: simulation settings, functional units, RGL
 //! couplings, the robot body and a schedule of transitions. [`Scene::load`]

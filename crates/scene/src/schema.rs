@@ -1,5 +1,5 @@
 //! The RON schema of a scene file: plain serde structs. Every optional field
-//! has the paper's default (DESIGN §1.7, §2); unknown fields are errors.
+//! has the paper's default; unknown fields are errors.
 
 use serde::Deserialize;
 use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};

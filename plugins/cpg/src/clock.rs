@@ -42,7 +42,7 @@ impl SimClock {
     }
 }
 
-/// Sampling at a fixed rate on a fixed-step clock (DESIGN §3.3): a sample is
+/// Sampling at a fixed rate on a fixed-step clock: a sample is
 /// taken at the first step at or after each instant `i / rate`, at most one
 /// per step.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,4 +1,4 @@
-//! Parameter transitions as entities (DESIGN §1.6).
+//! Parameter transitions as entities.
 //!
 //! A [`ParameterTransition`] names the entity and parameter it moves. The
 //! transitions of one parameter form a schedule, ordered by their scheduled

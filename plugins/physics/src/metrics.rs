@@ -1,4 +1,4 @@
-//! Gait metrics (DESIGN §2), accumulated every step from the robot's state.
+//! Gait metrics, accumulated every step from the robot's state.
 //!
 //! - **COM**: mass-weighted mean of the link centres (equal masses: the mean).
 //! - **Heading**: angle in the ground plane of the vector from the last link

@@ -1,4 +1,4 @@
-//! The entity paths of a recording (DESIGN §3.4), in one place.
+//! The entity paths of a recording, in one place.
 //!
 //! | path | archetype | what |
 //! |---|---|---|
