@@ -286,3 +286,53 @@ fn a_pair_parameter_of_joint_0_and_a_missing_harmonic_are_refused_with_their_pat
         assert!(err.contains(expected), "`{expected}` missing from:\n{err}");
     }
 }
+
+#[test]
+fn list_names_every_preset_and_a_preset_runs_by_name_from_anywhere() {
+    let (out, _) = expect(serpens().arg("list"), 0);
+    for preset in serpens::scene::presets::PRESETS {
+        let line = out.lines().find(|l| l.split_whitespace().next() == Some(preset.name));
+        let line = line.unwrap_or_else(|| panic!("{} not listed:\n{out}", preset.name));
+        assert!(line.ends_with(&preset.description()), "{line}");
+    }
+    assert!(out.contains("the paper's fastest 3D gait on its 12-joint pitch-yaw robot"), "{out}");
+    assert!(out.starts_with("scenes:\n") && out.contains("\nsweeps:\n  sidewinding_grid "), "{out}");
+
+    // The scratch directory has no scenes/: the name finds the compiled-in preset.
+    let (out, _) = expect(serpens().args(["run", "spinning", "--duration", "1", "--no-rrd"]), 0);
+    assert!(out.starts_with("spinning: 1.000 s simulated"), "{out}");
+    let (out, _) = expect(serpens().args(["check", "two_snakes.ron"]), 0);
+    assert!(out.contains("scenes/two_snakes.ron (preset)") && out.contains("2 robots"), "{out}");
+    let dir = tempfile::tempdir().unwrap();
+    let mjcf = dir.path().join("spinning.xml");
+    expect(serpens().args(["export-mjcf", "spinning", "-o"]).arg(&mjcf), 0);
+    assert!(std::fs::read_to_string(&mjcf).unwrap().contains("<mujoco model=\"spinning\""));
+
+    // A file of that name wins over the preset.
+    let own = dir.path().join("spinning");
+    std::fs::write(&own, "( units: [ (name: \"solo\", axis: Yaw, joints: 2) ] )").unwrap();
+    let (out, _) = expect(serpens().arg("check").arg(&own), 0);
+    assert!(out.contains("network: 1 units"), "{out}");
+
+    let (_, err) = expect(serpens().args(["run", "sidewindin"]), 2);
+    assert!(
+        err.starts_with("error: sidewindin: cannot read: no such file, and no preset scene of that name"),
+        "{err}"
+    );
+    assert!(err.contains("sidewinding, sidewinding_2x10") && err.contains("serpens list"), "{err}");
+    // A sweep's name is no scene, a scene's name no sweep.
+    let (_, err) = expect(serpens().args(["run", "sidewinding_grid"]), 2);
+    assert!(err.contains("no preset scene of that name"), "{err}");
+    let (_, err) = expect(serpens().args(["sweep", "sidewinding"]), 2);
+    assert!(err.contains("no preset sweep of that name (presets: sidewinding_grid;"), "{err}");
+}
+
+#[test]
+fn plot_runs_a_preset_given_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("figure8.png");
+    let (out, err) = expect(serpens().args(["plot", "figure8", "-o"]).arg(&png), 0);
+    assert!(err.contains("running preset figure8"), "{err}");
+    assert!(out.contains("1600×1000 PNG"), "{out}");
+    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+}

@@ -6,6 +6,11 @@
 //! - `serpens plot RUN.csv -o FIG.png [--width W] [--height H] [--robot NAME]`
 //! - `serpens sweep SWEEP [--csv FILE [--resume]] [--threads N] [--shard I/N] [--quiet]`
 //! - `serpens export-mjcf SCENE -o FILE`
+//! - `serpens list`
+//!
+//! SCENE (and SWEEP) is a file, or when no file exists at that path, the name
+//! of a preset compiled into serpens (`serpens run sidewinding`; `serpens list`
+//! prints them). `plot` takes a preset's name too: it runs the preset first.
 //!
 //! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
 //! that failed (the CPG diverged or could not step), 130 a run or sweep stopped
@@ -28,6 +33,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 use serpens_model::network::TransitionTarget;
 use serpens_scene::Scene;
+use serpens_scene::presets::{PresetKind, Source};
 
 pub use simulation::Simulation;
 
@@ -45,14 +51,17 @@ enum Command {
     Run(RunArgs),
     /// Validate a scene and print its network.
     Check {
-        /// The scene file (RON).
+        /// The scene file (RON), or a preset's name.
         scene: PathBuf,
     },
+    /// List the preset scenes and sweeps, each with its description.
+    List,
     /// Run a parameter sweep in parallel; one CSV row per run.
     Sweep(sweep::SweepArgs),
     /// Draw a run's CSV as a PNG: CPG outputs, joint torques, COM path.
     Plot {
-        /// The CSV of a run (`serpens run SCENE --csv RUN.csv`).
+        /// The CSV of a run (`serpens run SCENE --csv RUN.csv`), or a
+        /// preset's name (run first, sampled at 100 Hz).
         csv: PathBuf,
         /// The PNG to write.
         #[arg(short, long, value_name = "FIG.png")]
@@ -69,7 +78,7 @@ enum Command {
     },
     /// Write a scene's robot as a MuJoCo model (MJCF).
     ExportMjcf {
-        /// The scene file (RON).
+        /// The scene file (RON), or a preset's name.
         scene: PathBuf,
         /// The MJCF file to write.
         #[arg(short, long, value_name = "FILE")]
@@ -79,7 +88,7 @@ enum Command {
 
 #[derive(Args, Debug)]
 struct RunArgs {
-    /// The scene file (RON).
+    /// The scene file (RON), or a preset's name (`serpens list`).
     scene: PathBuf,
     /// Simulated time (s); default: the scene's `simulation.duration`.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
@@ -154,6 +163,10 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Check { scene } => check(&scene),
+        Command::List => {
+            emit(&serpens_scene::presets::listing());
+            Ok(())
+        }
         Command::Sweep(args) => sweep::run(args),
         Command::ExportMjcf { scene, output } => export_mjcf(&scene, &output),
         Command::Plot { csv, output, width, height, robot } => plot(&csv, &output, width, height, robot),
@@ -169,9 +182,37 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// Load a scene; print its warnings (unless `quiet`).
+/// Where a command's scene (or sweep) comes from: the file at `path`, else
+/// the preset of that name; neither is an error that names the presets.
+pub(crate) fn source(path: &std::path::Path, kind: PresetKind) -> Result<Source<'_>, Failure> {
+    let source = Source::find(path, kind);
+    if let Source::File(p) = source
+        && p.symlink_metadata().is_err()
+    {
+        let what = if kind == PresetKind::Sweep { "sweep" } else { "scene" };
+        return Err(bad_input(format!(
+            "{}: cannot read: no such file, and no preset {what} of that name (presets: {}; `serpens list` describes them)",
+            p.display(),
+            serpens_scene::presets::names(kind).join(", ")
+        )));
+    }
+    Ok(source)
+}
+
+/// Refuse outputs that are the input file `path` (a preset is no file) or each other.
+pub(crate) fn refuse_overwriting_input(
+    what: &str,
+    path: &std::path::Path,
+    outputs: &[(&str, &std::path::Path)],
+) -> Result<(), Failure> {
+    let inputs: Vec<(&str, &std::path::Path)> =
+        if path.symlink_metadata().is_ok() { vec![(what, path)] } else { vec![] };
+    serpens_files::refuse_same_files(&inputs, outputs).map_err(bad_input)
+}
+
+/// Load a scene (a file or a preset); print its warnings (unless `quiet`).
 fn load(path: &std::path::Path, quiet: bool) -> Result<Scene, Failure> {
-    let scene = Scene::load(path).map_err(|e| bad_input(e.to_string()))?;
+    let scene = Scene::from_source(source(path, PresetKind::Scene)?).map_err(|e| bad_input(e.to_string()))?;
     if !quiet {
         for w in scene.warnings() {
             eprintln!("warning: {}: {w}", scene.origin);
@@ -214,14 +255,14 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         .chain([("the fallback recording", fallback_rrd.as_deref())])
         .filter_map(|(what, path)| Some((what, path?)))
         .collect();
-    serpens_files::refuse_same_files(&[("scene", &args.scene)], &outputs).map_err(bad_input)?;
+    refuse_overwriting_input("scene", &args.scene, &outputs)?;
     let scene = load(&args.scene, args.quiet)?;
     let sim_settings = scene.simulation();
     let physics = sim_settings.physics && !args.no_physics;
     let mut csv = args.csv.as_deref().map(output::OutputFile::create).transpose().map_err(bad_input)?;
     let dt = sim_settings.dt;
     let duration = args.duration.unwrap_or(sim_settings.duration);
-    let steps = (duration / dt - 1e-9).ceil().max(1.0) as u64;
+    let steps = step_count(duration, dt);
 
     if !physics && scene.network().has_feedback() && !args.quiet {
         eprintln!("warning: {}: --no-physics: the feedback has no sensors and is left out", scene.origin);
@@ -432,10 +473,24 @@ fn plot(
     height: u32,
     robot: Option<String>,
 ) -> Result<(), Failure> {
-    serpens_files::refuse_same_files(&[("CSV", csv)], &[("-o", output)]).map_err(bad_input)?;
-    let text = std::fs::read(csv).map_err(|e| bad_input(format!("{}: cannot read: {e}", csv.display())))?;
-    let text = String::from_utf8(text)
-        .map_err(|_| bad_input(format!("{}: not a UTF-8 text file", csv.display())))?;
+    refuse_overwriting_input("CSV", csv, &[("-o", output)])?;
+    let text = match Source::find(csv, PresetKind::Scene) {
+        Source::Preset(preset) => {
+            let scene = preset.scene().map_err(|e| bad_input(e.to_string()))?;
+            eprintln!(
+                "running preset {} ({} s simulated) to plot it",
+                preset.name,
+                scene.simulation().duration
+            );
+            preset_csv(&scene, 100.0)?
+        }
+        Source::File(_) => {
+            let text =
+                std::fs::read(csv).map_err(|e| bad_input(format!("{}: cannot read: {e}", csv.display())))?;
+            String::from_utf8(text)
+                .map_err(|_| bad_input(format!("{}: not a UTF-8 text file", csv.display())))?
+        }
+    };
     let table =
         serpens_plot::RunTable::parse(&text).map_err(|e| bad_input(format!("{}: {e}", csv.display())))?;
     let mut title = csv.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
@@ -475,8 +530,32 @@ fn plot(
     Ok(())
 }
 
+/// A scene's whole run as CSV text sampled at `sample_hz` (what `run --csv` writes).
+fn preset_csv(scene: &Scene, sample_hz: f64) -> Result<String, Failure> {
+    let settings = scene.simulation();
+    let dt = settings.dt;
+    let mut sim = Simulation::new(scene, settings.physics).map_err(bad_input)?;
+    let mut sampler = serpens_cpg::Sampler::new(sample_hz);
+    let mut text = output::csv_line(sim.columns());
+    for step in 0..=step_count(settings.duration, dt) {
+        if step > 0 {
+            sim.step().map_err(run_failure)?;
+        }
+        if sampler.take(sim.time(), dt) {
+            let snapshots = sim.snapshots();
+            text += &output::csv_line(sim.row(&snapshots));
+        }
+    }
+    Ok(text)
+}
+
+/// RK4 steps of `dt` that cover `duration` (at least one).
+fn step_count(duration: f64, dt: f64) -> u64 {
+    (duration / dt - 1e-9).ceil().max(1.0) as u64
+}
+
 fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), Failure> {
-    serpens_files::refuse_same_files(&[("scene", path)], &[("-o", output)]).map_err(bad_input)?;
+    refuse_overwriting_input("scene", path, &[("-o", output)])?;
     let scene = load(path, false)?;
     let mut file = output::OutputFile::create(output).map_err(bad_input)?;
     file.write_all(mjcf::mjcf(&scene).as_bytes()).map_err(run_failure)?;

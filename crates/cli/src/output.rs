@@ -9,6 +9,23 @@ use std::path::{Path, PathBuf};
 
 use serpens_files::PartialFile;
 
+/// One CSV line: the cells joined by commas (f64 in shortest round-trip form), then a newline.
+pub fn csv_line<I, T>(cells: I) -> String
+where
+    I: IntoIterator<Item = T>,
+    T: std::fmt::Display,
+{
+    let mut line = String::new();
+    for (i, cell) in cells.into_iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        line.push_str(&cell.to_string());
+    }
+    line.push('\n');
+    line
+}
+
 /// An output file being written.
 pub struct OutputFile {
     target: PathBuf,
@@ -42,15 +59,8 @@ impl OutputFile {
         T: std::fmt::Display,
     {
         let out = self.out.as_mut().expect("open until finished");
-        let mut line = String::new();
-        for (i, cell) in cells.into_iter().enumerate() {
-            if i > 0 {
-                line.push(',');
-            }
-            line.push_str(&cell.to_string());
-        }
-        line.push('\n');
-        out.write_all(line.as_bytes()).map_err(|e| format!("{}: write failed: {e}", self.target.display()))
+        out.write_all(csv_line(cells).as_bytes())
+            .map_err(|e| format!("{}: write failed: {e}", self.target.display()))
     }
 
     /// Write raw bytes (for files other than CSV written the same atomic way).

@@ -15,7 +15,7 @@ use crate::{Failure, Simulation, bad_input, emit, output::OutputFile, run_failur
 /// `serpens sweep` arguments.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// The sweep file (RON).
+    /// The sweep file (RON), or a preset sweep's name (`serpens list`).
     sweep: PathBuf,
     /// Write the results table here (default: standard output).
     #[arg(long, value_name = "FILE")]
@@ -141,13 +141,14 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     // SIGINT, SIGTERM, SIGHUP: the runs in progress stop, none starts, the rows
     // of every finished run are written, exit 130.
     let interrupted = crate::interrupt_flag();
-    let sweep = Sweep::load(&args.sweep).map_err(|e| bad_input(e.to_string()))?;
+    let source = crate::source(&args.sweep, serpens_scene::presets::PresetKind::Sweep)?;
+    let sweep = Sweep::from_source(source).map_err(|e| bad_input(e.to_string()))?;
     let (shard, shards) = args.shard.as_deref().map(parse_shard).transpose()?.unwrap_or((0, 1));
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be ≥ 1"));
     }
     if let Some(csv) = &args.csv {
-        serpens_files::refuse_same_files(&[("sweep", &args.sweep)], &[("--csv", csv)]).map_err(bad_input)?;
+        crate::refuse_overwriting_input("sweep", &args.sweep, &[("--csv", csv.as_path())])?;
     }
     let runs: Vec<usize> = (0..sweep.runs.len()).filter(|i| i % shards == shard).collect();
     let mut header = vec!["run".to_string()];

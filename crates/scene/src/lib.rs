@@ -20,6 +20,7 @@
 //! assert_eq!(scene.body().joints[1].unit, 1); // pitch, yaw, pitch, …
 //! ```
 
+pub mod presets;
 pub mod schema;
 pub mod sweep;
 mod validate;
@@ -137,15 +138,38 @@ impl Scene {
         let text = read_input(path).map_err(io)?;
         let _loading = Loading::enter(path);
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Self::parse_named(&text, &origin, stem)
+        let references = References::Beside(path.parent().unwrap_or(Path::new("")).to_path_buf());
+        Self::parse_named(&text, &origin, stem, &references)
     }
 
-    /// Parse scene text; `origin` names it in messages.
+    /// Parse scene text; `origin` names it in messages, and scene references
+    /// (`robots[].scene`) are files beside it.
     pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneErrors> {
-        Self::parse_named(text, origin, None)
+        let references =
+            References::Beside(Path::new(origin).parent().unwrap_or(Path::new("")).to_path_buf());
+        Self::parse_named(text, origin, None, &references)
     }
 
-    fn parse_named(text: &str, origin: &str, stem: Option<String>) -> Result<Scene, SceneErrors> {
+    /// A preset compiled into serpens (see [`presets`]); its scene
+    /// references are other presets.
+    pub fn from_preset(preset: &presets::Preset) -> Result<Scene, SceneErrors> {
+        Self::parse_named(preset.text, &preset.origin(), Some(preset.name.to_string()), &References::Presets)
+    }
+
+    /// The scene a command names: a file, or a preset (see [`presets::Source`]).
+    pub fn from_source(source: presets::Source<'_>) -> Result<Scene, SceneErrors> {
+        match source {
+            presets::Source::File(path) => Self::load(path),
+            presets::Source::Preset(preset) => Self::from_preset(preset),
+        }
+    }
+
+    fn parse_named(
+        text: &str,
+        origin: &str,
+        stem: Option<String>,
+        references: &References,
+    ) -> Result<Scene, SceneErrors> {
         let fail = |errors| SceneErrors { origin: origin.to_string(), errors };
         let blank = text.lines().all(|l| {
             let l = l.trim();
@@ -197,20 +221,20 @@ impl Scene {
                 vec![SceneRobot { name: name.clone(), origin: [0.0, 0.0], heading: 0.0, network, body }]
             }
             Some(list) => {
-                let base = Path::new(origin).parent().unwrap_or(Path::new(""));
                 let mut robots = Vec::new();
                 let mut errors = Vec::new();
                 for (i, r) in list.iter().enumerate() {
                     let at = format!("robots[{i}].scene");
-                    let resolved = match &r.scene {
-                        None => Ok(own.clone().expect("validated: a robot without a scene needs units")),
-                        Some(path) => robot_of(&base.join(path), &at).and_then(|(network, body)| {
-                            match unstable(at.clone(), &network) {
-                                Some(e) => Err(vec![e]),
-                                None => Ok((network, body)),
-                            }
-                        }),
-                    };
+                    let resolved =
+                        match &r.scene {
+                            None => Ok(own.clone().expect("validated: a robot without a scene needs units")),
+                            Some(path) => references.robot(path, &at).and_then(|(network, body)| {
+                                match unstable(at.clone(), &network) {
+                                    Some(e) => Err(vec![e]),
+                                    None => Ok((network, body)),
+                                }
+                            }),
+                        };
                     match resolved {
                         Ok((mut network, body)) => {
                             network.name = r.name.clone();
@@ -358,6 +382,35 @@ fn identity(path: &Path) -> std::path::PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
+/// Where the scene files a scene refers to (`robots[].scene`) are found.
+pub(crate) enum References {
+    /// Files, relative to this directory (the referring file's).
+    Beside(std::path::PathBuf),
+    /// The presets compiled into serpens, by file name.
+    Presets,
+}
+
+impl References {
+    /// The robot of the scene `reference` names, for `robots[i].scene` (its
+    /// errors are reported at `at`).
+    pub(crate) fn robot(
+        &self,
+        reference: &str,
+        at: &str,
+    ) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
+        match self {
+            References::Beside(base) => robot_of(&base.join(reference), at),
+            References::Presets => {
+                let semantic = |message: String| SceneError::Semantic { path: at.to_string(), message };
+                match presets::referenced(reference) {
+                    Some(preset) => robot_of_scene(Scene::from_preset(preset), preset.file, &semantic),
+                    None => Err(vec![semantic(format!("{reference}: names no preset scene"))]),
+                }
+            }
+        }
+    }
+}
+
 /// Membership of one file in the chain of loads, left when dropped.
 struct Loading;
 
@@ -414,12 +467,18 @@ fn read_robot(
     path: &Path,
     semantic: &dyn Fn(String) -> SceneError,
 ) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
-    let scene = Scene::load(path).map_err(|e| vec![semantic(e.to_string().replace('\n', "; "))])?;
+    robot_of_scene(Scene::load(path), &path.display().to_string(), semantic)
+}
+
+/// The one robot of a loaded referenced scene (`name` in messages).
+fn robot_of_scene(
+    scene: Result<Scene, SceneErrors>,
+    name: &str,
+    semantic: &dyn Fn(String) -> SceneError,
+) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
+    let scene = scene.map_err(|e| vec![semantic(e.to_string().replace('\n', "; "))])?;
     if scene.file.robots.is_some() {
-        return Err(vec![semantic(format!(
-            "{} places robots itself; name a scene of one robot",
-            path.display()
-        ))]);
+        return Err(vec![semantic(format!("{name} places robots itself; name a scene of one robot"))]);
     }
     let [robot] = <[SceneRobot; 1]>::try_from(scene.robots).expect("a scene without robots has one");
     Ok((robot.network, robot.body))

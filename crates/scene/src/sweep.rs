@@ -102,7 +102,35 @@ impl Sweep {
                 message: format!("{}: must name a `.ron` scene file", scene_path.display()),
             }]));
         }
-        let base = Scene::load(scene_path)?;
+        Self::from_file(file, Scene::load(scene_path)?, &origin)
+    }
+
+    /// A sweep preset compiled into serpens (see [`crate::presets`]); its
+    /// `scene` is the preset of that file name.
+    pub fn from_preset(preset: &crate::presets::Preset) -> Result<Sweep, SceneErrors> {
+        let origin = preset.origin();
+        let fail = |errors| SceneErrors { origin: origin.clone(), errors };
+        let file: SweepFile = parse_ron(preset.text).map_err(|e| fail(vec![e]))?;
+        let Some(scene) = crate::presets::referenced(&file.scene) else {
+            return Err(fail(vec![SceneError::Semantic {
+                path: "scene".into(),
+                message: format!("{}: names no preset scene", file.scene),
+            }]));
+        };
+        Self::from_file(file, Scene::from_preset(scene)?, &origin)
+    }
+
+    /// The sweep a command names: a file, or a preset (see [`crate::presets::Source`]).
+    pub fn from_source(source: crate::presets::Source<'_>) -> Result<Sweep, SceneErrors> {
+        match source {
+            crate::presets::Source::File(path) => Self::load(path),
+            crate::presets::Source::Preset(preset) => Self::from_preset(preset),
+        }
+    }
+
+    /// A parsed sweep file over its loaded base scene; `origin` names the sweep in messages.
+    fn from_file(file: SweepFile, base: Scene, origin: &str) -> Result<Sweep, SceneErrors> {
+        let fail = |errors| SceneErrors { origin: origin.to_string(), errors };
         let mut errors = Vec::new();
         let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
         if base.robots().len() > 1 {
