@@ -27,6 +27,10 @@ fn serpens() -> Command {
 struct Contents {
     rows: BTreeMap<(String, String), usize>,
     statics: BTreeMap<(String, String), usize>,
+    /// Per entity path and field of static data: how many instances (e.g. graph nodes).
+    static_instances: BTreeMap<(String, String), usize>,
+    /// The static graph node ids and edges (`from → to`) per entity path.
+    node_ids: BTreeMap<String, Vec<String>>,
     /// `sim_time` of every row of the transition log.
     transition_times: Vec<f64>,
 }
@@ -46,7 +50,23 @@ fn contents(messages: impl IntoIterator<Item = LogMsg>) -> Contents {
         for descriptor in chunk.component_descriptors() {
             let key = (path.clone(), descriptor.component.to_string());
             let into = if chunk.is_static() { &mut c.statics } else { &mut c.rows };
-            *into.entry(key).or_default() += chunk.num_rows();
+            *into.entry(key.clone()).or_default() += chunk.num_rows();
+            if chunk.is_static()
+                && let Some(list) = chunk.components().get_array(descriptor.component)
+            {
+                *c.static_instances.entry(key.clone()).or_default() += list.values().len();
+                if key.1 == "GraphNodes:node_ids" {
+                    let ids = list
+                        .values()
+                        .as_any()
+                        .downcast_ref::<serpens::telemetry::rerun::external::arrow::array::StringArray>()
+                        .expect("utf8 ids");
+                    c.node_ids
+                        .entry(path.clone())
+                        .or_default()
+                        .extend(ids.iter().flatten().map(String::from));
+                }
+            }
         }
         if path == "/cpg/transitions" {
             let times = chunk.timelines().get(&TIMELINE.into()).expect("on sim_time");
@@ -117,7 +137,11 @@ fn a_short_run_holds_every_entity_path_with_one_row_per_sample() {
     for metric in ["speed", "heading", "energy"] {
         assert_eq!(rows(&c, &format!("/metrics/{metric}"), "Scalars:scalars"), n, "{metric}");
     }
-    assert!(c.statics.contains_key(&("/ground".into(), "Boxes3D:half_sizes".into())));
+    // The ground grows with the robot's path: logged at the start, and again if the robot nears its edge.
+    assert!(rows(&c, "/ground", "Boxes3D:half_sizes") >= 1);
+    assert!(rows(&c, "/ground/grid", "LineStrips3D:strips") >= 1);
+    // The graph: colours live (about 10 Hz: every 5th sample at 50 Hz).
+    assert_eq!(rows(&c, "/cpg/graph", "GraphNodes:colors"), n.div_ceil(5));
     assert!(c.transition_times.is_empty(), "sidewinding has no transitions");
 }
 
@@ -467,4 +491,33 @@ fn plot_draws_one_robot_of_a_run_of_several() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no robot `eel` in the run (its robots: sidewinder, roller)"), "{err}");
     assert!(!missing.exists());
+}
+
+/// The network graph: one node per neuron, one edge per coupling and per
+/// actuation (counted in the world), and a label node per coupling pair.
+#[test]
+fn the_recording_holds_the_network_as_a_graph() {
+    let scene = Scene::load(scene("sidewinding.ron")).unwrap();
+    let mut sim = Simulation::new(&scene, true).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    sim.record_to(recording, TelemetryPlugin::new(50.0));
+    sim.step().unwrap();
+    let world = sim.world_mut();
+    let neurons = world.query::<&serpens::cpg::Phase>().iter(world).count();
+    let motoneurons = world.query::<&serpens::cpg::DrivenBy>().iter(world).count();
+    let couplings: usize = world.query::<&serpens::cpg::Couplings>().iter(world).map(|c| c.0.len()).sum();
+    sim.finish_recording().unwrap();
+    let c = contents(storage.take());
+    assert_eq!((neurons, motoneurons), (14, 12));
+    let ids = &c.node_ids["/cpg/graph"];
+    let (neuron_ids, labels): (Vec<&String>, Vec<&String>) = ids.iter().partition(|id| !id.starts_with('w'));
+    assert_eq!(neuron_ids.len(), neurons + motoneurons);
+    for id in ["rgl.pitch", "rgl.yaw", "pgl.pitch.0", "pgl.yaw.5", "mnl.pitch.0", "mnl.yaw.5"] {
+        assert!(ids.iter().any(|i| i == id), "{id} in {ids:?}");
+    }
+    let edges = c.static_instances[&("/cpg/graph".to_string(), "GraphEdges:edges".to_string())];
+    assert_eq!(edges, couplings + motoneurons);
+    // Mutual couplings with opposite biases share a label: the RGL pair, and
+    // each unit's chain of 6 (5 pairs); each unit's drive has its own.
+    assert_eq!(labels.len(), 1 + 2 * (5 + 1), "{labels:?}");
 }

@@ -39,6 +39,9 @@
 //! Logging cost per step is a few pushes onto columns; a batch goes out every
 //! [`FLUSH_SECONDS`] of simulated time (`TelemetryPlugin::with_flush_seconds`).
 
+mod blueprint;
+mod graph;
+mod layout;
 pub mod paths;
 mod record;
 mod recording;

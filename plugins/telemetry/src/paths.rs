@@ -8,6 +8,8 @@
 //! | `cpg/mnl/U/k/y` | `Scalars` | motoneuron output `y` (rad) |
 //! | `cpg/out/U/k` | `Scalars` | masked joint command `u` (rad) |
 //! | `cpg/transitions` | `TextLog` | a line when a transition starts and when it ends |
+//! | `cpg/transitions/U` | `Scalars` | `1.15` while a transition moves a parameter of unit `U` (else no value): a bar above the ψ traces |
+//! | `cpg/graph` | `GraphNodes` + `GraphEdges` | the network: a node per neuron (coloured by phase or output), an edge per coupling, drive and actuation, and a label node `w … ϕ …` beside every coupling's edge (ids `w0`, `w1`, …) |
 //! | `robot/links/i` | `Boxes3D` (static) + `Transform3D` | link `i` from the head: its box, its pose |
 //! | `robot/com` | `Points3D` + `LineStrips3D` | centre of mass, and its trail so far |
 //! | `robot/joints/U/k/angle` | `Scalars` | measured joint angle `q` (rad) |
@@ -20,7 +22,7 @@
 //! | `feedback/NAME/error` | `Scalars` | controller `NAME`'s error at its last update (deg) |
 //! | `feedback/NAME/correction` | `Scalars` | its correction of the parameter it moves |
 //! | `feedback/NAME/U/k/input` | `Scalars` | phase feedback `NAME`'s input `s = σ·F̄` to the PGL neuron of joint `k` of `U` (rad/s) |
-//! | `ground` | `Boxes3D` (static) | the ground plane `z = 0` |
+//! | `ground` | `Boxes3D` + `LineStrips3D` | the ground plane `z = 0`: a finite grid (0.1 m) around the robots' paths so far |
 //!
 //! With more than one network in the world, each network's paths start with
 //! its name (`<network>/cpg/…`, `<network>/robot/…`, `<network>/metrics/…`).
@@ -67,6 +69,21 @@ pub fn command(prefix: &[String], unit: &str, k: usize) -> EntityPath {
 /// `cpg/transitions`.
 pub fn transitions(prefix: &[String]) -> EntityPath {
     path(prefix, &["cpg", "transitions"])
+}
+
+/// `cpg/transitions/U`.
+pub fn transition_window(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["cpg", "transitions", unit])
+}
+
+/// `cpg/graph`.
+pub fn graph(prefix: &[String]) -> EntityPath {
+    path(prefix, &["cpg", "graph"])
+}
+
+/// `ground`.
+pub fn ground() -> EntityPath {
+    path::<&str>(&[], &["ground"])
 }
 
 /// `robot/links/i`.

@@ -15,6 +15,7 @@ use serpens_cpg::prelude::*;
 use serpens_feedback::{BodySensors, FeedbackController, FeedbackState, PhaseFeedback, PhaseFeedbackState};
 use serpens_physics::{JointState, LinkPose, Robot, RobotMetrics};
 
+use crate::graph::NetworkGraph;
 use crate::paths;
 use crate::recording::{FinishedRecording, Recording, TelemetryError};
 
@@ -46,7 +47,10 @@ pub struct Telemetry {
     flush_every: usize,
     blueprint_sent: bool,
     send_blueprint: bool,
+    sample_hz: f64,
     networks: Vec<NetworkRecorder>,
+    /// The ground grid's extent so far: `[x0, y0, x1, y1]` (m).
+    ground: Option<[f32; 4]>,
     /// Scheduled transitions: entity → its description.
     running: HashMap<Entity, TransitionLabel>,
     error: Option<TelemetryError>,
@@ -111,8 +115,8 @@ impl Source {
 }
 
 /// One scalar entity path and its unsent values.
-struct Series {
-    path: EntityPath,
+pub(crate) struct Series {
+    pub(crate) path: EntityPath,
     source: Source,
     values: Vec<f64>,
 }
@@ -138,15 +142,34 @@ struct RobotRecorder {
 }
 
 /// Everything recorded of one network.
-struct NetworkRecorder {
+pub(crate) struct NetworkRecorder {
     root: Entity,
-    prefix: Vec<String>,
+    pub(crate) prefix: Vec<String>,
+    /// Its units' names, in layout order, and their joint counts.
+    pub(crate) units: Vec<String>,
+    joint_counts: Vec<usize>,
     /// Neuron or motoneuron → (unit name, its name for log lines).
     names: HashMap<Entity, (String, String)>,
     times: Vec<f64>,
-    scalars: Vec<Series>,
+    pub(crate) scalars: Vec<Series>,
+    /// Per unit: the transition window series and its unsent values
+    /// ([`WINDOW_LEVEL`] while a transition acts on the unit, else NaN: no line).
+    windows: Vec<(EntityPath, Vec<f64>)>,
+    graph: NetworkGraph,
     robot: Option<RobotRecorder>,
 }
+
+/// `s ∈ [0, 1]` along dark blue → teal → yellow (a viridis-like ramp).
+fn ramp(s: f64) -> rerun::Color {
+    const STOPS: [[f64; 3]; 3] = [[45.0, 50.0, 140.0], [30.0, 160.0, 140.0], [245.0, 215.0, 50.0]];
+    let s = s.clamp(0.0, 1.0) * 2.0;
+    let (i, f) = if s >= 2.0 { (1, 1.0) } else { (s as usize, s.fract()) };
+    let mix = |c: usize| (STOPS[i][c] + f * (STOPS[i + 1][c] - STOPS[i][c])).round() as u8;
+    rerun::Color::from_rgb(mix(0), mix(1), mix(2))
+}
+
+/// Where the transition window bar is drawn (just above `ψ = 1`).
+const WINDOW_LEVEL: f64 = 1.15;
 
 impl Telemetry {
     /// Record to `recording`, sampling `sample_hz` times per simulated second,
@@ -158,7 +181,9 @@ impl Telemetry {
             flush_every: ((sample_hz * flush_seconds).round() as usize).clamp(1, 100_000),
             blueprint_sent: false,
             send_blueprint: true,
+            sample_hz,
             networks: Vec::new(),
+            ground: None,
             running: HashMap::new(),
             error: None,
             samples: 0,
@@ -332,8 +357,12 @@ fn group_lines(labels: &[&TransitionLabel], verb: &str) -> Vec<(Vec<String>, Str
 
 impl NetworkRecorder {
     /// Series for the network at `root` (and the robot it drives, if any).
-    fn new(world: &mut World, root: Entity, prefix: Vec<String>) -> Option<Self> {
+    fn new(world: &mut World, root: Entity, prefix: Vec<String>, sample_hz: f64) -> Option<Self> {
         let layout = world.get::<NetworkLayout>(root)?.clone();
+        let graph = NetworkGraph::new(world, &layout, &prefix, sample_hz);
+        let units: Vec<String> = layout.units.iter().map(|u| u.name.clone()).collect();
+        let joint_counts = layout.units.iter().map(|u| u.pattern.len()).collect();
+        let windows = units.iter().map(|u| (paths::transition_window(&prefix, u), vec![])).collect();
         let mut names = HashMap::new();
         let mut scalars = Vec::new();
         let mut series =
@@ -415,15 +444,30 @@ impl NetworkRecorder {
                 values: vec![],
             });
         }
-        Some(Self { root, prefix, names, times: vec![], scalars, robot })
+        Some(Self { root, prefix, units, joint_counts, names, times: vec![], scalars, windows, graph, robot })
     }
 
-    /// Static data: series names, link boxes, COM style.
+    /// Static data: series names and colours, link boxes, COM style, the graph.
     fn log_static(&self, world: &World, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
         for s in &self.scalars {
-            let name = s.path.iter().map(|p| p.unescaped_str().to_string()).collect::<Vec<_>>().join(" ");
-            stream.log_static(s.path.clone(), &rerun::SeriesLines::new().with_names([name]))?;
+            let parts: Vec<&str> = s.path.iter().map(|p| p.unescaped_str()).collect();
+            let mut style = rerun::SeriesLines::new().with_names([parts.join(" ")]);
+            // A unit's joints, head to tail, dark to light: readable without a legend.
+            if let Some(shade) = self.joint_shade(&parts) {
+                style = style.with_colors([shade]);
+            }
+            stream.log_static(s.path.clone(), &style)?;
         }
+        for (path, _) in &self.windows {
+            stream.log_static(
+                path.clone(),
+                &rerun::SeriesLines::new()
+                    .with_names(["transition"])
+                    .with_colors([rerun::Color::from_rgb(255, 140, 0)])
+                    .with_widths([6.0]),
+            )?;
+        }
+        self.graph.log_static(stream)?;
         if let Some(robot) = &self.robot {
             stream.log_static(
                 robot.speed_path.clone(),
@@ -440,24 +484,79 @@ impl NetworkRecorder {
                 let half = [l.length as f32 / 2.0, l.width as f32 / 2.0, l.height as f32 / 2.0];
                 for (i, link) in robot.links.iter().enumerate() {
                     let shade = if i == 0 { [230, 120, 40] } else { [70, 140, 200] };
-                    stream.log_static(
-                        link.path.clone(),
-                        &rerun::Boxes3D::from_half_sizes([half])
-                            .with_colors([rerun::Color::from_rgb(shade[0], shade[1], shade[2])])
-                            .with_fill_mode(rerun::FillMode::Solid),
-                    )?;
+                    let mut boxes = rerun::Boxes3D::from_half_sizes([half])
+                        .with_colors([rerun::Color::from_rgb(shade[0], shade[1], shade[2])])
+                        .with_fill_mode(rerun::FillMode::Solid);
+                    if i == 0 {
+                        boxes = boxes.with_labels([format!(
+                            "head{}",
+                            self.prefix.first().map_or(String::new(), |n| format!(" ({n})"))
+                        )]);
+                    }
+                    stream.log_static(link.path.clone(), &boxes)?;
                 }
             }
         }
         Ok(())
     }
 
-    /// Append one sample at `t`.
-    fn sample(&mut self, world: &World, t: f64) {
+    /// What the 3D eye follows: the robot's links.
+    pub(crate) fn tracked_entity(&self) -> Option<EntityPath> {
+        self.robot.as_ref().map(|_| paths::path::<&str>(&self.prefix, &["robot", "links"]))
+    }
+
+    /// Where the tracked link is now.
+    fn tracked_position(&self, world: &World) -> Option<[f32; 3]> {
+        let links = &self.robot.as_ref()?.links;
+        let pose = world.get::<LinkPose>(links.get(links.len() / 2)?.entity)?;
+        Some(pose.translation.map(|x| x as f32))
+    }
+
+    /// Whether it drives a robot.
+    pub(crate) fn has_robot(&self) -> bool {
+        self.robot.is_some()
+    }
+
+    /// Whether it has feedback series.
+    pub(crate) fn has_feedback(&self) -> bool {
+        self.scalars.iter().any(|s| s.path.iter().any(|p| p.unescaped_str() == "feedback"))
+    }
+
+    /// The ground-plane box `[x0, y0, x1, y1]` of its robot's links now.
+    fn footprint(&self, world: &World) -> Option<[f32; 4]> {
+        let robot = self.robot.as_ref()?;
+        robot.links.iter().filter_map(|l| world.get::<LinkPose>(l.entity)).fold(None, |b, p| {
+            let (x, y) = (p.translation[0] as f32, p.translation[1] as f32);
+            if !(x.is_finite() && y.is_finite()) {
+                return b;
+            }
+            let [x0, y0, x1, y1] = b.unwrap_or([x, y, x, y]);
+            Some([x0.min(x), y0.min(y), x1.max(x), y1.max(y)])
+        })
+    }
+
+    /// The colour of a per-joint series (`…/pgl|mnl|out|joints/U/k/…`): along
+    /// a ramp from dark blue (the unit's first joint) to yellow (its last).
+    fn joint_shade(&self, parts: &[&str]) -> Option<rerun::Color> {
+        let at = parts.iter().position(|p| matches!(*p, "pgl" | "mnl" | "out" | "joints"))?;
+        let unit = self.units.iter().position(|u| Some(&u.as_str()) == parts.get(at + 1))?;
+        let k: usize = parts.get(at + 2)?.parse().ok()?;
+        let last = self.joint_counts[unit].saturating_sub(1).max(1);
+        Some(ramp(k as f64 / last as f64))
+    }
+
+    /// Append one sample at `t`; `acting` lists `(network prefix, unit)` of
+    /// the transitions that act now.
+    fn sample(&mut self, world: &World, t: f64, acting: &[(&[String], &str)]) {
         self.times.push(t);
         for s in &mut self.scalars {
             s.values.push(s.source.read(world));
         }
+        for (unit, (_, values)) in self.units.iter().zip(&mut self.windows) {
+            let on = acting.iter().any(|(p, u)| *p == self.prefix.as_slice() && u == unit);
+            values.push(if on { WINDOW_LEVEL } else { f64::NAN });
+        }
+        self.graph.sample(world, t);
         let Some(robot) = &mut self.robot else { return };
         for link in &mut robot.links {
             let pose = world.get::<LinkPose>(link.entity).copied().unwrap_or_default();
@@ -488,14 +587,16 @@ impl NetworkRecorder {
         }
         let times = std::mem::take(&mut self.times);
         let time = || TimeColumn::new_duration_secs(TIMELINE, times.iter().copied());
-        for s in &mut self.scalars {
-            let values = std::mem::take(&mut s.values);
+        let columns = self.scalars.iter_mut().map(|s| (&s.path, &mut s.values));
+        for (path, values) in columns.chain(self.windows.iter_mut().map(|(p, v)| (&*p, v))) {
+            let values = std::mem::take(values);
             stream.send_columns(
-                s.path.clone(),
+                path.clone(),
                 [time()],
                 rerun::Scalars::new(values).columns_of_unit_batches()?,
             )?;
         }
+        self.graph.flush(stream)?;
         let Some(robot) = &mut self.robot else { return Ok(()) };
         for link in &mut robot.links {
             let translations = std::mem::take(&mut link.translations);
@@ -532,53 +633,50 @@ impl NetworkRecorder {
     }
 }
 
-/// The default layout: the robot in 3D beside time series of each layer's
-/// outputs, the joint torques and the metrics.
-fn blueprint(networks: &[NetworkRecorder]) -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
-    let contents = |pick: &dyn Fn(&EntityPath) -> bool| -> Vec<String> {
-        networks
-            .iter()
-            .flat_map(|n| n.scalars.iter().map(|s| &s.path))
-            .filter(|p| pick(p))
-            .map(|p| format!("+ {p}"))
-            .collect()
+/// How far the ground grid reaches beyond the robots (m).
+const GROUND_MARGIN: f32 = 1.0;
+
+/// The ground `[x0, y0, x1, y1]`: a dark plane just below `z = 0` and a grid
+/// on it, 0.1 m apart (0.5 m on grounds wider than 6 m), a line every metre brighter.
+fn log_ground(stream: &RecordingStream, [x0, y0, x1, y1]: [f32; 4]) -> rerun::RecordingStreamResult<()> {
+    let spacing: f32 = if (x1 - x0).max(y1 - y0) > 6.0 { 0.5 } else { 0.1 };
+    let mut fine = Vec::new();
+    let mut metres = Vec::new();
+    let mut line = |k: i64, strip: [[f32; 3]; 2]| {
+        if k % (1.0 / spacing).round() as i64 == 0 { metres.push(strip) } else { fine.push(strip) }
     };
-    let ends_with = |p: &EntityPath, layer: &str, leaf: &str| {
-        let parts: Vec<&str> = p.iter().map(|x| x.unescaped_str()).collect();
-        parts.contains(&layer) && parts.last() == Some(&leaf)
-    };
-    let view = |name: &str, pick: &dyn Fn(&EntityPath) -> bool| -> ContainerLike {
-        TimeSeriesView::new(name).with_origin("/").with_contents(contents(pick)).into()
-    };
-    let has_robot = networks.iter().any(|n| n.robot.is_some());
-    let mut series = vec![
-        view("RGL outputs ψ = sin θ", &|p| ends_with(p, "rgl", "output")),
-        view("PGL outputs ψ = sin θ", &|p| ends_with(p, "pgl", "output")),
-        view("MNL outputs y (rad)", &|p| ends_with(p, "mnl", "y")),
-    ];
-    if has_robot {
-        series.push(view("joint torques (N·m)", &|p| ends_with(p, "joints", "torque")));
+    let (i0, i1) = ((x0 / spacing).round() as i64, (x1 / spacing).round() as i64);
+    for i in i0..=i1 {
+        let x = i as f32 * spacing;
+        line(i, [[x, y0, 0.0], [x, y1, 0.0]]);
     }
-    let has_feedback = networks
-        .iter()
-        .any(|n| n.scalars.iter().any(|s| s.path.iter().any(|p| p.unescaped_str() == "feedback")));
-    if has_feedback {
-        series
-            .push(view("feedback (errors in deg, corrections in parameter units, inputs in rad/s)", &|p| {
-                p.iter().any(|x| x.unescaped_str() == "feedback")
-            }));
+    let (j0, j1) = ((y0 / spacing).round() as i64, (y1 / spacing).round() as i64);
+    for j in j0..=j1 {
+        let y = j as f32 * spacing;
+        line(j, [[x0, y, 0.0], [x1, y, 0.0]]);
     }
-    let mut root: Vec<ContainerLike> = Vec::new();
-    if has_robot {
-        let mut spatial = vec!["+ /ground".to_string()];
-        for n in networks {
-            spatial.push(format!("+ {}/**", paths::path::<&str>(&n.prefix, &["robot"])));
-        }
-        root.push(Spatial3DView::new("robot").with_origin("/").with_contents(spatial).into());
-    }
-    root.push(Vertical::new(series).into());
-    Blueprint::new(Horizontal::new(root)).with_auto_views(false)
+    let ground = paths::ground();
+    stream.log(
+        ground.clone(),
+        &rerun::Boxes3D::from_centers_and_half_sizes(
+            [[(x0 + x1) / 2.0, (y0 + y1) / 2.0, -0.003]],
+            [[(x1 - x0) / 2.0, (y1 - y0) / 2.0, 0.002]],
+        )
+        .with_colors([rerun::Color::from_rgb(70, 72, 76)])
+        .with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    stream.log(
+        ground.join(&EntityPath::from_single_string("grid")),
+        &rerun::LineStrips3D::new(fine)
+            .with_colors([rerun::Color::from_rgb(105, 108, 114)])
+            .with_radii([0.0015]),
+    )?;
+    stream.log(
+        ground.join(&EntityPath::from_single_string("metres")),
+        &rerun::LineStrips3D::new(metres)
+            .with_colors([rerun::Color::from_rgb(160, 165, 172)])
+            .with_radii([0.003]),
+    )
 }
 
 /// Sample every network into the columns (when the sampler says so), log
@@ -606,11 +704,20 @@ impl Telemetry {
         // Transitions that are gone (over, superseded, despawned) are forgotten.
         self.running.retain(|&e, _| world.get_entity(e).is_ok());
         self.samples += 1;
+        // A step (D = 0) shows for one sample interval.
+        let shortest = 1.0 / self.sample_hz;
+        let acting: Vec<(&[String], &str)> = self
+            .running
+            .values()
+            .filter(|l| l.start <= t && t < l.start + l.duration.max(shortest))
+            .map(|l| (l.prefix.as_slice(), l.unit.as_str()))
+            .collect();
         let mut full = false;
         for n in &mut self.networks {
-            n.sample(world, t);
+            n.sample(world, t, &acting);
             full |= n.times.len() >= self.flush_every;
         }
+        self.update_ground(world, t);
         if full {
             self.flush();
         }
@@ -633,7 +740,7 @@ impl Telemetry {
             } else {
                 vec![]
             };
-            let Some(recorder) = NetworkRecorder::new(world, root, prefix) else { continue };
+            let Some(recorder) = NetworkRecorder::new(world, root, prefix, self.sample_hz) else { continue };
             let r = recorder.log_static(world, &stream);
             self.note(r);
             self.networks.push(recorder);
@@ -641,23 +748,51 @@ impl Telemetry {
         }
         if added && !self.blueprint_sent {
             let send_blueprint = self.send_blueprint;
+            let start = self.networks.iter().find_map(|n| n.tracked_position(world));
             let r = (|| -> rerun::RecordingStreamResult<()> {
                 stream.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-                stream.log_static(
-                    "ground",
-                    &rerun::Boxes3D::from_centers_and_half_sizes([[0.0, 0.0, -0.005]], [[5.0, 5.0, 0.005]])
-                        .with_colors([rerun::Color::from_rgb(90, 90, 90)])
-                        .with_fill_mode(rerun::FillMode::Solid),
-                )?;
                 if send_blueprint {
-                    blueprint(&self.networks)
-                        .send(&stream, rerun::blueprint::BlueprintActivation::default())?;
+                    let layout = crate::layout::default_layout(&self.networks, start);
+                    crate::blueprint::send(&stream, &layout, TIMELINE)?;
                 }
                 Ok(())
             })();
             self.note(r);
             self.blueprint_sent = true;
         }
+    }
+
+    /// Grow the ground grid when a robot comes within [`GROUND_MARGIN`] of its edge.
+    fn update_ground(&mut self, world: &World, t: f64) {
+        let Some([x0, y0, x1, y1]) = self
+            .networks
+            .iter()
+            .filter_map(|n| n.footprint(world))
+            .reduce(|a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])])
+        else {
+            return;
+        };
+        if let Some([g0, h0, g1, h1]) = self.ground
+            && x0 >= g0 + GROUND_MARGIN / 2.0
+            && y0 >= h0 + GROUND_MARGIN / 2.0
+            && x1 <= g1 - GROUND_MARGIN / 2.0
+            && y1 <= h1 - GROUND_MARGIN / 2.0
+        {
+            return;
+        }
+        let (down, up) = (|v: f32| (v / 0.5).floor() * 0.5, |v: f32| (v / 0.5).ceil() * 0.5);
+        let old = self.ground.unwrap_or([f32::MAX, f32::MAX, f32::MIN, f32::MIN]);
+        let grown = [
+            down(x0 - GROUND_MARGIN).min(old[0]),
+            down(y0 - GROUND_MARGIN).min(old[1]),
+            up(x1 + GROUND_MARGIN).max(old[2]),
+            up(y1 + GROUND_MARGIN).max(old[3]),
+        ];
+        self.ground = Some(grown);
+        let stream = self.recording.stream().clone();
+        stream.set_duration_secs(TIMELINE, t);
+        let r = log_ground(&stream, grown);
+        self.note(r);
     }
 }
 
