@@ -336,3 +336,36 @@ fn plot_runs_a_preset_given_by_name() {
     assert!(out.contains("1600×1000 PNG"), "{out}");
     assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
 }
+
+#[test]
+fn plot_writes_svg_by_the_name_and_refuses_bad_panels_and_joints() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("figure8.csv");
+    expect(
+        serpens().args(["run", "figure8", "--duration", "3", "--no-rrd", "--quiet", "--csv"]).arg(&csv),
+        0,
+    );
+    let svg = dir.path().join("figure8.svg");
+    let (out, _) = expect(
+        serpens().arg("plot").arg(&csv).arg("-o").arg(&svg).args([
+            "--panels",
+            "layers,phases",
+            "--scene",
+            "figure8",
+        ]),
+        0,
+    );
+    assert!(out.contains("1600×1000 SVG"), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("ϕ unit1–unit2"), "the scene's bias is drawn");
+    let png = dir.path().join("f.png");
+    let (_, err) =
+        expect(serpens().arg("plot").arg(&csv).arg("-o").arg(&png).args(["--panels", "layers,torque"]), 2);
+    assert!(
+        err.contains("--panels: `torque` is not a panel (choose from layers, mnl, torques, phases, com)"),
+        "{err}"
+    );
+    let (_, err) = expect(serpens().arg("plot").arg(&csv).arg("-o").arg(&png).args(["--joints", "yaw"]), 2);
+    assert!(err.contains("--joints: `yaw` is not UNIT.INDEX (e.g. yaw.3)"), "{err}");
+    assert!(!png.exists(), "nothing written on bad input");
+}

@@ -3,7 +3,8 @@
 //! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
 //!   [--connect [URL]] [--spawn] [--no-physics] [--no-footer] [--quiet] [--timing]`
 //! - `serpens check SCENE`
-//! - `serpens plot RUN.csv -o FIG.png [--width W] [--height H] [--robot NAME]`
+//! - `serpens plot RUN.csv -o FIG.png|FIG.svg [--width W] [--height H] [--robot NAME]
+//!   [--panels layers,mnl,torques,phases,com] [--joints U.k,...] [--scene SCENE]`
 //! - `serpens sweep SWEEP [--csv FILE [--resume]] [--threads N] [--shard I/N] [--quiet]`
 //! - `serpens export-mjcf SCENE -o FILE`
 //! - `serpens list`
@@ -58,24 +59,8 @@ enum Command {
     List,
     /// Run a parameter sweep in parallel; one CSV row per run.
     Sweep(sweep::SweepArgs),
-    /// Draw a run's CSV as a PNG: CPG outputs, joint torques, COM path.
-    Plot {
-        /// The CSV of a run (`serpens run SCENE --csv RUN.csv`), or a
-        /// preset's name (run first, sampled at 100 Hz).
-        csv: PathBuf,
-        /// The PNG to write.
-        #[arg(short, long, value_name = "FIG.png")]
-        output: PathBuf,
-        /// Width in pixels.
-        #[arg(long, default_value_t = 1600)]
-        width: u32,
-        /// Height in pixels.
-        #[arg(long, default_value_t = 1000)]
-        height: u32,
-        /// With several robots in the run: which one (default: the first).
-        #[arg(long, value_name = "NAME")]
-        robot: Option<String>,
-    },
+    /// Draw a run's CSV as a PNG or SVG: CPG outputs, joint torques, phase differences, COM path.
+    Plot(PlotArgs),
     /// Write a scene's robot as a MuJoCo model (MJCF).
     ExportMjcf {
         /// The scene file (RON), or a preset's name.
@@ -84,6 +69,35 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
     },
+}
+
+#[derive(Args, Debug)]
+struct PlotArgs {
+    /// The CSV of a run (`serpens run SCENE --csv RUN.csv`), or a
+    /// preset's name (run first, sampled at 100 Hz).
+    csv: PathBuf,
+    /// The figure to write: PNG, or SVG when the name ends in `.svg`.
+    #[arg(short, long, value_name = "FIG.png")]
+    output: PathBuf,
+    /// Width in pixels.
+    #[arg(long, default_value_t = 1600)]
+    width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 1000)]
+    height: u32,
+    /// With several robots in the run: which one (default: the first).
+    #[arg(long, value_name = "NAME")]
+    robot: Option<String>,
+    /// The panels, in order: layers, mnl, torques, phases, com.
+    #[arg(long, value_name = "LIST", default_value = "layers,mnl,torques,com")]
+    panels: String,
+    /// Torques only of these joints, e.g. `yaw.0,yaw.3`.
+    #[arg(long, value_name = "U.k,...")]
+    joints: Option<String>,
+    /// The run's scene (a file or a preset's name): its transition windows are
+    /// shaded and its RGL phase biases drawn (implied when plotting a preset).
+    #[arg(long, value_name = "SCENE")]
+    scene: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -169,7 +183,7 @@ pub fn main() -> ExitCode {
         }
         Command::Sweep(args) => sweep::run(args),
         Command::ExportMjcf { scene, output } => export_mjcf(&scene, &output),
-        Command::Plot { csv, output, width, height, robot } => plot(&csv, &output, width, height, robot),
+        Command::Plot(args) => plot(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -466,23 +480,30 @@ fn open_recording(args: &RunArgs, scene: &Scene) -> Result<Option<serpens_teleme
     serpens_telemetry::Recording::open(&options).map(Some).map_err(|e| bad_input(e.to_string()))
 }
 
-fn plot(
-    csv: &std::path::Path,
-    output: &std::path::Path,
-    width: u32,
-    height: u32,
-    robot: Option<String>,
-) -> Result<(), Failure> {
-    refuse_overwriting_input("CSV", csv, &[("-o", output)])?;
+fn plot(args: PlotArgs) -> Result<(), Failure> {
+    let PlotArgs { csv, output, width, height, robot, .. } = &args;
+    let (csv, output) = (csv.as_path(), output.as_path());
+    let mut inputs = vec![("CSV", csv)];
+    inputs.extend(args.scene.as_deref().map(|s| ("--scene", s)));
+    for (what, input) in inputs {
+        refuse_overwriting_input(what, input, &[("-o", output)])?;
+    }
+    let mut figure = serpens_plot::Figure::new(String::new(), *width, *height);
+    figure.panels =
+        serpens_plot::PanelKind::parse_list(&args.panels).map_err(|e| bad_input(format!("--panels: {e}")))?;
+    figure.joints = args.joints.as_deref().map(parse_joints).transpose()?;
+    let mut scene = args.scene.as_deref().map(|path| load(path, true)).transpose()?;
     let text = match Source::find(csv, PresetKind::Scene) {
         Source::Preset(preset) => {
-            let scene = preset.scene().map_err(|e| bad_input(e.to_string()))?;
+            let run = preset.scene().map_err(|e| bad_input(e.to_string()))?;
             eprintln!(
                 "running preset {} ({} s simulated) to plot it",
                 preset.name,
-                scene.simulation().duration
+                run.simulation().duration
             );
-            preset_csv(&scene, 100.0)?
+            let text = preset_csv(&run, 100.0)?;
+            scene.get_or_insert(run);
+            text
         }
         Source::File(_) => {
             let text =
@@ -495,7 +516,7 @@ fn plot(
         serpens_plot::RunTable::parse(&text).map_err(|e| bad_input(format!("{}: {e}", csv.display())))?;
     let mut title = csv.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
     let robots = table.robots();
-    let table = match (robots.first(), robot) {
+    let table = match (robots.first(), robot.clone()) {
         (None, None) => table,
         (None, Some(name)) => {
             return Err(bad_input(format!("{}: --robot {name}: the run has one robot", csv.display())));
@@ -516,18 +537,92 @@ fn plot(
             one
         }
     };
-    let png =
-        serpens_plot::render_png(&table, &title, width, height).map_err(|e| bad_input(e.to_string()))?;
+    if let Some(scene) = &scene {
+        let chosen = robot.clone().or_else(|| robots.first().cloned());
+        let of_scene = scene.robots().iter().find(|r| chosen.as_ref().is_none_or(|name| *name == r.name));
+        if let Some(one) = of_scene {
+            (figure.windows, figure.phase_pairs) = scene_marks(&one.network, scene.simulation().duration);
+        }
+    }
+    figure.title = title;
+    let svg = output.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let bytes = if svg { figure.svg(&table).map(String::into_bytes) } else { figure.png(&table) }
+        .map_err(|e| bad_input(e.to_string()))?;
     let mut file = output::OutputFile::create(output).map_err(bad_input)?;
-    file.write_all(&png).map_err(run_failure)?;
+    file.write_all(&bytes).map_err(run_failure)?;
     file.finish().map_err(run_failure)?;
     emit(&format!(
-        "{}: {width}×{height} PNG, {} rows of {}\n",
+        "{}: {width}×{height} {}, {} rows of {}\n",
         output.display(),
+        if svg { "SVG" } else { "PNG" },
         table.time().len(),
         csv.display()
     ));
     Ok(())
+}
+
+/// `yaw.0,pitch.3` as `(unit, joint)` pairs.
+fn parse_joints(list: &str) -> Result<Vec<(String, usize)>, Failure> {
+    list.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|joint| {
+            joint
+                .rsplit_once('.')
+                .and_then(|(unit, k)| Some((unit.to_string(), k.parse().ok()?)))
+                .filter(|(unit, _)| !unit.is_empty())
+                .ok_or_else(|| bad_input(format!("--joints: `{joint}` is not UNIT.INDEX (e.g. yaw.3)")))
+        })
+        .collect()
+}
+
+/// What a scene adds to a figure of a robot's run: its transition windows
+/// `[t1, t1 + D]`, and for each RGL coupling (unit `b` leads unit `a` by `ϕ`
+/// at lock) the bias that `θ_b − θ_a` locks to, following the curves of the
+/// transitions of that bias.
+fn scene_marks(
+    network: &serpens_model::network::NetworkSpec,
+    end: f64,
+) -> (Vec<(f64, f64)>, Vec<serpens_plot::PhasePair>) {
+    use serpens_model::network::{CouplingParameter, TransitionTarget};
+    let windows = network
+        .transitions
+        .iter()
+        .map(|s| (s.transition.start, s.transition.start + s.transition.duration))
+        .collect();
+    let pairs = network
+        .rhythm_couplings
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut moves: Vec<_> = network
+                .transitions
+                .iter()
+                .filter(|s| {
+                    s.target
+                        == TransitionTarget::Coupling { coupling: i, parameter: CouplingParameter::PhaseBias }
+                })
+                .map(|s| &s.transition)
+                .collect();
+            moves.sort_by(|p, q| p.start.total_cmp(&q.start));
+            // Each transition's own curve (sigmoid, smootherstep, step), 64 points.
+            let mut bias = vec![(0.0, c.phase_bias)];
+            for t in moves {
+                let curve = t.from_value(bias.last().map_or(c.phase_bias, |p| p.1));
+                let (from, to) = (t.begins().max(0.0), t.ends());
+                bias.push((from, curve.from));
+                bias.extend((0..=64).map(|i| {
+                    let at = from + (to - from) * i as f64 / 64.0;
+                    (at, curve.at(at).value)
+                }));
+            }
+            let (last_t, last) = bias.last().copied().unwrap_or((0.0, c.phase_bias));
+            bias.push((end.max(last_t), last));
+            let name = |u: usize| network.units[u].name.clone();
+            serpens_plot::PhasePair { a: name(c.a), b: name(c.b), bias }
+        })
+        .collect();
+    (windows, pairs)
 }
 
 /// A scene's whole run as CSV text sampled at `sample_hz` (what `run --csv` writes).
