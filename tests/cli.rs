@@ -315,16 +315,14 @@ fn list_names_every_preset_and_a_preset_runs_by_name_from_anywhere() {
     assert!(out.contains("network: 1 units"), "{out}");
 
     let (_, err) = expect(serpens().args(["run", "sidewindin"]), 2);
-    assert!(
-        err.starts_with("error: sidewindin: cannot read: no such file, and no preset scene of that name"),
-        "{err}"
-    );
+    assert!(err.starts_with("error: sidewindin: cannot read: No such file or directory"), "{err}");
+    assert!(err.contains("nor is it a preset scene (presets: circular_travelling_wave,"), "{err}");
     assert!(err.contains("sidewinding, sidewinding_2x10") && err.contains("serpens list"), "{err}");
     // A sweep's name is no scene, a scene's name no sweep.
     let (_, err) = expect(serpens().args(["run", "sidewinding_grid"]), 2);
-    assert!(err.contains("no preset scene of that name"), "{err}");
+    assert!(err.contains("nor is it a preset scene"), "{err}");
     let (_, err) = expect(serpens().args(["sweep", "sidewinding"]), 2);
-    assert!(err.contains("no preset sweep of that name (presets: sidewinding_grid;"), "{err}");
+    assert!(err.contains("nor is it a preset sweep (presets: sidewinding_grid;"), "{err}");
 }
 
 #[test]

@@ -10,6 +10,9 @@ use std::process::Command;
 use serpens::cli::Simulation;
 use serpens::scene::Scene;
 use serpens::telemetry::rerun::StoreKind;
+use serpens::telemetry::rerun::external::arrow::array::{
+    Array as _, FixedSizeListArray, Float32Array, StringArray,
+};
 use serpens::telemetry::rerun::log::{Chunk, LogMsg};
 use serpens::telemetry::{Recording, RecordingOptions, TIMELINE, TelemetryPlugin};
 
@@ -29,6 +32,8 @@ struct Contents {
     statics: BTreeMap<(String, String), usize>,
     /// Per entity path and field of static data: how many instances (e.g. graph nodes).
     static_instances: BTreeMap<(String, String), usize>,
+    /// Per entity path and field of temporal data: how many instances in all.
+    instances: BTreeMap<(String, String), usize>,
     /// The static graph node ids and edges (`from → to`) per entity path.
     node_ids: BTreeMap<String, Vec<String>>,
     /// `sim_time` of every row of the transition log.
@@ -51,16 +56,17 @@ fn contents(messages: impl IntoIterator<Item = LogMsg>) -> Contents {
             let key = (path.clone(), descriptor.component.to_string());
             let into = if chunk.is_static() { &mut c.statics } else { &mut c.rows };
             *into.entry(key.clone()).or_default() += chunk.num_rows();
+            if !chunk.is_static()
+                && let Some(list) = chunk.components().get_array(descriptor.component)
+            {
+                *c.instances.entry(key.clone()).or_default() += list.values().len();
+            }
             if chunk.is_static()
                 && let Some(list) = chunk.components().get_array(descriptor.component)
             {
                 *c.static_instances.entry(key.clone()).or_default() += list.values().len();
                 if key.1 == "GraphNodes:node_ids" {
-                    let ids = list
-                        .values()
-                        .as_any()
-                        .downcast_ref::<serpens::telemetry::rerun::external::arrow::array::StringArray>()
-                        .expect("utf8 ids");
+                    let ids = list.values().as_any().downcast_ref::<StringArray>().expect("utf8 ids");
                     c.node_ids
                         .entry(path.clone())
                         .or_default()
@@ -520,4 +526,52 @@ fn the_recording_holds_the_network_as_a_graph() {
     // Mutual couplings with opposite biases share a label: the RGL pair, and
     // each unit's chain of 6 (5 pairs); each unit's drive has its own.
     assert_eq!(labels.len(), 1 + 2 * (5 + 1), "{labels:?}");
+}
+
+/// `--contacts`: every sample holds the links' contact points and the forces
+/// on them; together they carry the robot's weight.
+#[test]
+fn contacts_are_recorded_with_forces_that_carry_the_robot() {
+    let scene = Scene::load(scene("sidewinding.ron")).unwrap();
+    let mut sim = Simulation::new(&scene, true).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    sim.record_to(recording, TelemetryPlugin::new(50.0).with_contacts(true));
+    for _ in 0..240 {
+        sim.step().unwrap();
+    }
+    sim.finish_recording().unwrap();
+    let messages = storage.take();
+    let c = contents(messages.iter().cloned());
+    assert_eq!(rows(&c, "/robot/contacts", "Arrows3D:vectors"), 51, "one row per sample, 1 s at 50 Hz");
+    let points = c.instances[&("/robot/contacts".to_string(), "Arrows3D:origins".to_string())];
+    assert!(points > 51 * 4, "{points} contact points in 51 samples");
+    // The vertical components of the last sample's forces sum to about m·g.
+    let mut last: Option<Vec<f32>> = None;
+    for msg in messages {
+        let LogMsg::ArrowMsg(store, arrow) = msg else { continue };
+        if store.kind() != StoreKind::Recording {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        if chunk.entity_path().to_string() != "/robot/contacts" || chunk.is_static() {
+            continue;
+        }
+        let vectors = chunk.components().get_array("Arrows3D:vectors".into()).unwrap();
+        let rows = vectors.len();
+        let row = vectors.value(rows - 1);
+        let xyz = row.as_any().downcast_ref::<FixedSizeListArray>().unwrap();
+        let z: Vec<f32> = (0..xyz.len())
+            .map(|i| {
+                let v = xyz.value(i);
+                v.as_any().downcast_ref::<Float32Array>().unwrap().value(2)
+            })
+            .collect();
+        last = Some(z);
+    }
+    let weight = 9.81 * scene.body().link.mass * scene.body().link_count() as f64;
+    let lift: f64 = last.unwrap().iter().map(|&z| z as f64 / 0.02).sum();
+    assert!(
+        (lift - weight).abs() < 0.35 * weight,
+        "contact forces lift {lift} N, the robot weighs {weight} N"
+    );
 }

@@ -1,7 +1,7 @@
 //! The `serpens` command line.
 //!
 //! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
-//!   [--connect [URL]] [--spawn] [--no-physics] [--no-footer] [--quiet] [--timing]`
+//!   [--connect [URL]] [--spawn] [--contacts] [--no-physics] [--no-footer] [--quiet] [--timing]`
 //! - `serpens check SCENE`
 //! - `serpens plot RUN.csv -o FIG.png|FIG.svg [--width W] [--height H] [--robot NAME]
 //!   [--panels layers,mnl,torques,phases,com] [--joints U.k,...] [--scene SCENE]`
@@ -132,6 +132,10 @@ struct RunArgs {
     /// Start a Rerun viewer (`rerun` on PATH) and stream to it.
     #[arg(long)]
     spawn: bool,
+    /// Also record every link's contact points and the contact forces on
+    /// the links (arrows in the 3D view, 2 cm per newton).
+    #[arg(long)]
+    contacts: bool,
     /// Run the CPG alone, without the robot's physics.
     #[arg(long)]
     no_physics: bool,
@@ -201,11 +205,11 @@ pub fn main() -> ExitCode {
 pub(crate) fn source(path: &std::path::Path, kind: PresetKind) -> Result<Source<'_>, Failure> {
     let source = Source::find(path, kind);
     if let Source::File(p) = source
-        && p.symlink_metadata().is_err()
+        && let Err(e) = p.symlink_metadata()
     {
         let what = if kind == PresetKind::Sweep { "sweep" } else { "scene" };
         return Err(bad_input(format!(
-            "{}: cannot read: no such file, and no preset {what} of that name (presets: {}; `serpens list` describes them)",
+            "{}: cannot read: {e}; nor is it a preset {what} (presets: {}; `serpens list` describes them)",
             p.display(),
             serpens_scene::presets::names(kind).join(", ")
         )));
@@ -296,7 +300,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         let flush = if duration > LONG_RUN { 30.0 } else { serpens_telemetry::FLUSH_SECONDS };
         sim.record_to(
             recording,
-            serpens_telemetry::TelemetryPlugin::new(args.sample_hz).with_flush_seconds(flush),
+            serpens_telemetry::TelemetryPlugin::new(args.sample_hz)
+                .with_flush_seconds(flush)
+                .with_contacts(args.contacts),
         );
     }
     warn(None, sim.telemetry_warnings());

@@ -52,8 +52,8 @@ impl Summary {
         let first_after = |t: f64| self.history.iter().find(|(s, _)| *s >= t).unwrap_or(&self.history[0]);
         let _ = writeln!(
             out,
-            "{:<12} {:>11} {:>18} {:>14}",
-            "unit", "frequency", "lag Δ (measured)", "locked after"
+            "{:<12} {:>16} {:>23} {:>18}",
+            "unit", "frequency (Hz)", "lag Δ (rad, measured)", "locked after (s)"
         );
         let mut frequencies = Vec::new();
         for (u, unit) in last.units.iter().enumerate() {
@@ -69,22 +69,26 @@ impl Summary {
             let lag = if lags.is_empty() {
                 "—".to_string()
             } else {
-                format!("{:.4} rad", Num(lags.iter().sum::<f64>() / lags.len() as f64))
+                format!("{:.4}", Num(lags.iter().sum::<f64>() / lags.len() as f64))
             };
             let locked = match self.unlocked_at.get(u) {
                 Some(&t) if t >= t_end => "not locked".to_string(),
-                Some(&t) => format!("{t:.2} s"),
+                Some(&t) => format!("{t:.2}"),
                 None => "—".to_string(),
             };
-            let _ = writeln!(out, "{:<12} {:>8.4} Hz {:>18} {:>14}", unit.name, Num(f), lag, locked);
+            let _ = writeln!(out, "{:<12} {:>16.4} {:>23} {:>18}", unit.name, Num(f), lag, locked);
         }
         if !spec.rhythm_couplings.is_empty() {
-            let _ = writeln!(out, "\n{:<24} {:>12} {:>14}", "rhythm coupling", "phase bias", "measured lead");
+            let _ = writeln!(
+                out,
+                "\n{:<24} {:>18} {:>21}",
+                "rhythm coupling", "phase bias (rad)", "measured lead (rad)"
+            );
             for c in &spec.rhythm_couplings {
                 let (a, b) = (&last.units[c.a], &last.units[c.b]);
                 let _ = writeln!(
                     out,
-                    "{:<24} {:>12.4} {:>14.4}",
+                    "{:<24} {:>18.4} {:>21.4}",
                     format!("{} → {}", a.name, b.name),
                     Num(c.phase_bias),
                     Num(wrap(b.rhythm_phase - a.rhythm_phase))
@@ -93,8 +97,8 @@ impl Summary {
         }
         let _ = writeln!(
             out,
-            "\n{:<16} {:>10} {:>10}   (joint command u over the last period)",
-            "joint", "amplitude", "offset"
+            "\n{:<16} {:>17} {:>14}   (joint command u over the last period)",
+            "joint", "amplitude (rad)", "offset (rad)"
         );
         for (u, unit) in last.units.iter().enumerate() {
             let period = if frequencies[u] > 0.05 { 1.0 / frequencies[u] } else { 2.0 };
@@ -107,7 +111,7 @@ impl Summary {
                 let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
                 let _ = writeln!(
                     out,
-                    "{:<16} {:>10.4} {:>10.4}",
+                    "{:<16} {:>17.4} {:>14.4}",
                     format!("{}[{k}]", unit.name),
                     Num((hi - lo) / 2.0),
                     Num((hi + lo) / 2.0)
@@ -153,13 +157,13 @@ pub fn render_metrics(
     let _ = writeln!(out, "  energy            {:.3} J", m.energy);
     let _ = writeln!(
         out,
-        "\n{:<16} {:>14} {:>14} {:>16}",
-        "joint", "tracking RMS", "peak |torque|", "peak |d²u/dt²|"
+        "\n{:<16} {:>20} {:>21} {:>26}",
+        "joint", "tracking RMS (rad)", "peak |torque| (N·m)", "peak |d²u/dt²| (rad/s²)"
     );
     for (j, joint) in body.joints.iter().enumerate() {
         let _ = writeln!(
             out,
-            "{:<16} {:>10.4} rad {:>10.3} N·m {:>10.3} rad/s²",
+            "{:<16} {:>20.4} {:>21.3} {:>26.3}",
             format!("{}[{}]", spec.units[joint.unit].name, joint.index),
             m.tracking_rms[j],
             m.peak_torque[j],

@@ -79,20 +79,15 @@ impl NetworkGraph {
             let first = x;
             for (k, (&p, &m)) in unit.pattern.iter().zip(&unit.motoneurons).enumerate() {
                 let name = &unit.name;
-                nodes.push(Node {
-                    entity: p,
-                    layer: Layer::Pattern,
-                    id: format!("pgl.{name}.{k}"),
-                    label: format!("{name}[{k}]"),
-                    position: [x, ROWS[1]],
-                });
-                nodes.push(Node {
-                    entity: m,
-                    layer: Layer::Motor,
-                    id: format!("mnl.{name}.{k}"),
-                    label: format!("y {name}[{k}]"),
-                    position: [x, ROWS[2]],
-                });
+                let column =
+                    [(p, Layer::Pattern, "pgl", "", ROWS[1]), (m, Layer::Motor, "mnl", "y ", ROWS[2])];
+                nodes.extend(column.map(|(entity, layer, id, label, row)| Node {
+                    entity,
+                    layer,
+                    id: format!("{id}.{name}.{k}"),
+                    label: format!("{label}{name}[{k}]"),
+                    position: [x, row],
+                }));
                 x += SPACING;
             }
             let centre = if unit.pattern.is_empty() { first } else { (first + x - SPACING) / 2.0 };

@@ -72,12 +72,21 @@ pub struct TelemetryPlugin {
     pub sample_hz: f64,
     /// Simulated seconds between two sends (default [`FLUSH_SECONDS`]).
     pub flush_seconds: f64,
+    /// Also record every link's contact points and forces (`robot/contacts`).
+    pub contacts: bool,
 }
 
 impl TelemetryPlugin {
     /// Telemetry at `sample_hz` samples per simulated second (`> 0`).
     pub fn new(sample_hz: f64) -> Self {
-        Self { sample_hz, flush_seconds: FLUSH_SECONDS }
+        Self { sample_hz, flush_seconds: FLUSH_SECONDS, contacts: false }
+    }
+
+    /// Also record the contact points of every link and the force on the
+    /// link at each (`robot/contacts`: arrows, 2 cm per newton).
+    pub fn with_contacts(mut self, contacts: bool) -> Self {
+        self.contacts = contacts;
+        self
     }
 
     /// Send every `seconds` of simulated time: longer for long runs (less
@@ -90,7 +99,9 @@ impl TelemetryPlugin {
     /// Insert the [`Telemetry`] resource recording to `recording` and add
     /// [`record_telemetry`] after the CPG and physics sets.
     pub fn add_to(&self, world: &mut World, schedule: &mut Schedule, recording: Recording) {
-        world.insert_resource(Telemetry::new(recording, self.sample_hz, self.flush_seconds));
+        world.insert_resource(
+            Telemetry::new(recording, self.sample_hz, self.flush_seconds).with_contacts(self.contacts),
+        );
         schedule.configure_sets(
             TelemetrySet::Record
                 .after(CpgSet::MotorTargets)

@@ -12,6 +12,7 @@
 //! | `cpg/graph` | `GraphNodes` + `GraphEdges` | the network: a node per neuron (coloured by phase or output), an edge per coupling, drive and actuation, and a label node `w … ϕ …` beside every coupling's edge (ids `w0`, `w1`, …) |
 //! | `robot/links/i` | `Boxes3D` (static) + `Transform3D` | link `i` from the head: its box, its pose |
 //! | `robot/com` | `Points3D` + `LineStrips3D` | centre of mass, and its trail so far |
+//! | `robot/contacts` | `Arrows3D` | with contacts on: every link contact point and the force on the link there (2 cm per N) |
 //! | `robot/joints/U/k/angle` | `Scalars` | measured joint angle `q` (rad) |
 //! | `robot/joints/U/k/torque` | `Scalars` | motor torque (N·m) |
 //! | `metrics/speed` | `Scalars` | COM speed in the ground plane (m/s) |
@@ -94,6 +95,11 @@ pub fn link(prefix: &[String], index: usize) -> EntityPath {
 /// `robot/com`.
 pub fn com(prefix: &[String]) -> EntityPath {
     path(prefix, &["robot", "com"])
+}
+
+/// `robot/contacts`.
+pub fn contacts(prefix: &[String]) -> EntityPath {
+    path(prefix, &["robot", "contacts"])
 }
 
 /// `robot/joints/U/k/angle`.

@@ -48,6 +48,7 @@ pub struct Telemetry {
     blueprint_sent: bool,
     send_blueprint: bool,
     sample_hz: f64,
+    contacts: bool,
     networks: Vec<NetworkRecorder>,
     /// The ground grid's extent so far: `[x0, y0, x1, y1]` (m).
     ground: Option<[f32; 4]>,
@@ -139,6 +140,51 @@ struct RobotRecorder {
     speed_path: EntityPath,
     speed: Vec<f64>,
     last_com: Option<(f64, [f64; 3])>,
+    contacts: Option<ContactSeries>,
+}
+
+/// The contacts of a robot's links: per sample, a point and a force each.
+struct ContactSeries {
+    path: EntityPath,
+    origins: Vec<[f32; 3]>,
+    forces: Vec<[f32; 3]>,
+    /// Contacts per sample.
+    counts: Vec<usize>,
+}
+
+/// Contact force arrows: metres per newton.
+const FORCE_SCALE: f32 = 0.02;
+
+impl ContactSeries {
+    /// Append the contacts of the colliders `links` now: each manifold point
+    /// that carries an impulse, at its world position, with the force on
+    /// the link (`±n·λ/dt`, `n` pointing from the pair's first collider to its second).
+    fn sample(&mut self, world: &World, links: &[LinkSeries], dt: f64) {
+        let Some(physics) = world.get_resource::<serpens_physics::Physics>() else {
+            self.counts.push(0);
+            return;
+        };
+        let before = self.origins.len();
+        for link in links {
+            let Some(collider) = world.get::<serpens_physics::Link>(link.entity).map(|l| l.collider) else {
+                continue;
+            };
+            for pair in physics.world.narrow_phase.contact_pairs_with(collider) {
+                let Some(first) = physics.world.colliders.get(pair.collider1) else { continue };
+                let sign = if pair.collider1 == collider { -1.0 } else { 1.0 };
+                for manifold in pair.manifolds() {
+                    let n = manifold.data.normal;
+                    for point in manifold.points.iter().filter(|p| p.data.impulse > 0.0) {
+                        let p = first.position().transform_point(point.local_p1);
+                        let f = n * (sign * point.data.impulse / dt as f32 * FORCE_SCALE);
+                        self.origins.push([p.x, p.y, p.z]);
+                        self.forces.push([f.x, f.y, f.z]);
+                    }
+                }
+            }
+        }
+        self.counts.push(self.origins.len() - before);
+    }
 }
 
 /// Everything recorded of one network.
@@ -182,6 +228,7 @@ impl Telemetry {
             blueprint_sent: false,
             send_blueprint: true,
             sample_hz,
+            contacts: false,
             networks: Vec::new(),
             ground: None,
             running: HashMap::new(),
@@ -190,6 +237,12 @@ impl Telemetry {
             roots: None,
             scheduled: None,
         }
+    }
+
+    /// Whether to record contact points and forces (see [`crate::TelemetryPlugin::with_contacts`]).
+    pub fn with_contacts(mut self, contacts: bool) -> Self {
+        self.contacts = contacts;
+        self
     }
 
     /// Whether to send the default blueprint (3D view beside the time series).
@@ -357,7 +410,13 @@ fn group_lines(labels: &[&TransitionLabel], verb: &str) -> Vec<(Vec<String>, Str
 
 impl NetworkRecorder {
     /// Series for the network at `root` (and the robot it drives, if any).
-    fn new(world: &mut World, root: Entity, prefix: Vec<String>, sample_hz: f64) -> Option<Self> {
+    fn new(
+        world: &mut World,
+        root: Entity,
+        prefix: Vec<String>,
+        sample_hz: f64,
+        contacts: bool,
+    ) -> Option<Self> {
         let layout = world.get::<NetworkLayout>(root)?.clone();
         let graph = NetworkGraph::new(world, &layout, &prefix, sample_hz);
         let units: Vec<String> = layout.units.iter().map(|u| u.name.clone()).collect();
@@ -418,6 +477,12 @@ impl NetworkRecorder {
                 speed_path: paths::metric(&prefix, "speed"),
                 speed: vec![],
                 last_com: None,
+                contacts: contacts.then(|| ContactSeries {
+                    path: paths::contacts(&prefix),
+                    origins: vec![],
+                    forces: vec![],
+                    counts: vec![],
+                }),
             }
         });
         let mut controllers = world.query::<(Entity, &FeedbackController, &InNetwork)>();
@@ -469,10 +534,16 @@ impl NetworkRecorder {
         }
         self.graph.log_static(stream)?;
         if let Some(robot) = &self.robot {
-            stream.log_static(
-                robot.speed_path.clone(),
-                &rerun::SeriesLines::new().with_names(["COM speed (m/s)"]),
-            )?;
+            let speed = self.prefix.first().map_or_else(String::new, |p| format!("{p} ")) + "COM speed (m/s)";
+            stream.log_static(robot.speed_path.clone(), &rerun::SeriesLines::new().with_names([speed]))?;
+            if let Some(contacts) = &robot.contacts {
+                stream.log_static(
+                    contacts.path.clone(),
+                    &rerun::Arrows3D::update_fields()
+                        .with_colors([rerun::Color::from_rgb(230, 60, 60)])
+                        .with_radii([0.002]),
+                )?;
+            }
             stream.log_static(
                 robot.com_path.clone(),
                 &rerun::Points3D::update_fields()
@@ -578,6 +649,10 @@ impl NetworkRecorder {
             }
             robot.trail.push_back(point);
         }
+        if let Some(contacts) = &mut robot.contacts {
+            let dt = world.get_resource::<SimClock>().map_or(1.0, |c| c.dt());
+            contacts.sample(world, &robot.links, dt);
+        }
     }
 
     /// Send the buffered columns as one chunk per path.
@@ -621,6 +696,16 @@ impl NetworkRecorder {
             [time()],
             rerun::Scalars::new(std::mem::take(&mut robot.speed)).columns_of_unit_batches()?,
         )?;
+        if let Some(contacts) = &mut robot.contacts {
+            let counts = std::mem::take(&mut contacts.counts);
+            stream.send_columns(
+                contacts.path.clone(),
+                [time()],
+                rerun::Arrows3D::from_vectors(std::mem::take(&mut contacts.forces))
+                    .with_origins(std::mem::take(&mut contacts.origins))
+                    .columns(counts)?,
+            )?;
+        }
         // The trail so far, as of the last sample of this batch.
         if let Some(&last) = times.last() {
             stream.set_duration_secs(TIMELINE, last);
@@ -665,18 +750,16 @@ fn log_ground(stream: &RecordingStream, [x0, y0, x1, y1]: [f32; 4]) -> rerun::Re
         .with_colors([rerun::Color::from_rgb(70, 72, 76)])
         .with_fill_mode(rerun::FillMode::Solid),
     )?;
-    stream.log(
-        ground.join(&EntityPath::from_single_string("grid")),
-        &rerun::LineStrips3D::new(fine)
-            .with_colors([rerun::Color::from_rgb(105, 108, 114)])
-            .with_radii([0.0015]),
-    )?;
-    stream.log(
-        ground.join(&EntityPath::from_single_string("metres")),
-        &rerun::LineStrips3D::new(metres)
-            .with_colors([rerun::Color::from_rgb(160, 165, 172)])
-            .with_radii([0.003]),
-    )
+    let lines = [("grid", fine, [105, 108, 114], 0.0015), ("metres", metres, [160, 165, 172], 0.003)];
+    for (name, strips, [r, g, b], radius) in lines {
+        stream.log(
+            ground.join(&EntityPath::from_single_string(name)),
+            &rerun::LineStrips3D::new(strips)
+                .with_colors([rerun::Color::from_rgb(r, g, b)])
+                .with_radii([radius]),
+        )?;
+    }
+    Ok(())
 }
 
 /// Sample every network into the columns (when the sampler says so), log
@@ -740,7 +823,10 @@ impl Telemetry {
             } else {
                 vec![]
             };
-            let Some(recorder) = NetworkRecorder::new(world, root, prefix, self.sample_hz) else { continue };
+            let Some(recorder) = NetworkRecorder::new(world, root, prefix, self.sample_hz, self.contacts)
+            else {
+                continue;
+            };
             let r = recorder.log_static(world, &stream);
             self.note(r);
             self.networks.push(recorder);
