@@ -399,6 +399,55 @@ fn a_sweep_stopped_by_sigterm_and_resumed_gives_the_uninterrupted_table() {
     assert_eq!((code, line.contains("not this sweep's")), (2, true), "{line}");
 }
 
+/// SIGKILL cannot be handled: the rows of the runs that finished are already
+/// in the table's temporary file, and `--resume` continues from them (and
+/// removes the file), giving the uninterrupted table.
+#[test]
+fn a_sweep_killed_outright_resumes_from_the_rows_it_had_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    let values: Vec<String> = (1..=8).map(|k| format!("{}", 0.1 * k as f64)).collect();
+    let sweep = format!(
+        r#"(scene: "s.ron", duration: 6.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
+        values.join(", ")
+    );
+    std::fs::write(d.join("grid.ron"), sweep).unwrap();
+    let full =
+        serpens(d).args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "full.csv"]).output();
+    assert!(full.unwrap().status.success());
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("serpens"))
+        .current_dir(d)
+        .args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "part.csv", "--resume"])
+        .spawn()
+        .unwrap();
+    let partial = || {
+        std::fs::read_dir(d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .find(|p| p.file_name().unwrap().to_string_lossy().starts_with(".part.csv.partial-"))
+    };
+    // Two rows out: kill it.
+    let started = std::time::Instant::now();
+    while !partial().is_some_and(|p| std::fs::read_to_string(p).unwrap().matches('\n').count() >= 3) {
+        assert!(started.elapsed() < std::time::Duration::from_secs(120), "no rows written");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let left = partial().expect("the temporary file stays after SIGKILL");
+    let rows = std::fs::read_to_string(&left).unwrap().lines().count() - 1;
+    assert!((2..8).contains(&rows), "{rows} rows before the kill");
+    assert!(!d.join("part.csv").exists());
+    let mut again = serpens(d);
+    again.args(["sweep", "grid.ron", "--threads", "1", "--quiet", "--csv", "part.csv", "--resume"]);
+    let out = again.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read(d.join("part.csv")).unwrap(), std::fs::read(d.join("full.csv")).unwrap());
+    assert!(partial().is_none(), "the resumed rows' temporary file is removed");
+}
+
 #[test]
 fn a_run_without_a_steady_window_says_so_instead_of_reporting_zeros() {
     let dir = tempfile::tempdir().unwrap();

@@ -147,8 +147,7 @@ fn a_sweep_as_a_slurm_job_array_survives_preemption_and_merges_byte_identical() 
     let serpens = assert_cmd::cargo::cargo_bin("serpens");
     std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"), d.join("s.ron"))
         .unwrap();
-    // 24 runs, eight per task: preempted after 3 s, a task has some done and some not
-    // on machines from half to twice this one's speed.
+    // 24 runs, eight per task.
     let values: Vec<String> = (1..=24).map(|k| format!("{}", 0.05 * k as f64)).collect();
     let sweep = format!(
         r#"(scene: "s.ron", duration: 20.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
@@ -179,7 +178,13 @@ fn a_sweep_as_a_slurm_job_array_survives_preemption_and_merges_byte_identical() 
         assert!(started.elapsed() < Duration::from_secs(60), "task 0 never ran");
         std::thread::sleep(Duration::from_millis(100));
     }
-    std::thread::sleep(Duration::from_millis(3000));
+    // Once its first row is out (the table streams into a hidden temporary file
+    // as runs finish), the task has some runs done and most not, however fast
+    // the machine.
+    while !rows_written(d, "part-0.csv") {
+        assert!(started.elapsed() < Duration::from_secs(300), "task 0 wrote no row");
+        std::thread::sleep(Duration::from_millis(50));
+    }
     // (scancel may report a failure when the task ends while it is signalled: the
     // task's own message below is what counts.)
     let _ = cluster.run(Command::new("scancel").args(["--full", "--signal=TERM", &task0]));
@@ -196,4 +201,14 @@ fn a_sweep_as_a_slurm_job_array_survives_preemption_and_merges_byte_identical() 
     let (merged, reference) =
         (std::fs::read(d.join("grid.csv")).unwrap(), std::fs::read(d.join("full.csv")).unwrap());
     assert_eq!(String::from_utf8_lossy(&merged), String::from_utf8_lossy(&reference));
+}
+
+/// Whether the table `name` in `dir`, finished or still in its hidden
+/// temporary file, holds at least one whole row after its header.
+fn rows_written(dir: &Path, name: &str) -> bool {
+    std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()).any(|e| {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let ours = file == name || file.starts_with(&format!(".{name}.partial-"));
+        ours && std::fs::read_to_string(e.path()).is_ok_and(|t| t.matches('\n').count() >= 2)
+    })
 }

@@ -37,7 +37,7 @@ fn eight_runs(bencher: Bencher, threads: usize) {
     let sweep = sweep();
     let runs: Vec<usize> = (0..sweep.runs.len()).collect();
     bencher.bench_local(|| {
-        run_many(&sweep, &runs, threads, &std::sync::atomic::AtomicBool::new(false), || {})
+        run_many(&sweep, &runs, threads, &std::sync::atomic::AtomicBool::new(false), |_, _| {})
             .expect("threads start")
     });
 }

@@ -30,7 +30,7 @@ where
 pub struct OutputFile {
     target: PathBuf,
     partial: Option<PartialFile>,
-    out: Option<BufWriter<Box<dyn Write>>>,
+    out: Option<BufWriter<Box<dyn Write + Send>>>,
 }
 
 /// Whether `path` means standard output.
@@ -44,11 +44,11 @@ impl OutputFile {
     /// `-` writes to standard output.
     pub fn create(target: &Path) -> Result<Self, String> {
         if is_stdout(target) {
-            let out: Box<dyn Write> = Box::new(std::io::stdout());
+            let out: Box<dyn Write + Send> = Box::new(std::io::stdout());
             return Ok(Self { target: target.to_path_buf(), partial: None, out: Some(BufWriter::new(out)) });
         }
         let (partial, file) = PartialFile::create(target, false)?;
-        let out: Box<dyn Write> = Box::new(file);
+        let out: Box<dyn Write + Send> = Box::new(file);
         Ok(Self { target: target.to_path_buf(), partial: Some(partial), out: Some(BufWriter::new(out)) })
     }
 
@@ -67,6 +67,13 @@ impl OutputFile {
     pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), String> {
         let out = self.out.as_mut().expect("open until finished");
         out.write_all(bytes).map_err(|e| format!("{}: write failed: {e}", self.target.display()))
+    }
+
+    /// Hand what is buffered to the operating system: it survives the
+    /// process being killed (written rows are then in the temporary file).
+    pub fn flush(&mut self) -> Result<(), String> {
+        let out = self.out.as_mut().expect("open until finished");
+        out.flush().map_err(|e| format!("{}: write failed: {e}", self.target.display()))
     }
 
     /// Flush, sync and move into place.

@@ -111,13 +111,14 @@ fn metrics_of(sim: &Simulation, scene: &serpens_scene::Scene) -> Vec<f64> {
 
 /// Run `runs` of `sweep` on `threads` worker threads (0: every core); the
 /// results come back in the order of `runs`, `None` for the runs `stop`
-/// interrupted or never started. `done` is called after each finished run.
+/// interrupted or never started. `done(k, result)` is called, on the worker,
+/// as soon as `runs[k]` has finished.
 pub fn run_many(
     sweep: &Sweep,
     runs: &[usize],
     threads: usize,
     stop: &AtomicBool,
-    done: impl Fn() + Sync,
+    done: impl Fn(usize, &RunResult) + Sync,
 ) -> Result<Vec<Option<RunResult>>, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -125,15 +126,98 @@ pub fn run_many(
         .map_err(|e| format!("cannot start worker threads: {e}"))?;
     Ok(pool.install(|| {
         runs.par_iter()
-            .map(|&i| {
+            .enumerate()
+            .map(|(k, &i)| {
                 let r = run_one(sweep, i, stop);
-                if r.is_some() {
-                    done();
+                if let Some(result) = &r {
+                    done(k, result);
                 }
                 r
             })
             .collect()
     }))
+}
+
+/// The table of a sweep, written in run order while the runs finish: a row
+/// goes out — to the operating system, so that not even SIGKILL loses it —
+/// as soon as every row before it is out. Rows after a run that never
+/// finished (a signal) go out at the end, in order.
+struct Table {
+    sink: Option<OutputFile>,
+    rows: Vec<Option<String>>,
+    next: usize,
+    written: usize,
+}
+
+impl Table {
+    /// A table to `sink` (`None`: standard output) of `len` rows after `header`.
+    fn new(sink: Option<OutputFile>, header: &[String], len: usize) -> Result<Self, String> {
+        let mut table = Self { sink, rows: vec![None; len], next: 0, written: 0 };
+        table.write(&header.join(","))?;
+        table.flush()?;
+        Ok(table)
+    }
+
+    fn write(&mut self, row: &str) -> Result<(), String> {
+        match self.sink.as_mut() {
+            Some(file) => file.row([row]),
+            None => {
+                emit(&format!("{row}\n"));
+                Ok(())
+            }
+        }
+    }
+
+    fn flush(&mut self) -> Result<(), String> {
+        self.sink.as_mut().map_or(Ok(()), OutputFile::flush)
+    }
+
+    /// Row `k` is known; write it and every known row after it without a gap.
+    fn put(&mut self, k: usize, row: String) -> Result<(), String> {
+        self.rows[k] = Some(row);
+        let before = self.written;
+        while let Some(Some(row)) = self.rows.get_mut(self.next).map(Option::take) {
+            self.write(&row)?;
+            self.next += 1;
+            self.written += 1;
+        }
+        if self.written > before { self.flush() } else { Ok(()) }
+    }
+
+    /// Write the rows still held (after a gap), move the file into place; the rows written.
+    fn finish(mut self) -> Result<usize, String> {
+        for k in self.next..self.rows.len() {
+            if let Some(row) = self.rows[k].take() {
+                self.write(&row)?;
+                self.written += 1;
+            }
+        }
+        if let Some(file) = self.sink.take() {
+            file.finish()?;
+        }
+        Ok(self.written)
+    }
+}
+
+/// Run `i`'s row: its index, axis values, metrics and status.
+fn row_of(sweep: &Sweep, i: usize, result: &RunResult) -> String {
+    let mut cells = vec![i.to_string()];
+    cells.extend(sweep.runs[i].iter().map(f64::to_string));
+    let (metrics, status) = match result {
+        // Only a run with physics and a steady window has gait metrics.
+        Ok((m, _)) if sweep.physics && m.iter().all(|v| v.is_nan()) => (
+            m.clone(),
+            format!("no steady window (a run must last more than {} s)", serpens_physics::STEADY_AFTER),
+        ),
+        Ok((m, warnings)) if !warnings.is_empty() => {
+            (m.clone(), format!("ok; warning: {}", warnings.join("; ").replace([',', '\n'], ";")))
+        }
+        Ok((m, _)) => (m.clone(), "ok".to_string()),
+        Err(e) => (vec![f64::NAN; METRICS.len()], e.replace([',', '\n'], ";")),
+    };
+    cells.extend(metrics.iter().map(f64::to_string));
+    cells.push(status);
+    cells.join(",")
 }
 
 /// The `serpens sweep` command.
@@ -155,11 +239,20 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     header.extend(sweep.axes.iter().map(|(label, _)| label.clone()));
     header.extend(METRICS.iter().map(|m| m.to_string()));
     header.push("status".into());
-    let kept = match (&args.csv, args.resume) {
-        (Some(csv), true) if csv.exists() => earlier_rows(csv, &header.join(","), &runs)?,
-        _ => std::collections::BTreeMap::new(),
+    // Resumed from the finished table and from what killed runs left in temporary files.
+    let (kept, leftovers) = match (&args.csv, args.resume) {
+        (Some(csv), true) => {
+            let leftovers = serpens_files::leftover_partials(csv);
+            let sources = csv
+                .exists()
+                .then_some(csv.as_path())
+                .into_iter()
+                .chain(leftovers.iter().map(|p| p.as_path()));
+            (earlier_rows(sources, &header.join(","), &runs)?, leftovers)
+        }
+        _ => (std::collections::BTreeMap::new(), vec![]),
     };
-    let mut out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
+    let out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
     let todo: Vec<usize> = runs.iter().copied().filter(|i| !kept.contains_key(i)).collect();
     let progress = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(todo.len() as u64);
@@ -171,9 +264,24 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         );
         bar
     });
+    let mut table = Table::new(out, &header, runs.len()).map_err(run_failure)?;
+    let position: std::collections::HashMap<usize, usize> =
+        runs.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+    for (i, row) in &kept {
+        table.put(position[i], row.clone()).map_err(run_failure)?;
+    }
+    let table = std::sync::Mutex::new(table);
+    let failed = std::sync::Mutex::new(None::<String>);
     // More threads than runs (or than a machine can use) would only wait.
     let threads = args.threads.map_or(0, |t| t.min(runs.len().max(1)).min(MAX_THREADS));
-    let results = run_many(&sweep, &todo, threads, &interrupted, || {
+    run_many(&sweep, &todo, threads, &interrupted, |k, result| {
+        let i = todo[k];
+        let written = table.lock().expect("no writer panics").put(position[&i], row_of(&sweep, i, result));
+        if let Err(e) = written {
+            // A full disk: stop, say so.
+            failed.lock().expect("no writer panics").get_or_insert(e);
+            interrupted.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
         if let Some(bar) = &progress {
             bar.inc(1);
         }
@@ -182,49 +290,13 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    let mut table = String::new();
-    let mut push = |cells: Vec<String>| -> Result<(), Failure> {
-        match out.as_mut() {
-            Some(csv) => csv.row(cells).map_err(run_failure),
-            None => {
-                table += &cells.join(",");
-                table.push('\n');
-                Ok(())
-            }
-        }
-    };
-    push(header)?;
-    let mut fresh = todo.iter().zip(&results);
-    let mut finished = 0;
-    for &i in &runs {
-        if let Some(row) = kept.get(&i) {
-            push(vec![row.clone()])?;
-            finished += 1;
-            continue;
-        }
-        let Some((_, Some(result))) = fresh.next() else { continue };
-        finished += 1;
-        let mut cells = vec![i.to_string()];
-        cells.extend(sweep.runs[i].iter().map(f64::to_string));
-        let (metrics, status) = match result {
-            // Only a run with physics and a steady window has gait metrics.
-            Ok((m, _)) if sweep.physics && m.iter().all(|v| v.is_nan()) => (
-                m.clone(),
-                format!("no steady window (a run must last more than {} s)", serpens_physics::STEADY_AFTER),
-            ),
-            Ok((m, warnings)) if !warnings.is_empty() => {
-                (m.clone(), format!("ok; warning: {}", warnings.join("; ").replace([',', '\n'], ";")))
-            }
-            Ok((m, _)) => (m.clone(), "ok".to_string()),
-            Err(e) => (vec![f64::NAN; METRICS.len()], e.replace([',', '\n'], ";")),
-        };
-        cells.extend(metrics.iter().map(f64::to_string));
-        cells.push(status);
-        push(cells)?;
+    if let Some(e) = failed.into_inner().expect("no writer panics") {
+        return Err(run_failure(e));
     }
-    match out {
-        Some(csv) => csv.finish().map_err(run_failure)?,
-        None => emit(&table),
+    let finished = table.into_inner().expect("no writer panics").finish().map_err(run_failure)?;
+    // Their rows are in the table now.
+    for leftover in leftovers {
+        let _ = std::fs::remove_file(leftover);
     }
     if finished < runs.len() {
         return Err(Failure {
@@ -238,29 +310,43 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The rows of `csv` (an earlier table of this sweep: same `header`), by run;
-/// each must be one of `runs`.
-fn earlier_rows(
-    csv: &std::path::Path,
+/// The rows of earlier tables of this sweep (same `header`: the finished
+/// table, or what a killed run left in its temporary file), by run; each
+/// must be one of `runs`. A last line without its newline (cut by the kill)
+/// is left out.
+fn earlier_rows<'a>(
+    tables: impl IntoIterator<Item = &'a std::path::Path>,
     header: &str,
     runs: &[usize],
 ) -> Result<std::collections::BTreeMap<usize, String>, Failure> {
-    let fail = |why: String| bad_input(format!("--resume: {}: {why}", csv.display()));
-    let text = std::fs::read_to_string(csv).map_err(|e| fail(format!("cannot read: {e}")))?;
-    let mut lines = text.lines();
-    if lines.next() != Some(header) {
-        return Err(fail("its header is not this sweep's: it is the table of another sweep".into()));
-    }
     let mut rows = std::collections::BTreeMap::new();
-    for (n, line) in lines.enumerate() {
-        let run = line.split(',').next().and_then(|r| r.parse::<usize>().ok());
-        match run {
-            Some(i)
-                if runs.binary_search(&i).is_ok() && line.split(',').count() == header.split(',').count() =>
-            {
-                rows.insert(i, line.to_string());
+    for csv in tables {
+        let fail = |why: String| bad_input(format!("--resume: {}: {why}", csv.display()));
+        let text = std::fs::read_to_string(csv).map_err(|e| fail(format!("cannot read: {e}")))?;
+        let whole = match text.rfind('\n') {
+            Some(end) => &text[..=end],
+            None => "",
+        };
+        let mut lines = whole.lines();
+        match lines.next() {
+            Some(first) if first == header => {}
+            // A temporary file killed before its header was whole holds nothing.
+            None => continue,
+            Some(_) => {
+                return Err(fail("its header is not this sweep's: it is the table of another sweep".into()));
             }
-            _ => return Err(fail(format!("line {} is not a row of this sweep (or this shard)", n + 2))),
+        }
+        for (n, line) in lines.enumerate() {
+            let run = line.split(',').next().and_then(|r| r.parse::<usize>().ok());
+            match run {
+                Some(i)
+                    if runs.binary_search(&i).is_ok()
+                        && line.split(',').count() == header.split(',').count() =>
+                {
+                    rows.insert(i, line.to_string());
+                }
+                _ => return Err(fail(format!("line {} is not a row of this sweep (or this shard)", n + 2))),
+            }
         }
     }
     Ok(rows)

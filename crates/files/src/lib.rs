@@ -41,6 +41,35 @@ pub struct PartialFile {
     finished: bool,
 }
 
+/// The hidden temporary file of `target`'s file name written by process `pid`.
+fn partial_name(name: &std::ffi::OsStr, pid: u32) -> String {
+    format!(".{}.partial-{pid}", name.to_string_lossy())
+}
+
+/// The temporary files of `target` left by processes that no longer run
+/// (killed with SIGKILL, or by a power cut): what they wrote before they
+/// ended, for a command that can continue from it (`sweep --resume`).
+/// A running process's file is never listed.
+pub fn leftover_partials(target: &Path) -> Vec<PathBuf> {
+    let Ok(resolved) = resolve_output(target) else { return vec![] };
+    let (Some(dir), Some(name)) = (resolved.parent(), resolved.file_name()) else { return vec![] };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    let prefix = partial_name(name, 0);
+    let prefix = prefix.trim_end_matches('0');
+    let Ok(entries) = std::fs::read_dir(dir) else { return vec![] };
+    let mut found: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let file = e.file_name();
+            let pid: u32 = file.to_str()?.strip_prefix(prefix)?.parse().ok()?;
+            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
+            (!alive && e.file_type().is_ok_and(|t| t.is_file())).then(|| e.path())
+        })
+        .collect();
+    found.sort();
+    found
+}
+
 impl PartialFile {
     /// Check that `target` can be written — nothing or a regular file there
     /// (through symbolic links), its directory existing (created first with
@@ -69,7 +98,7 @@ impl PartialFile {
             ));
         }
         let name = resolved.file_name().ok_or_else(|| fail("not a file path".into()))?;
-        let partial = dir.join(format!(".{}.partial-{}", name.to_string_lossy(), std::process::id()));
+        let partial = dir.join(partial_name(name, std::process::id()));
         let file = File::create(&partial).map_err(|e| fail(format!("cannot write: {e}")))?;
         Ok((Self { shown: target.to_path_buf(), target: resolved, partial, finished: false }, file))
     }
@@ -160,6 +189,20 @@ pub fn refuse_same_files(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn leftovers_of_ended_processes_are_found_and_a_live_one_is_not() {
+        let dir = temp_dir("leftovers");
+        let target = dir.join("table.csv");
+        // A process id that cannot be running (above the kernel's maximum).
+        let dead = dir.join(".table.csv.partial-4294967295");
+        std::fs::write(&dead, "run,status\n0,ok\n").unwrap();
+        std::fs::write(dir.join(".other.csv.partial-4294967294"), "").unwrap();
+        let (ours, _file) = PartialFile::create(&target, false).unwrap();
+        assert_eq!(leftover_partials(&target), [dead]);
+        drop(ours);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
     use std::io::Write;
 
     fn temp_dir(name: &str) -> PathBuf {
