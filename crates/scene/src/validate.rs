@@ -15,6 +15,15 @@ pub const MAX_JOINTS: usize = 100_000;
 /// exhaustion: each costs kilobytes in the network, the body and the kernel).
 pub const MAX_TOTAL_JOINTS: usize = 100_000;
 
+/// Most parameter schedules a scene's transitions may expand to: a unit's
+/// transition moves its rhythm neuron and every joint of the unit, each a
+/// schedule of a few hundred bytes, so this bounds their memory (≈ 0.3 GB)
+/// before any is made.
+pub const MAX_SCHEDULES: usize = 1_000_000;
+
+/// About how many bytes one parameter schedule takes (transition, curve, queue entry).
+const SCHEDULE_BYTES: usize = 320;
+
 /// Collects problems with their paths.
 struct Problems(Vec<SceneError>);
 
@@ -359,6 +368,27 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         p.non_negative("body.friction.anisotropic.tangential", a.tangential, "");
     }
 
+    // The memory the transitions will take, estimated from what each fans out to.
+    let schedules = file
+        .transitions
+        .iter()
+        .map(|t| match &t.target {
+            TargetSettings::Unit(name, _) => {
+                file.units.iter().find(|u| &u.name == name).map_or(1, |u| u.joints.saturating_add(1))
+            }
+            _ => 1,
+        })
+        .fold(0usize, usize::saturating_add);
+    if schedules > MAX_SCHEDULES {
+        p.add(
+            "transitions",
+            format!(
+                "{} transitions move {schedules} parameters (about {} MB); a scene may schedule at most {MAX_SCHEDULES}",
+                file.transitions.len(),
+                schedules.saturating_mul(SCHEDULE_BYTES) / 1_000_000
+            ),
+        );
+    }
     for (i, t) in file.transitions.iter().enumerate() {
         let at = format!("transitions[{i}]");
         p.finite(format!("{at}.to"), t.to);
