@@ -17,12 +17,13 @@ pub const MAX_TOTAL_JOINTS: usize = 100_000;
 
 /// Most parameter schedules a scene's transitions may expand to: a unit's
 /// transition moves its rhythm neuron and every joint of the unit, each a
-/// schedule of a few hundred bytes, so this bounds their memory (≈ 0.3 GB)
+/// schedule of about half a kilobyte, so this bounds their memory (≈ 0.5 GB)
 /// before any is made.
 pub const MAX_SCHEDULES: usize = 1_000_000;
 
-/// About how many bytes one parameter schedule takes (transition, curve, queue entry).
-const SCHEDULE_BYTES: usize = 320;
+/// About how many bytes one parameter schedule takes (transition, curve, queue
+/// entry): 421 MB of resident memory for 800 020 of them, measured.
+const SCHEDULE_BYTES: usize = 530;
 
 /// Collects problems with their paths.
 struct Problems(Vec<SceneError>);
