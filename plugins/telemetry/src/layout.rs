@@ -54,7 +54,8 @@ pub(crate) fn default_layout(networks: &[NetworkRecorder], start: Option<[f32; 3
     } else {
         Layout::Horizontal(graphs, vec![])
     });
-    let left = Layout::Vertical(left, vec![0.58, 0.42]);
+    let shares = if left.len() == 2 { vec![0.58, 0.42] } else { vec![] };
+    let left = Layout::Vertical(left, shares);
     Layout::Horizontal(vec![left, time_series(networks)], vec![0.5, 0.5])
 }
 
