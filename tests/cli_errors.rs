@@ -430,7 +430,7 @@ fn a_sweep_killed_outright_resumes_from_the_rows_it_had_written() {
     };
     // Two rows out: kill it.
     let started = std::time::Instant::now();
-    while !partial().is_some_and(|p| std::fs::read_to_string(p).unwrap().matches('\n').count() >= 3) {
+    while partial().is_none_or(|p| std::fs::read_to_string(p).unwrap().matches('\n').count() < 3) {
         assert!(started.elapsed() < std::time::Duration::from_secs(120), "no rows written");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }

@@ -77,3 +77,65 @@ print('mujoco loads it')
         Command::new("python3").arg("-c").arg(check).arg(&xml).arg(name).output().expect("python3 runs");
     assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
 }
+
+/// The terrain presets in MuJoCo: the exported ground has serpens' heights
+/// (rays cast down in MuJoCo against `Surface::height_at`), and the robot
+/// starts clear of it.
+#[test]
+fn the_terrain_is_exported_with_its_heights() {
+    let required = std::env::var("SERPENS_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
+    let dir = tempfile::tempdir().unwrap();
+    let probe = r#"
+import sys
+try:
+    import mujoco
+except ImportError:
+    print('no mujoco'); sys.exit(0)
+import numpy as np
+m = mujoco.MjModel.from_xml_path(sys.argv[1])
+d = mujoco.MjData(m)
+mujoco.mj_forward(m, d)
+geomid = np.zeros(1, dtype=np.int32)
+for p in sys.argv[2:]:
+    x, y = map(float, p.split(','))
+    dist = mujoco.mj_ray(m, d, np.array([x, y, 2.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geomid)
+    print('%r' % (2.0 - dist))
+print('lowest link bottom %r' % float(min(d.geom_xpos[i][2] - m.geom_size[i][2] for i in range(m.ngeom) if m.geom_bodyid[i] > 0)))
+"#;
+    let points = [(0.3, 1.0), (-1.7, 2.3), (2.2, -1.9), (0.05, 3.4), (-3.1, -0.6), (1.1, 0.9)];
+    for preset in ["terrain_rough", "terrain_slope", "terrain_pegs"] {
+        let xml = dir.path().join(format!("{preset}.xml"));
+        export(Path::new(preset), &xml);
+        let args: Vec<String> = points.iter().map(|(x, y)| format!("{x},{y}")).collect();
+        let out = Command::new("python3")
+            .arg("-c")
+            .arg(probe)
+            .arg(&xml)
+            .args(&args)
+            .output()
+            .expect("python3 runs");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{preset}: {}", String::from_utf8_lossy(&out.stderr));
+        if text.trim() == "no mujoco" {
+            assert!(!required, "SERPENS_REQUIRE_MUJOCO=1 but mujoco is not importable");
+            eprintln!("skipped: MuJoCo's Python package is not installed");
+            return;
+        }
+        let scene =
+            serpens::scene::Scene::from_preset(serpens::scene::presets::find(preset).unwrap()).unwrap();
+        let surface = &scene.terrain().surface;
+        let mut lines = text.lines();
+        for &(x, y) in &points {
+            let mujoco: f64 = lines.next().unwrap().parse().unwrap();
+            let serpens = surface.height_at(x, y);
+            // The hfield's triangles split each cell along the other diagonal than bilinear interpolation.
+            assert!(
+                (mujoco - serpens).abs() < 2e-3,
+                "{preset} at ({x}, {y}): MuJoCo {mujoco} m, serpens {serpens} m"
+            );
+        }
+        let bottom: f64 = lines.next().unwrap().trim_start_matches("lowest link bottom ").parse().unwrap();
+        let clearance = serpens::physics::start_clearance(scene.body(), Default::default(), surface);
+        assert!((bottom - clearance - 1e-3).abs() < 1e-6, "{preset}: the robot starts at {bottom} m");
+    }
+}

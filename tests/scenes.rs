@@ -56,6 +56,9 @@ fn every_preset_loads_and_spawns_its_network() {
         ("sidewinding_heading_hold", (2, 12, 12, 0), 12),
         ("sidewinding_to_target", (2, 12, 12, 0), 12),
         ("spinning", (2, 12, 12, 0), 12),
+        ("terrain_pegs", (2, 12, 12, 0), 12),
+        ("terrain_rough", (2, 12, 12, 0), 12),
+        ("terrain_slope", (2, 12, 12, 0), 12),
         ("three_units", (3, 12, 12, 0), 12),
         // Two robots of 2 units and 12 joints each (the first robot's body).
         ("two_snakes", (4, 24, 24, 0), 12),

@@ -575,3 +575,20 @@ fn contacts_are_recorded_with_forces_that_carry_the_robot() {
         "contact forces lift {lift} N, the robot weighs {weight} N"
     );
 }
+
+/// A network too large to read as a graph is recorded without one (and its
+/// layout has no graph view), everything else as usual.
+#[test]
+fn a_network_of_thousands_of_neurons_is_recorded_without_a_graph() {
+    let text = r#"( simulation: (physics: false), units: [(name: "long", axis: Yaw, joints: 1100)] )"#;
+    let scene = Scene::parse(text, "long.ron").unwrap();
+    let mut sim = Simulation::new(&scene, false).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    sim.record_to(recording, TelemetryPlugin::new(50.0));
+    sim.step().unwrap();
+    sim.finish_recording().unwrap();
+    let c = contents(storage.take());
+    assert!(c.node_ids.is_empty(), "2201 neurons: no graph");
+    assert_eq!(rows(&c, "/cpg/pgl/long/1099/output", "Scalars:scalars"), 1);
+    assert!(serpens::telemetry::MAX_GRAPH_NEURONS < 2201);
+}

@@ -6,14 +6,21 @@
 //! `out.<unit>.<k>` is its command) about its unit's axis at the face between
 //! link `j` and `j + 1`, limited to `±joint_limit`; each joint has a position
 //! actuator with the motor's stiffness (`kp`), damping (`kv`) and torque
-//! limit (`forcerange`). The ground is a plane with the isotropic friction
-//! coefficient; gravity −9.81 along z; the timestep is the scene's `dt`.
+//! limit (`forcerange`). The ground is the scene's terrain: a plane (flat,
+//! or tilted by its `zaxis` for a slope), boxes for steps and box obstacles,
+//! vertical cylinders for pegs, an `hfield` for a heightfield (its elevation
+//! data inline, highest y first, normalised by MuJoCo to `[0, size z]` above
+//! the geom's position, which is the lowest height), all with the smaller of the
+//! links' and the terrain's friction (serpens combines them by `Min`); the
+//! robot starts as high above the terrain as in serpens. Gravity −9.81 along
+//! z; the timestep is the scene's `dt`.
 //! MuJoCo filters parent–child contacts, as serpens does for adjacent links.
 //! Anisotropic friction has no MJCF equivalent and is left out (a comment in
 //! the file says so).
 
 use std::fmt::Write;
 
+use serpens_model::terrain::{Obstacle, Surface, Terrain};
 use serpens_scene::Scene;
 
 /// The MJCF document of `scene`'s robot.
@@ -54,18 +61,40 @@ pub fn mjcf(scene: &Scene) -> String {
         body.link.mass
     );
     let _ = writeln!(x, "  </default>");
+    let terrain = scene.terrain();
+    let ground_mu = terrain.friction.map_or(mu, |f| f.min(mu));
+    if let Surface::Heightfield(field) = &terrain.surface {
+        let (low, high) = field.range();
+        let [x0, y0, x1, y1] = field.extent();
+        // MuJoCo's first row is at the highest y: the grid's rows, last first.
+        let elevation: Vec<String> = (0..field.rows)
+            .rev()
+            .flat_map(|r| (0..field.columns).map(move |c| field.at(r, c).to_string()))
+            .collect();
+        let _ = writeln!(x, "  <asset>");
+        let _ = writeln!(
+            x,
+            "    <hfield name=\"terrain\" nrow=\"{}\" ncol=\"{}\" size=\"{} {} {} 0.1\" elevation=\"{}\"/>",
+            field.rows,
+            field.columns,
+            (x1 - x0) / 2.0,
+            (y1 - y0) / 2.0,
+            (high - low).max(1e-6),
+            elevation.join(" ")
+        );
+        let _ = writeln!(x, "  </asset>");
+    }
     let _ = writeln!(x, "  <worldbody>");
-    let _ = writeln!(
-        x,
-        "    <geom name=\"ground\" type=\"plane\" size=\"50 50 0.1\" friction=\"{mu} 0.005 0.0001\"/>"
-    );
+    let _ = x.write_str(&terrain_geoms(terrain, ground_mu));
     let names: Vec<String> = body
         .joints
         .iter()
         .map(|j| xml_attribute(&format!("{}_{}", net.units[j.unit].name, j.index)))
         .collect();
     let mut indent = "    ".to_string();
-    let _ = writeln!(x, "{indent}<body name=\"link0\" pos=\"0 0 {}\">", h / 2.0 + 1e-3);
+    let lift =
+        serpens_physics::start_clearance(body, serpens_physics::Placement::default(), &terrain.surface);
+    let _ = writeln!(x, "{indent}<body name=\"link0\" pos=\"0 0 {}\">", lift + h / 2.0 + 1e-3);
     let _ = writeln!(x, "{indent}  <freejoint name=\"root\"/>");
     let _ = writeln!(x, "{indent}  <geom name=\"link0\"/>");
     for (j, joint) in body.joints.iter().enumerate() {
@@ -98,6 +127,66 @@ pub fn mjcf(scene: &Scene) -> String {
     }
     let _ = writeln!(x, "  </actuator>");
     let _ = writeln!(x, "</mujoco>");
+    x
+}
+
+/// The terrain's geoms in the world body (see the module docs).
+fn terrain_geoms(terrain: &Terrain, mu: f64) -> String {
+    let mut x = String::new();
+    let friction = format!("friction=\"{mu} 0.005 0.0001\"");
+    let plane = |x: &mut String, zaxis: Option<[f64; 3]>| {
+        let tilt = zaxis.map_or(String::new(), |[a, b, c]| format!(" zaxis=\"{a} {b} {c}\""));
+        let _ = writeln!(x, "    <geom name=\"ground\" type=\"plane\" size=\"50 50 0.1\"{tilt} {friction}/>");
+    };
+    let standing_box = |x: &mut String, name: String, [cx, cy]: [f64; 2], [l, w, h]: [f64; 3], yaw: f64| {
+        let _ = writeln!(
+            x,
+            "    <geom name=\"{name}\" type=\"box\" pos=\"{cx} {cy} {}\" size=\"{} {} {}\" euler=\"0 0 {yaw}\" {friction}/>",
+            h / 2.0,
+            l / 2.0,
+            w / 2.0,
+            h / 2.0
+        );
+    };
+    match &terrain.surface {
+        Surface::Flat => plane(&mut x, None),
+        Surface::Slope { angle, direction } => {
+            let (sa, ca) = angle.sin_cos();
+            let (sd, cd) = direction.sin_cos();
+            plane(&mut x, Some([-sa * cd, -sa * sd, ca]));
+        }
+        steps @ Surface::Steps { .. } => {
+            plane(&mut x, None);
+            for (k, (centre, size, yaw)) in steps.step_boxes().into_iter().enumerate() {
+                standing_box(&mut x, format!("step{k}"), centre, size, yaw);
+            }
+        }
+        Surface::Heightfield(field) => {
+            let (low, _) = field.range();
+            let [x0, y0, x1, y1] = field.extent();
+            let _ = writeln!(
+                x,
+                "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"{} {} {low}\" {friction}/>",
+                (x0 + x1) / 2.0,
+                (y0 + y1) / 2.0
+            );
+        }
+    }
+    for (i, o) in terrain.obstacles.iter().enumerate() {
+        match *o {
+            Obstacle::Box { center, size, yaw } => {
+                standing_box(&mut x, format!("obstacle{i}"), center, size, yaw)
+            }
+            Obstacle::Cylinder { center: [cx, cy], radius, height } => {
+                let _ = writeln!(
+                    x,
+                    "    <geom name=\"obstacle{i}\" type=\"cylinder\" pos=\"{cx} {cy} {}\" size=\"{radius} {}\" {friction}/>",
+                    height / 2.0,
+                    height / 2.0
+                );
+            }
+        }
+    }
     x
 }
 

@@ -39,7 +39,9 @@ impl Simulation {
         if physics {
             PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
             serpens_feedback::FeedbackPlugin.add_to(&mut schedule);
-            world.resource_mut::<Physics>().robot_collisions = scene.simulation().robot_collisions;
+            let mut p = world.resource_mut::<Physics>();
+            p.robot_collisions = scene.simulation().robot_collisions;
+            p.set_terrain(scene.terrain().clone());
         }
         let mut robots = Vec::new();
         for r in scene.robots() {

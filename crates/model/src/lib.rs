@@ -28,6 +28,7 @@ pub mod mask;
 pub mod network;
 pub mod rk4;
 pub mod serpenoid;
+pub mod terrain;
 pub mod transition;
 pub mod trig;
 

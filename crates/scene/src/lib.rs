@@ -33,6 +33,7 @@ use serpens_model::dmp::{DesiredFunction, Harmonic};
 use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PiLaw};
 use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
 use serpens_model::serpenoid::SerpenoidShape;
+use serpens_model::terrain::{Heightfield, Obstacle, Surface, Terrain};
 use serpens_model::transition::{Transition, TransitionShape};
 
 pub use schema::*;
@@ -47,6 +48,7 @@ pub struct Scene {
     /// The file as written, with defaults filled in.
     pub file: SceneFile,
     robots: Vec<SceneRobot>,
+    terrain: Terrain,
 }
 
 /// One robot of a scene, resolved: where it starts, its network and its body.
@@ -255,7 +257,14 @@ impl Scene {
                 robots
             }
         };
-        Ok(Scene { name, origin: origin.to_string(), file, robots })
+        let terrain = resolve_terrain(&file.ground, references).map_err(|e| fail(vec![e]))?;
+        Ok(Scene { name, origin: origin.to_string(), file, robots, terrain })
+    }
+
+    /// The ground every robot of the scene moves on (this file's `ground`;
+    /// a referenced scene's is not used).
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
     }
 
     /// The robots of the scene: one, unless it lists `robots`.
@@ -380,6 +389,100 @@ thread_local! {
 /// A file's identity for [`LoadState`]: its canonical path (or the path as given).
 fn identity(path: &Path) -> std::path::PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// The terrain of `ground` (validated): noise generated, a heights file read.
+fn resolve_terrain(ground: &GroundSettings, references: &References) -> Result<Terrain, SceneError> {
+    let surface = match &ground.surface {
+        SurfaceSettings::Flat => Surface::Flat,
+        SurfaceSettings::Slope { angle, direction } => {
+            Surface::Slope { angle: *angle, direction: *direction }
+        }
+        &SurfaceSettings::Steps { height, depth, count, start, direction, width } => {
+            Surface::Steps { height, depth, count, start, direction, width }
+        }
+        &SurfaceSettings::Rough { seed, amplitude, wavelength, size, cell } => {
+            Surface::Heightfield(Heightfield::noise(seed, amplitude, wavelength, [size.0, size.1], cell))
+        }
+        SurfaceSettings::Heights { file, cell, scale } => {
+            Surface::Heightfield(read_heights(references, file, *cell, *scale)?)
+        }
+    };
+    let obstacles = ground
+        .obstacles
+        .iter()
+        .flat_map(|o| match *o {
+            ObstacleSettings::Box { center, size, yaw } => {
+                vec![Obstacle::Box { center: [center.0, center.1], size: [size.0, size.1, size.2], yaw }]
+            }
+            ObstacleSettings::Cylinder { center, radius, height } => {
+                vec![Obstacle::Cylinder { center: [center.0, center.1], radius, height }]
+            }
+            ObstacleSettings::Pegs { origin, rows, columns, spacing, radius, height } => {
+                Obstacle::pegs([origin.0, origin.1], rows, columns, spacing, radius, height)
+            }
+        })
+        .collect();
+    Ok(Terrain { surface, obstacles, friction: ground.friction })
+}
+
+/// A heights file: one grid row per line (row 0 at the lowest y), heights
+/// in metres separated by commas, every row as long as the first, at least
+/// 2 × 2; centred on the origin, `cell` apart, each height times `scale`.
+fn read_heights(
+    references: &References,
+    file: &str,
+    cell: f64,
+    scale: f64,
+) -> Result<Heightfield, SceneError> {
+    let semantic = |message: String| SceneError::Semantic { path: "ground.surface.file".into(), message };
+    let References::Beside(base) = references else {
+        return Err(semantic(format!("{file}: a preset reads no files (use `Rough` noise)")));
+    };
+    let path = base.join(file);
+    let text = read_input(&path).map_err(|m| semantic(format!("{}: {m}", path.display())))?;
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let mut row = Vec::new();
+        for (c, cell_text) in line.split(',').enumerate() {
+            let at = || format!("{}: line {}, column {}", path.display(), n + 1, c + 1);
+            let h: f64 = cell_text.trim().parse().map_err(|_| {
+                semantic(format!("{}: `{}` is not a number", at(), cell_text.trim().escape_debug()))
+            })?;
+            if !h.is_finite() {
+                return Err(semantic(format!("{}: a height must be finite, got {}", at(), cell_text.trim())));
+            }
+            row.push(h * scale);
+        }
+        if let Some(first) = rows.first()
+            && first.len() != row.len()
+        {
+            return Err(semantic(format!(
+                "{}: line {} has {} heights, the first row {}: the grid must be rectangular",
+                path.display(),
+                n + 1,
+                row.len(),
+                first.len()
+            )));
+        }
+        rows.push(row);
+        if rows.len() * rows[0].len() > validate::MAX_HEIGHTFIELD_POINTS {
+            return Err(semantic(format!(
+                "{}: more than {} heights",
+                path.display(),
+                validate::MAX_HEIGHTFIELD_POINTS
+            )));
+        }
+    }
+    let (n_rows, columns) = (rows.len(), rows.first().map_or(0, Vec::len));
+    if n_rows < 2 || columns < 2 {
+        return Err(semantic(format!(
+            "{}: {n_rows} × {columns} heights; a heightfield needs at least 2 × 2",
+            path.display()
+        )));
+    }
+    let origin = [-((columns - 1) as f64) * cell / 2.0, -((n_rows - 1) as f64) * cell / 2.0];
+    Ok(Heightfield { rows: n_rows, columns, cell, origin, heights: rows.concat() })
 }
 
 /// Where the scene files a scene refers to (`robots[].scene`) are found.

@@ -44,6 +44,143 @@ pub struct SceneFile {
     /// robot, this file's, at the origin heading +x.
     #[serde(default)]
     pub robots: Option<Vec<RobotSettings>>,
+    /// The ground: its surface, obstacles and friction. Default: flat.
+    #[serde(default)]
+    pub ground: GroundSettings,
+}
+
+/// `ground: (surface: …, obstacles: […], friction: …)`.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GroundSettings {
+    /// Default `Flat`.
+    #[serde(default)]
+    pub surface: SurfaceSettings,
+    /// Boxes, cylinders and peg arrays standing on `z = 0`.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSettings>,
+    /// Coulomb friction of the ground (the smaller of it and a link's acts).
+    /// Default: none of its own (the links' decides).
+    #[serde(default)]
+    pub friction: Option<f64>,
+}
+
+/// The ground's surface.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum SurfaceSettings {
+    /// `Flat`: the plane z = 0.
+    #[default]
+    Flat,
+    /// `Slope(angle: 0.1, direction: 0.0)`: rising at `angle` (rad) towards `direction` (rad from +x).
+    Slope {
+        /// Inclination (rad), `0 ≤ angle < 1.2`.
+        angle: f64,
+        /// Uphill direction (rad from +x). Default 0.
+        #[serde(default)]
+        direction: f64,
+    },
+    /// `Steps(height: 0.02, depth: 0.3, count: 5, start: 1.0)`: a flight of steps up, then a 2 m landing.
+    Steps {
+        /// Rise of each step (m).
+        height: f64,
+        /// Run of each step (m).
+        depth: f64,
+        /// How many.
+        count: usize,
+        /// Distance from the origin to the first step along `direction` (m). Default 1.
+        #[serde(default = "default_steps_start")]
+        start: f64,
+        /// Climbing direction (rad from +x). Default 0.
+        #[serde(default)]
+        direction: f64,
+        /// Width of the flight (m). Default 3.
+        #[serde(default = "default_steps_width")]
+        width: f64,
+    },
+    /// `Rough(seed: 1, amplitude: 0.02, wavelength: 0.4)`: seeded fractal noise.
+    Rough {
+        /// The same seed, the same ground.
+        seed: u64,
+        /// Peak height (m).
+        amplitude: f64,
+        /// Wavelength of the coarsest bumps (m).
+        wavelength: f64,
+        /// Extent `(x, y)` centred on the origin (m). Default (8, 8).
+        #[serde(default = "default_rough_size")]
+        size: (f64, f64),
+        /// Grid spacing (m). Default 0.05.
+        #[serde(default = "default_cell")]
+        cell: f64,
+    },
+    /// `Heights(file: "ground.csv", cell: 0.05)`: a CSV grid of heights (m)
+    /// relative to this scene, row 0 at the lowest y, centred on the origin;
+    /// each height times `scale`.
+    Heights {
+        /// The CSV file (one row of the grid per line, comma-separated).
+        file: String,
+        /// Grid spacing (m).
+        cell: f64,
+        /// Factor on every height. Default 1.
+        #[serde(default = "default_height_scale")]
+        scale: f64,
+    },
+}
+
+fn default_steps_start() -> f64 {
+    1.0
+}
+fn default_steps_width() -> f64 {
+    3.0
+}
+fn default_rough_size() -> (f64, f64) {
+    (8.0, 8.0)
+}
+fn default_cell() -> f64 {
+    0.05
+}
+fn default_height_scale() -> f64 {
+    1.0
+}
+
+/// One obstacle, or an array of pegs.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum ObstacleSettings {
+    /// `Box(center: (1.0, 0.0), size: (0.1, 0.4, 0.05), yaw: 0.0)`: base centre, length × width × height.
+    Box {
+        /// Base centre `(x, y)` (m).
+        center: (f64, f64),
+        /// Length (x), width (y), height (m).
+        size: (f64, f64, f64),
+        /// Rotation about z (rad). Default 0.
+        #[serde(default)]
+        yaw: f64,
+    },
+    /// `Cylinder(center: (1.0, 0.3), radius: 0.02, height: 0.1)`: a vertical peg.
+    Cylinder {
+        /// Base centre `(x, y)` (m).
+        center: (f64, f64),
+        /// Radius (m).
+        radius: f64,
+        /// Height (m).
+        height: f64,
+    },
+    /// `Pegs(origin: (0.5, -1.0), rows: 5, columns: 8, spacing: 0.25, radius: 0.02, height: 0.1)`.
+    Pegs {
+        /// The first peg's base centre `(x, y)` (m); rows go along y, columns along x.
+        origin: (f64, f64),
+        /// Pegs along y.
+        rows: usize,
+        /// Pegs along x.
+        columns: usize,
+        /// Distance between neighbours (m).
+        spacing: f64,
+        /// Radius (m).
+        radius: f64,
+        /// Height (m).
+        height: f64,
+    },
 }
 
 /// `robots: [(…)]`: one robot of a world with several.

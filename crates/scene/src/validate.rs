@@ -55,6 +55,15 @@ impl Problems {
         }
     }
 
+    /// `lo ≤ value ≤ hi` (finite), else a problem naming the range.
+    fn within(&mut self, path: impl Into<String>, value: f64, lo: f64, hi: f64, unit: &str) {
+        let path = path.into();
+        if self.finite(path.clone(), value) && !(lo..=hi).contains(&value) {
+            let r = serpens_model::readable;
+            self.add(path, format!("must be {} … {}{unit}, got {}", r(lo), r(hi), r(value)));
+        }
+    }
+
     fn motoneuron(&mut self, at: &str, m: &serpens_model::dmp::DmpGains) {
         self.positive(format!("{at}.tau"), m.tau, " s");
         self.positive(format!("{at}.alpha"), m.alpha, "");
@@ -474,6 +483,7 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             p.add(format!("{at}.name"), format!("`{name}` names {first} already"));
         }
     }
+    ground(&mut p, &file.ground);
     p.0
 }
 
@@ -563,5 +573,104 @@ pub(crate) fn value_bounds(target: &TargetSettings) -> (bool, bool) {
         ),
         TargetSettings::Coupling(_, _, parameter) => (false, *parameter == CouplingParameter::Weight),
         TargetSettings::Mask(parameter) => (*parameter == MaskParameter::Steepness, false),
+    }
+}
+
+/// Most points of a heightfield grid (4 bytes each in the physics, 12 in the recording's mesh).
+pub const MAX_HEIGHTFIELD_POINTS: usize = 4_000_000;
+
+/// Most obstacles, pegs counted one by one.
+pub const MAX_OBSTACLES: usize = 10_000;
+
+/// The ground's values: each in a range that makes a terrain (an absurd cell
+/// size or peg count is refused before anything is built).
+fn ground(p: &mut Problems, g: &GroundSettings) {
+    if let Some(mu) = g.friction {
+        p.non_negative("ground.friction", mu, "");
+    }
+    let at = "ground.surface";
+    match &g.surface {
+        SurfaceSettings::Flat => {}
+        SurfaceSettings::Slope { angle, direction } => {
+            p.within(format!("{at}.angle"), *angle, 0.0, 1.2, " rad");
+            p.finite(format!("{at}.direction"), *direction);
+        }
+        SurfaceSettings::Steps { height, depth, count, start, direction, width } => {
+            p.within(format!("{at}.height"), *height, 1e-4, 1.0, " m");
+            p.within(format!("{at}.depth"), *depth, 1e-3, 100.0, " m");
+            p.within(format!("{at}.width"), *width, 1e-3, 1000.0, " m");
+            p.within(format!("{at}.start"), *start, 0.0, 1000.0, " m");
+            p.finite(format!("{at}.direction"), *direction);
+            if !(1..=1000).contains(count) {
+                p.add(format!("{at}.count"), format!("must be 1 … 1000 steps, got {count}"));
+            }
+        }
+        SurfaceSettings::Rough { amplitude, wavelength, size, cell, .. } => {
+            p.within(format!("{at}.amplitude"), *amplitude, 0.0, 1.0, " m");
+            p.within(format!("{at}.cell"), *cell, 0.005, 10.0, " m");
+            p.within(format!("{at}.size.0"), size.0, 0.01, 1000.0, " m");
+            p.within(format!("{at}.size.1"), size.1, 0.01, 1000.0, " m");
+            p.positive(format!("{at}.wavelength"), *wavelength, " m");
+            if wavelength.is_finite() && cell.is_finite() && *wavelength < 2.0 * cell {
+                p.add(
+                    format!("{at}.wavelength"),
+                    format!("must span at least two cells ({} m), got {wavelength} m", 2.0 * cell),
+                );
+            }
+            let points = |side: f64| (side / cell).round() + 1.0;
+            let n = points(size.0) * points(size.1);
+            if n.is_finite() && n > MAX_HEIGHTFIELD_POINTS as f64 {
+                p.add(
+                    format!("{at}.cell"),
+                    format!("{} × {} m at {cell} m is {n:.0} points; a heightfield may have at most {MAX_HEIGHTFIELD_POINTS}", size.0, size.1),
+                );
+            }
+        }
+        SurfaceSettings::Heights { cell, scale, .. } => {
+            p.within(format!("{at}.cell"), *cell, 0.005, 10.0, " m");
+            p.finite(format!("{at}.scale"), *scale);
+        }
+    }
+    let mut count = 0usize;
+    for (i, o) in g.obstacles.iter().enumerate() {
+        let at = format!("ground.obstacles[{i}]");
+        match o {
+            ObstacleSettings::Box { center, size, yaw } => {
+                p.finite(format!("{at}.center.0"), center.0);
+                p.finite(format!("{at}.center.1"), center.1);
+                for (k, v) in [size.0, size.1, size.2].into_iter().enumerate() {
+                    p.within(format!("{at}.size.{k}"), v, 1e-3, 100.0, " m");
+                }
+                p.finite(format!("{at}.yaw"), *yaw);
+                count += 1;
+            }
+            ObstacleSettings::Cylinder { center, radius, height } => {
+                p.finite(format!("{at}.center.0"), center.0);
+                p.finite(format!("{at}.center.1"), center.1);
+                p.within(format!("{at}.radius"), *radius, 1e-3, 100.0, " m");
+                p.within(format!("{at}.height"), *height, 1e-3, 100.0, " m");
+                count += 1;
+            }
+            ObstacleSettings::Pegs { origin, rows, columns, spacing, radius, height } => {
+                p.finite(format!("{at}.origin.0"), origin.0);
+                p.finite(format!("{at}.origin.1"), origin.1);
+                p.within(format!("{at}.radius"), *radius, 1e-3, 100.0, " m");
+                p.within(format!("{at}.height"), *height, 1e-3, 100.0, " m");
+                p.within(format!("{at}.spacing"), *spacing, 2e-3, 100.0, " m");
+                if spacing.is_finite() && radius.is_finite() && 2.0 * radius >= *spacing {
+                    p.add(
+                        format!("{at}.spacing"),
+                        format!("must exceed the pegs' diameter ({} m), got {spacing} m", 2.0 * radius),
+                    );
+                }
+                if *rows == 0 || *columns == 0 {
+                    p.add(format!("{at}.rows"), "a peg array needs at least one row and one column");
+                }
+                count = count.saturating_add(rows.saturating_mul(*columns));
+            }
+        }
+    }
+    if count > MAX_OBSTACLES {
+        p.add("ground.obstacles", format!("{count} obstacles; a ground may have at most {MAX_OBSTACLES}"));
     }
 }

@@ -101,10 +101,13 @@ pub fn sense_contacts(
     let Some(physics) = physics else { return };
     let narrow = &physics.world.narrow_phase;
     for (link, mut contact) in &mut links {
-        // Normal impulse of the step along the ground's normal (z), either sign convention.
-        let impulse =
-            narrow.contact_pair(link.collider, physics.ground).map_or(0.0, |p| p.total_impulse().z as f64);
-        let force = impulse.abs() / clock.dt();
+        // Vertical impulse of the step from every part of the terrain, either sign convention.
+        let impulse: f64 = narrow
+            .contact_pairs_with(link.collider)
+            .filter(|p| physics.is_terrain(p.collider1) || physics.is_terrain(p.collider2))
+            .map(|p| (p.total_impulse().z as f64).abs())
+            .sum();
+        let force = impulse / clock.dt();
         *contact = GroundContact { normal_force: force, touching: force > 0.0 };
     }
 }

@@ -23,6 +23,7 @@ pub use rapier3d as rapier;
 pub mod metrics;
 pub mod robot;
 pub mod systems;
+pub mod terrain;
 pub mod world;
 
 use bevy_ecs::prelude::*;
@@ -30,7 +31,7 @@ use serpens_cpg::CpgSet;
 
 pub use components::*;
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER};
-pub use robot::{Placement, spawn_robot, spawn_robot_at};
+pub use robot::{Placement, link_centre, spawn_robot, spawn_robot_at, start_clearance};
 pub use systems::{
     MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, link_pose, revolute_angle, step_physics,
     update_metrics, write_back,

@@ -13,6 +13,7 @@ use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
 use serpens_cpg::NetworkLayout;
 use serpens_model::body::{BodySpec, JointModel};
+use serpens_model::terrain::Surface;
 
 use crate::components::*;
 use crate::metrics::RobotMetrics;
@@ -27,6 +28,28 @@ pub struct Placement {
     pub origin: [f64; 2],
     /// Heading (rad).
     pub heading: f64,
+}
+
+/// Where link `i` (from the head) starts in the ground plane: the body laid
+/// straight back from `placement.origin` against its heading.
+pub fn link_centre(body: &BodySpec, placement: Placement, i: usize) -> (f64, f64) {
+    let (sin, cos) = placement.heading.sin_cos();
+    let back = i as f64 * body.link.length;
+    (placement.origin[0] - back * cos, placement.origin[1] - back * sin)
+}
+
+/// How high the level body starts above `z = 0`: the highest ground under
+/// any link's centre or ends (never below 0); its links' bottoms are 1 mm above it.
+pub fn start_clearance(body: &BodySpec, placement: Placement, surface: &Surface) -> f64 {
+    let (sin, cos) = placement.heading.sin_cos();
+    let half = 0.5 * body.link.length;
+    (0..body.link_count())
+        .flat_map(|i| {
+            let (x, y) = link_centre(body, placement, i);
+            [(x, y), (x + half * cos, y + half * sin), (x - half * cos, y - half * sin)]
+        })
+        .map(|(x, y)| surface.height_at(x, y))
+        .fold(0.0, f64::max)
 }
 
 /// Build `body` at the origin heading +x; see [`spawn_robot_at`].
@@ -59,13 +82,13 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
             if body.friction.anisotropic.is_some() { 0.0 } else { body.friction.coefficient as f32 };
         let groups = p.link_groups(p.robots);
         p.robots += 1;
+        let centre = |i: usize| link_centre(body, placement, i);
+        let clearance = start_clearance(body, placement, &p.terrain().surface) as f32;
         let links: Vec<(RigidBodyHandle, ColliderHandle)> = (0..body.link_count())
             .map(|i| {
-                let (sin, cos) = placement.heading.sin_cos();
-                let back = i as f64 * body.link.length;
-                let (x, y) = (placement.origin[0] - back * cos, placement.origin[1] - back * sin);
+                let (x, y) = centre(i);
                 let rb = RigidBodyBuilder::dynamic()
-                    .translation(Vector::new(x as f32, y as f32, 0.5 * h + 1e-3))
+                    .translation(Vector::new(x as f32, y as f32, clearance + 0.5 * h + 1e-3))
                     .rotation(Vector::new(0.0, 0.0, placement.heading as f32))
                     .can_sleep(false);
                 let handle = p.world.bodies.insert(rb);

@@ -104,7 +104,7 @@ pub fn apply_anisotropic_friction(
                 .world
                 .narrow_phase
                 .contact_pairs_with(link.collider)
-                .filter(|pair| pair.collider1 == p.ground || pair.collider2 == p.ground)
+                .filter(|pair| p.is_terrain(pair.collider1) || p.is_terrain(pair.collider2))
                 .map(|pair| pair.total_impulse().z.abs())
                 .sum();
             let normal_force = normal_impulse as f64 / dt;

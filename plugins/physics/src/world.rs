@@ -2,15 +2,21 @@
 
 use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
+use serpens_model::terrain::Terrain;
 
-/// The physics world: z up, gravity −9.81 m/s², a ground plane at z = 0
-/// (a half-space: one cheap plane test per link instead of a box–box test).
+/// The physics world: z up, gravity −9.81 m/s², and the ground: by default
+/// the plane z = 0 (a half-space: one cheap plane test per link instead of a
+/// box–box test), or any [`Terrain`] ([`Physics::set_terrain`]).
 #[derive(Resource)]
 pub struct Physics {
     /// Bodies, colliders, joints and pipelines.
     pub world: PhysicsWorld,
-    /// The ground's collider.
+    /// The ground surface's collider.
     pub ground: ColliderHandle,
+    /// Every collider of the terrain: the surface's, its steps' and its obstacles'.
+    pub(crate) terrain_colliders: Vec<ColliderHandle>,
+    /// The terrain they were built from.
+    pub(crate) terrain: Terrain,
     /// Whether robots spawned from now on collide with other robots
     /// (default `true`). A robot's own links always collide with each other
     /// (but for the two of each joint) and with the ground.
@@ -30,12 +36,40 @@ impl Physics {
         // smallest extent (6 mm for 5 cm links) rather than a fixed 4 % of the
         // length unit (2 mm): fewer tree updates, the same pairs.
         world.broad_phase.adaptive_change_detection_margin = true;
-        let ground = ColliderBuilder::new(SharedShape::halfspace(Vector::Z))
-            .friction(1.0e3)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .build();
-        let ground = world.colliders.insert(ground);
-        Self { world, ground, robot_collisions: true, robots: 0 }
+        let mut physics = Self {
+            world,
+            ground: ColliderHandle::invalid(),
+            terrain_colliders: Vec::new(),
+            terrain: Terrain::default(),
+            robot_collisions: true,
+            robots: 0,
+        };
+        physics.set_terrain(Terrain::default());
+        physics
+    }
+
+    /// Replace the ground by `terrain`'s colliders (see [`crate::terrain`]).
+    pub fn set_terrain(&mut self, terrain: Terrain) {
+        for handle in self.terrain_colliders.drain(..) {
+            let w = &mut self.world;
+            w.colliders.remove(handle, &mut w.islands, &mut w.bodies, &mut w.soft_bodies, false);
+        }
+        self.terrain_colliders = crate::terrain::colliders(&terrain)
+            .into_iter()
+            .map(|collider| self.world.colliders.insert(collider))
+            .collect();
+        self.ground = self.terrain_colliders[0];
+        self.terrain = terrain;
+    }
+
+    /// The terrain of the world.
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
+    }
+
+    /// Whether `collider` is part of the terrain (surface, steps or obstacles).
+    pub fn is_terrain(&self, collider: ColliderHandle) -> bool {
+        self.terrain_colliders.contains(&collider)
     }
 
     /// Collision groups of the links of the `robot`-th robot: everything

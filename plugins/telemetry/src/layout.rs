@@ -14,7 +14,8 @@
 //! so its views need no legend; the RGL view keeps its legend in the top
 //! right corner, above the traces (its axis runs to 2.2). With more than
 //! three units in all, each layer's per-unit views are tabs. With several
-//! networks, one graph view per network.
+//! networks, one graph view per network; a network of more than
+//! `MAX_GRAPH_NEURONS` neurons has none.
 
 use rerun::EntityPath;
 use rerun::external::re_sdk_types::blueprint::archetypes::{
@@ -44,16 +45,20 @@ pub(crate) fn default_layout(networks: &[NetworkRecorder], start: Option<[f32; 3
     }
     let graphs: Vec<Layout> = networks
         .iter()
+        .filter(|n| n.graph.is_some())
         .map(|n| {
             let name = n.prefix.first().map_or_else(|| "network".to_string(), |p| format!("network {p}"));
             Layout::View(graph_view(name, &paths::graph(&n.prefix)))
         })
         .collect();
-    left.push(if graphs.len() == 1 {
-        graphs.into_iter().next().expect("one")
-    } else {
-        Layout::Horizontal(graphs, vec![])
-    });
+    match graphs.len() {
+        0 => {}
+        1 => left.extend(graphs),
+        _ => left.push(Layout::Horizontal(graphs, vec![])),
+    }
+    if left.is_empty() {
+        return time_series(networks);
+    }
     let shares = if left.len() == 2 { vec![0.58, 0.42] } else { vec![] };
     let left = Layout::Vertical(left, shares);
     Layout::Horizontal(vec![left, time_series(networks)], vec![0.5, 0.5])

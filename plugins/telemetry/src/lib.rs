@@ -45,13 +45,14 @@ mod layout;
 pub mod paths;
 mod record;
 mod recording;
+mod terrain;
 
 use bevy_ecs::prelude::*;
 use serpens_cpg::CpgSet;
 use serpens_feedback::FeedbackSet;
 use serpens_physics::PhysicsSet;
 
-pub use record::{FLUSH_SECONDS, TIMELINE, Telemetry, finish_telemetry, record_telemetry};
+pub use record::{FLUSH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry, finish_telemetry, record_telemetry};
 pub use recording::{
     APPLICATION_ID, DEFAULT_VIEWER_URL, FinishedRecording, Recording, RecordingOptions, TelemetryError,
 };

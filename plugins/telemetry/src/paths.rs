@@ -23,7 +23,9 @@
 //! | `feedback/NAME/error` | `Scalars` | controller `NAME`'s error at its last update (deg) |
 //! | `feedback/NAME/correction` | `Scalars` | its correction of the parameter it moves |
 //! | `feedback/NAME/U/k/input` | `Scalars` | phase feedback `NAME`'s input `s = σ·F̄` to the PGL neuron of joint `k` of `U` (rad/s) |
-//! | `ground` | `Boxes3D` + `LineStrips3D` | the ground plane `z = 0`: a finite grid (0.1 m) around the robots' paths so far |
+//! | `ground`, `ground/grid`, `ground/metres` | `Boxes3D`, `LineStrips3D` | flat ground (also under steps and obstacles): the plane and a finite grid (0.1 m) around the robots' paths so far |
+//! | `ground/surface` | `Mesh3D` (static) | a slope (with a 0.5 m grid, `ground/grid`) or a heightfield (coloured by height) |
+//! | `ground/steps`, `ground/boxes`, `ground/pegs` | `Boxes3D`, `Cylinders3D` (static) | steps, box obstacles, pegs |
 //!
 //! With more than one network in the world, each network's paths start with
 //! its name (`<network>/cpg/…`, `<network>/robot/…`, `<network>/metrics/…`).

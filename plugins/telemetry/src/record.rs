@@ -52,6 +52,8 @@ pub struct Telemetry {
     networks: Vec<NetworkRecorder>,
     /// The ground grid's extent so far: `[x0, y0, x1, y1]` (m).
     ground: Option<[f32; 4]>,
+    /// Whether the ground is the flat plane (drawn as the grid; else the terrain's surface is drawn).
+    flat_ground: bool,
     /// Scheduled transitions: entity → its description.
     running: HashMap<Entity, TransitionLabel>,
     error: Option<TelemetryError>,
@@ -201,18 +203,23 @@ pub(crate) struct NetworkRecorder {
     /// Per unit: the transition window series and its unsent values
     /// ([`WINDOW_LEVEL`] while a transition acts on the unit, else NaN: no line).
     windows: Vec<(EntityPath, Vec<f64>)>,
-    graph: NetworkGraph,
+    /// The network as a graph (none beyond [`MAX_GRAPH_NEURONS`]).
+    pub(crate) graph: Option<NetworkGraph>,
     robot: Option<RobotRecorder>,
 }
 
 /// `s ∈ [0, 1]` along dark blue → teal → yellow (a viridis-like ramp).
-fn ramp(s: f64) -> rerun::Color {
+pub(crate) fn ramp(s: f64) -> rerun::Color {
     const STOPS: [[f64; 3]; 3] = [[45.0, 50.0, 140.0], [30.0, 160.0, 140.0], [245.0, 215.0, 50.0]];
     let s = s.clamp(0.0, 1.0) * 2.0;
     let (i, f) = if s >= 2.0 { (1, 1.0) } else { (s as usize, s.fract()) };
     let mix = |c: usize| (STOPS[i][c] + f * (STOPS[i + 1][c] - STOPS[i][c])).round() as u8;
     rerun::Color::from_rgb(mix(0), mix(1), mix(2))
 }
+
+/// Networks with more neurons than this are not drawn as a graph (a viewer
+/// lays out a few thousand nodes; beyond, the graph is unreadable anyway).
+pub const MAX_GRAPH_NEURONS: usize = 2000;
 
 /// Where the transition window bar is drawn (just above `ψ = 1`).
 const WINDOW_LEVEL: f64 = 1.15;
@@ -231,6 +238,7 @@ impl Telemetry {
             contacts: false,
             networks: Vec::new(),
             ground: None,
+            flat_ground: true,
             running: HashMap::new(),
             error: None,
             samples: 0,
@@ -418,7 +426,9 @@ impl NetworkRecorder {
         contacts: bool,
     ) -> Option<Self> {
         let layout = world.get::<NetworkLayout>(root)?.clone();
-        let graph = NetworkGraph::new(world, &layout, &prefix, sample_hz);
+        let neurons: usize = layout.units.iter().map(|u| 1 + 2 * u.pattern.len()).sum();
+        let graph =
+            (neurons <= MAX_GRAPH_NEURONS).then(|| NetworkGraph::new(world, &layout, &prefix, sample_hz));
         let units: Vec<String> = layout.units.iter().map(|u| u.name.clone()).collect();
         let joint_counts = layout.units.iter().map(|u| u.pattern.len()).collect();
         let windows = units.iter().map(|u| (paths::transition_window(&prefix, u), vec![])).collect();
@@ -532,7 +542,9 @@ impl NetworkRecorder {
                     .with_widths([6.0]),
             )?;
         }
-        self.graph.log_static(stream)?;
+        if let Some(graph) = &self.graph {
+            graph.log_static(stream)?;
+        }
         if let Some(robot) = &self.robot {
             let speed = self.prefix.first().map_or_else(String::new, |p| format!("{p} ")) + "COM speed (m/s)";
             stream.log_static(robot.speed_path.clone(), &rerun::SeriesLines::new().with_names([speed]))?;
@@ -627,7 +639,9 @@ impl NetworkRecorder {
             let on = acting.iter().any(|(p, u)| *p == self.prefix.as_slice() && u == unit);
             values.push(if on { WINDOW_LEVEL } else { f64::NAN });
         }
-        self.graph.sample(world, t);
+        if let Some(graph) = &mut self.graph {
+            graph.sample(world, t);
+        }
         let Some(robot) = &mut self.robot else { return };
         for link in &mut robot.links {
             let pose = world.get::<LinkPose>(link.entity).copied().unwrap_or_default();
@@ -671,7 +685,9 @@ impl NetworkRecorder {
                 rerun::Scalars::new(values).columns_of_unit_batches()?,
             )?;
         }
-        self.graph.flush(stream)?;
+        if let Some(graph) = &mut self.graph {
+            graph.flush(stream)?;
+        }
         let Some(robot) = &mut self.robot else { return Ok(()) };
         for link in &mut robot.links {
             let translations = std::mem::take(&mut link.translations);
@@ -835,8 +851,13 @@ impl Telemetry {
         if added && !self.blueprint_sent {
             let send_blueprint = self.send_blueprint;
             let start = self.networks.iter().find_map(|n| n.tracked_position(world));
+            let terrain = world.get_resource::<serpens_physics::Physics>().map(|p| p.terrain().clone());
+            let flat_ground = &mut self.flat_ground;
             let r = (|| -> rerun::RecordingStreamResult<()> {
                 stream.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+                if let Some(terrain) = &terrain {
+                    *flat_ground = crate::terrain::log_terrain(&stream, terrain)?;
+                }
                 if send_blueprint {
                     let layout = crate::layout::default_layout(&self.networks, start);
                     crate::blueprint::send(&stream, &layout, TIMELINE)?;
@@ -850,6 +871,9 @@ impl Telemetry {
 
     /// Grow the ground grid when a robot comes within [`GROUND_MARGIN`] of its edge.
     fn update_ground(&mut self, world: &World, t: f64) {
+        if !self.flat_ground {
+            return;
+        }
         let Some([x0, y0, x1, y1]) = self
             .networks
             .iter()

@@ -1,0 +1,162 @@
+//! Terrain: the physics of a slope and of a heightfield, scenes on terrain,
+//! and bad terrain input.
+
+use serpens::model::terrain::{Heightfield, Surface, Terrain};
+use serpens::physics::Physics;
+use serpens::physics::rapier::prelude::*;
+use serpens::scene::Scene;
+
+/// A world of `terrain` stepping at 240 Hz.
+fn world(terrain: Terrain) -> Physics {
+    let mut physics = Physics::new(1.0 / 240.0);
+    physics.set_terrain(terrain);
+    physics
+}
+
+/// How far a 10 cm box with friction `mu` slides down a slope of `angle` in 1 s.
+fn slide(angle: f64, mu: f64) -> f32 {
+    let mut p = world(Terrain { surface: Surface::Slope { angle, direction: 0.0 }, ..Default::default() });
+    let (sin, cos) = (angle as f32).sin_cos();
+    // Resting on the slope at x = 0: its centre 5 cm along the normal, turned with the slope.
+    let body = p.world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(-0.05 * sin, 0.0, 0.05 * cos + 1e-4))
+            .rotation(Vector::new(0.0, -(angle as f32), 0.0)),
+    );
+    let collider = ColliderBuilder::cuboid(0.05, 0.05, 0.05).friction(mu as f32).mass(1.0).build();
+    p.world.colliders.insert_with_parent(collider, body, &mut p.world.bodies);
+    let start = p.world.bodies[body].translation().x;
+    for _ in 0..240 {
+        p.world.step();
+    }
+    start - p.world.bodies[body].translation().x
+}
+
+#[test]
+fn a_box_rests_on_a_slope_below_its_friction_angle_and_slides_above_it() {
+    // μ = 0.5: the friction angle is atan 0.5 = 0.4636 rad.
+    let below = slide(0.40, 0.5);
+    let above = slide(0.55, 0.5);
+    assert!(below.abs() < 0.005, "below the friction angle it moved {below} m");
+    // Sliding: a = g (sin a − μ cos a) = 0.99 m/s², 0.5 m in 1 s.
+    assert!(above > 0.3, "above the friction angle it slid only {above} m");
+}
+
+#[test]
+fn a_heightfield_holds_the_heights_it_encodes() {
+    let heights = vec![
+        0.00, 0.02, 0.04, 0.06, //
+        0.10, 0.12, 0.14, 0.16, //
+        0.20, 0.22, 0.24, 0.26,
+    ];
+    let field = Heightfield { rows: 3, columns: 4, cell: 0.5, origin: [-0.75, -0.5], heights };
+    let mut p = world(Terrain { surface: Surface::Heightfield(field.clone()), ..Default::default() });
+    // A small ball dropped onto each grid point rests at its height (+ its radius).
+    let mut balls = Vec::new();
+    for r in 0..field.rows {
+        for c in 0..field.columns {
+            let (x, y) = (field.origin[0] + c as f64 * field.cell, field.origin[1] + r as f64 * field.cell);
+            // Inside the grid: the edges' points sit on the border.
+            let (x, y) = (x.clamp(-0.74, 0.74), y.clamp(-0.49, 0.49));
+            let body = p.world.bodies.insert(
+                RigidBodyBuilder::dynamic().translation(Vector::new(x as f32, y as f32, 0.4)).locked_axes(
+                    LockedAxes::TRANSLATION_LOCKED_X
+                        | LockedAxes::TRANSLATION_LOCKED_Y
+                        | LockedAxes::ROTATION_LOCKED,
+                ),
+            );
+            let ball = ColliderBuilder::ball(0.005).build();
+            p.world.colliders.insert_with_parent(ball, body, &mut p.world.bodies);
+            balls.push((body, field.clone(), x, y));
+        }
+    }
+    for _ in 0..480 {
+        p.world.step();
+    }
+    let surface = Surface::Heightfield(field);
+    for (body, _, x, y) in balls {
+        let z = p.world.bodies[body].translation().z as f64 - 0.005;
+        let expected = surface.height_at(x, y);
+        assert!(
+            (z - expected).abs() < 0.003,
+            "at ({x}, {y}): the ground is at {z} m, the grid says {expected} m"
+        );
+    }
+}
+
+fn scene_text(ground: &str) -> String {
+    format!(
+        r#"(
+    simulation: (duration: 6.0),
+    units: [
+        (name: "pitch", axis: Pitch, joints: 6, amplitude: 0.3, lag: 1.0471975511965976),
+        (name: "yaw", axis: Yaw, joints: 6, amplitude: 0.6, lag: 1.0471975511965976),
+    ],
+    couplings: [(between: ("pitch", "yaw"), phase_bias: 0.7853981633974483)],
+    ground: {ground},
+)"#
+    )
+}
+
+#[test]
+fn a_snake_sidewinds_on_every_kind_of_ground() {
+    for ground in [
+        "(surface: Slope(angle: 0.05, direction: 1.5707963267948966))",
+        "(surface: Steps(height: 0.01, depth: 0.4, count: 3, start: 0.3, direction: 1.5707963267948966))",
+        "(surface: Rough(seed: 3, amplitude: 0.01, wavelength: 0.4, size: (4.0, 4.0)))",
+        "(obstacles: [Pegs(origin: (-1.0, 0.4), rows: 2, columns: 6, spacing: 0.3, radius: 0.02, height: 0.08)], friction: 0.8)",
+    ] {
+        let scene = Scene::parse(&scene_text(ground), "terrain.ron").unwrap_or_else(|e| panic!("{e}"));
+        let mut sim = serpens::cli::Simulation::new(&scene, true).unwrap();
+        for _ in 0..(6.0 / scene.simulation().dt) as usize {
+            sim.step().unwrap_or_else(|e| panic!("{ground}: {e}"));
+        }
+        let m = sim.metrics(scene.body().length(), 0.3).unwrap();
+        assert!(m.speed > 0.02, "{ground}: {} m/s", m.speed);
+    }
+}
+
+#[test]
+fn bad_terrain_is_refused_with_its_field_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let load = |ground: &str, files: &[(&str, &str)]| {
+        for (name, text) in files {
+            std::fs::write(dir.path().join(name), text).unwrap();
+        }
+        let path = dir.path().join("t.ron");
+        std::fs::write(&path, scene_text(ground)).unwrap();
+        Scene::load(&path).map(|_| ()).unwrap_err().to_string()
+    };
+    let e = load("(surface: Slope(angle: 1.4))", &[]);
+    assert!(e.contains("ground.surface.angle: must be 0 … 1.2 rad, got 1.4"), "{e}");
+    let e = load(
+        "(surface: Rough(seed: 1, amplitude: 0.01, wavelength: 0.5, size: (1000.0, 1000.0), cell: 0.01))",
+        &[],
+    );
+    assert!(e.contains("ground.surface.cell: 1000 × 1000 m at 0.01 m is 10000200001 points"), "{e}");
+    let e = load(r#"(surface: Heights(file: "missing.csv", cell: 0.1))"#, &[]);
+    assert!(e.contains("ground.surface.file:") && e.contains("missing.csv: cannot read"), "{e}");
+    let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n0,NaN,0\n")]);
+    assert!(e.contains("g.csv: line 2, column 2: a height must be finite, got NaN"), "{e}");
+    let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n0,0\n")]);
+    assert!(e.contains("line 2 has 2 heights, the first row 3: the grid must be rectangular"), "{e}");
+    let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n")]);
+    assert!(e.contains("1 × 3 heights; a heightfield needs at least 2 × 2"), "{e}");
+    let e = load(
+        "(obstacles: [Pegs(origin: (0.0, 0.0), rows: 200, columns: 200, spacing: 0.1, radius: 0.06, height: 0.1)])",
+        &[],
+    );
+    assert!(
+        e.contains("ground.obstacles[0].spacing: must exceed the pegs' diameter (0.12 m), got 0.1 m"),
+        "{e}"
+    );
+    assert!(e.contains("ground.obstacles: 40000 obstacles; a ground may have at most 10000"), "{e}");
+    // A heights file from a file that holds one.
+    let ok = dir.path().join("ok.ron");
+    std::fs::write(dir.path().join("ok.csv"), "0,0.01,0\n0.01,0.02,0.01\n0,0.01,0\n").unwrap();
+    std::fs::write(&ok, scene_text(r#"(surface: Heights(file: "ok.csv", cell: 0.5, scale: 2.0))"#)).unwrap();
+    let scene = Scene::load(&ok).unwrap();
+    let Surface::Heightfield(field) = &scene.terrain().surface else { panic!("a heightfield") };
+    assert_eq!((field.rows, field.columns, field.at(1, 1)), (3, 3, 0.04));
+    assert_eq!(field.extent(), [-0.5, -0.5, 0.5, 0.5]);
+}
