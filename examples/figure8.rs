@@ -8,6 +8,7 @@
 
 use std::f64::consts::{FRAC_PI_3, FRAC_PI_4, FRAC_PI_6};
 
+use serpens::cli::Num;
 use serpens::prelude::*;
 
 fn main() {
@@ -47,7 +48,7 @@ fn main() {
     println!("Figure 8 network after {t:.3} s (RK4, dt = {dt:.6} s)\n");
     println!("locked phase differences (rad)          measured      expected");
     let row = |label: &str, measured: f64, expected: f64| {
-        println!("  {label:<36} {measured:>10.6}    {expected:>10.6}");
+        println!("  {label:<36} {:>10.6}    {:>10.6}", Num(measured), Num(expected));
     };
     row("θ_R2 − θ_R1", s.units[1].rhythm_phase - s.units[0].rhythm_phase, FRAC_PI_4);
     for (u, lead) in s.units.iter().zip([FRAC_PI_4, FRAC_PI_3]) {
@@ -65,10 +66,10 @@ fn main() {
             println!(
                 "  {:<8} joint {k}      {:>10.6}      {:>10.6}   {:>10.6} {:>10.6}",
                 u.name,
-                u.rhythm_phase.sin(),
-                u.pattern_phases[k].sin(),
-                u.outputs[k],
-                u.commands[k]
+                Num(u.rhythm_phase.sin()),
+                Num(u.pattern_phases[k].sin()),
+                Num(u.outputs[k]),
+                Num(u.commands[k])
             );
         }
     }

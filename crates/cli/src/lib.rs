@@ -37,6 +37,7 @@ use serpens_scene::Scene;
 use serpens_scene::presets::{PresetKind, Source};
 
 pub use simulation::Simulation;
+pub use summary::Num;
 
 /// Simulate CPG-controlled snake robots described by RON scene files.
 #[derive(Parser, Debug)]

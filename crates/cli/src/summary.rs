@@ -176,7 +176,7 @@ pub fn render_metrics(
 /// A number for the tables: formatted as `f64` with the given width,
 /// precision and sign flag, except that a value that rounds to zero prints
 /// as `0.0000`, never `-0.0000`.
-struct Num(f64);
+pub struct Num(pub f64);
 
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
