@@ -54,7 +54,7 @@ fn the_error_table() {
             2,
             "error: missing.ron: cannot read: No such file or directory",
         ),
-        (vec!["run".into(), "adir.ron".into()], 2, "error: adir.ron: is a directory, not a scene file"),
+        (vec!["run".into(), "adir.ron".into()], 2, "error: adir.ron: is a directory, not a file"),
         (
             vec!["check".into(), "latin1.ron".into()],
             2,

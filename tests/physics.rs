@@ -236,3 +236,53 @@ fn the_motor_law_torque_matches_rapiers_impulse_on_a_held_joint() {
         );
     }
 }
+
+/// A series-elastic joint holding its lifted link still: rapier applies the
+/// spring law `k_s·(φ − q) + d_s·(φ̇ − q̇)` (what the joint reports as its
+/// torque), the massless motor carries the same torque `k·(u − φ)`, so the
+/// link sags by `τ·(1/k + 1/k_s)` below the command where a rigid drive
+/// sags by `τ/k`.
+#[test]
+fn a_series_elastic_joint_applies_the_spring_law_and_sags_by_both_compliances() {
+    let (offset, k, ks) = (0.3, 30.0, 2.0);
+    let held = |elastic: &str| {
+        let text = format!(
+            "(units: [(name: \"p\", axis: Pitch, joints: 1, amplitude: 0.0, offset: {offset})], \
+             body: (joints: Impulse, series_elastic: [{elastic}]))"
+        );
+        let sim = run(&Scene::parse(&text, "held.ron").unwrap(), 6.0);
+        let joint = sim.world().get::<serpens::physics::Robot>(sim.robot().unwrap()).unwrap().joints[0];
+        let state = *sim.world().get::<serpens::physics::JointState>(joint).unwrap();
+        let drive = sim.world().get::<serpens::physics::SeriesElasticDrive>(joint).copied();
+        (state, drive, rapier_motor_torque(&sim, joint))
+    };
+    let (rigid, none, _) = held("");
+    assert!(none.is_none(), "a rigid joint has no series-elastic drive");
+    let (elastic, drive, rapier) = held(&format!("(stiffness: {ks}, damping: 0.05)"));
+    let drive = drive.expect("the joint is series-elastic");
+    let spring = ks * (drive.angle - elastic.angle) + 0.05 * (drive.rate - elastic.velocity);
+    assert!((elastic.torque - spring).abs() < 1e-12, "reported {} vs spring law {spring}", elastic.torque);
+    assert!(elastic.torque > 0.02, "the spring holds the link up: {} N·m", elastic.torque);
+    assert!(
+        (elastic.torque + rapier).abs() < 0.01 * elastic.torque,
+        "spring law {} N·m, rapier {rapier} N·m",
+        elastic.torque
+    );
+    assert!(
+        (k * (offset - drive.angle) - elastic.torque).abs() < 0.01 * elastic.torque,
+        "motor and spring carry one torque"
+    );
+    let sag = |s: &serpens::physics::JointState| offset - s.angle;
+    let expected = elastic.torque * (1.0 / k + 1.0 / ks);
+    assert!(
+        (sag(&elastic) - expected).abs() < 0.02 * expected,
+        "sag {} vs τ(1/k + 1/k_s) = {expected}",
+        sag(&elastic)
+    );
+    assert!(
+        (sag(&rigid) - rigid.torque / k).abs() < 0.02 * rigid.torque / k,
+        "rigid sag {} vs τ/k",
+        sag(&rigid)
+    );
+    assert!(sag(&elastic) > 5.0 * sag(&rigid), "the spring yields: {} vs {}", sag(&elastic), sag(&rigid));
+}

@@ -160,3 +160,117 @@ fn bad_terrain_is_refused_with_its_field_path() {
     assert_eq!((field.rows, field.columns, field.at(1, 1)), (3, 3, 0.04));
     assert_eq!(field.extent(), [-0.5, -0.5, 0.5, 0.5]);
 }
+
+/// A PNG of `width × height` 16-bit gray `values` (row 0 the image's top), or of `color`.
+fn png(width: u32, height: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(color);
+    encoder.set_depth(depth);
+    encoder.write_header().unwrap().write_image_data(data).unwrap();
+    out
+}
+
+#[test]
+fn a_grayscale_png_gives_the_heights_it_encodes() {
+    let dir = tempfile::tempdir().unwrap();
+    // 3 × 2 pixels, 16 bits: the top row 0, ½, 1; the bottom row ¼ and 0 twice.
+    let values: [u16; 6] = [0, 32768, 65535, 16384, 0, 0];
+    let data: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
+    std::fs::write(
+        dir.path().join("g.png"),
+        png(3, 2, png::ColorType::Grayscale, png::BitDepth::Sixteen, &data),
+    )
+    .unwrap();
+    let path = dir.path().join("t.ron");
+    std::fs::write(&path, scene_text(r#"(surface: Heights(file: "g.png", cell: 0.5, scale: 0.1))"#)).unwrap();
+    let scene = Scene::load(&path).unwrap();
+    let Surface::Heightfield(field) = &scene.terrain().surface else { panic!("a heightfield") };
+    assert_eq!((field.rows, field.columns), (2, 3));
+    // Row 0 is the lowest y: the image's bottom row.
+    assert_eq!(field.at(0, 0), 0.1 * 16384.0 / 65535.0);
+    assert_eq!([field.at(1, 0), field.at(1, 2)], [0.0, 0.1]);
+    assert!((field.at(1, 1) - 0.05).abs() < 1e-5);
+    // The highest point, white, is at the top-right of the image: the +x, +y corner.
+    assert_eq!(scene.terrain().surface.height_at(0.5, 0.25), 0.1);
+
+    let write = |name: &str, bytes: &[u8]| std::fs::write(dir.path().join(name), bytes).unwrap();
+    let refused = |file: &str| {
+        std::fs::write(&path, scene_text(&format!(r#"(surface: Heights(file: "{file}", cell: 0.5))"#)))
+            .unwrap();
+        Scene::load(&path).map(|_| ()).unwrap_err().to_string()
+    };
+    write("rgb.png", &png(2, 2, png::ColorType::Rgb, png::BitDepth::Eight, &[0; 12]));
+    let e = refused("rgb.png");
+    assert!(
+        e.contains("ground.surface.file:")
+            && e.contains("rgb.png: a heightfield image must be grayscale, this one is Rgb"),
+        "{e}"
+    );
+    write("text.png", b"0,0\n0,0\n");
+    let e = refused("text.png");
+    assert!(e.contains("text.png: not a readable PNG image"), "{e}");
+    write("one.png", &png(1, 3, png::ColorType::Grayscale, png::BitDepth::Eight, &[0; 3]));
+    let e = refused("one.png");
+    assert!(e.contains("one.png: 3 × 1 heights; a heightfield needs at least 2 × 2"), "{e}");
+}
+
+/// Progress along the course, the goal line, cost of transport and slip,
+/// checked against the robot's own state at the start of the steady window
+/// and at the end (the runs are deterministic, so a run stopped at 2 s is
+/// the longer run's first 2 s).
+#[test]
+fn the_terrain_metrics_follow_their_definitions() {
+    let course = "course: (direction: 1.5707963267948966, goal: 0.4),";
+    let text = scene_text("(surface: Flat)").replacen("ground:", &format!("{course}\n    ground:"), 1);
+    let scene = Scene::parse(&text, "course.ron").unwrap();
+    let mut sim = serpens::cli::Simulation::new(&scene, true).unwrap();
+    let metrics = |sim: &serpens::cli::Simulation| {
+        sim.world().get::<serpens::physics::RobotMetrics>(sim.robot().unwrap()).unwrap().clone()
+    };
+    let start = metrics(&sim).com;
+    let (mut crossed, mut steady, mut before) = (None, None, 0.0);
+    while sim.time() < 6.0 - 1e-9 {
+        sim.step().unwrap();
+        let m = metrics(&sim);
+        if crossed.is_none() && m.com[1] - start[1] >= 0.4 {
+            crossed = Some(sim.time());
+        }
+        // The window starts with the first step at or after 2 s: its COM,
+        // and the energy spent before that step.
+        if steady.is_none() && sim.time() >= serpens::physics::STEADY_AFTER {
+            steady = Some((m.com, before));
+        }
+        before = m.energy;
+    }
+    let m = sim.metrics(scene.body().length(), 0.3).unwrap();
+    let end = metrics(&sim);
+    assert_eq!(m.progress, Some(end.com[1] - start[1]));
+    assert!(m.progress.unwrap() > 0.4, "the sidewinder moves along +y: {:?}", m.progress);
+    assert_eq!(m.goal_time, crossed);
+    assert!(m.progress_speed.is_some_and(|v| (v - m.velocity[1]).abs() < 1e-12));
+    // The energy of the steady window over the weight and the displacement.
+    let (c0, e0) = steady.unwrap();
+    assert!((end.weight - 0.15 * 13.0 * 9.81).abs() < 1e-5, "13 links of 0.15 kg: {} N", end.weight);
+    let distance = (end.com[0] - c0[0]).hypot(end.com[1] - c0[1]);
+    let expected = (end.energy - e0) / (end.weight * distance);
+    assert!(
+        (m.cost_of_transport - expected).abs() < 1e-12 * expected,
+        "{} vs {expected}",
+        m.cost_of_transport
+    );
+    assert!(m.cost_of_transport > 0.1 && m.cost_of_transport < 10.0, "{}", m.cost_of_transport);
+    // Slip: sidewinding places its contacts and lifts them (little slip);
+    // lateral undulation on wheel-like friction slides along its whole body.
+    assert!(m.slip < 0.35, "sidewinding slip {}", m.slip);
+    let undulation =
+        Scene::load(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/lateral_undulation.ron"))
+            .unwrap();
+    let mut sim = serpens::cli::Simulation::new(&undulation, true).unwrap();
+    while sim.time() < 6.0 - 1e-9 {
+        sim.step().unwrap();
+    }
+    let u = sim.metrics(undulation.body().length(), 0.3).unwrap();
+    assert!(u.slip > 0.8, "lateral undulation slip {}", u.slip);
+    assert!(u.progress.is_none() && u.goal_time.is_none(), "no course, no progress");
+}

@@ -6,20 +6,23 @@
 //! - `serpens plot RUN.csv -o FIG.png|FIG.svg [--width W] [--height H] [--robot NAME]
 //!   [--panels layers,mnl,torques,phases,com] [--joints U.k,...] [--scene SCENE]`
 //! - `serpens sweep SWEEP [--csv FILE [--resume]] [--threads N] [--shard I/N] [--quiet]`
+//! - `serpens optimize OPT [--out DIR] [--resume] [--threads N] [--quiet]`
 //! - `serpens export-mjcf SCENE -o FILE`
 //! - `serpens list`
 //!
-//! SCENE (and SWEEP) is a file, or when no file exists at that path, the name
+//! SCENE (and SWEEP, OPT) is a file, or when no file exists at that path, the name
 //! of a preset compiled into serpens (`serpens run sidewinding`; `serpens list`
 //! prints them). `plot` takes a preset's name too: it runs the preset first.
 //!
 //! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
-//! that failed (the CPG diverged or could not step), 130 a run or sweep stopped
-//! by SIGINT, SIGTERM or SIGHUP (what it wrote is kept). Errors are one line per
+//! that failed (the CPG diverged or could not step), 130 a run, sweep or
+//! optimization stopped by SIGINT, SIGTERM or SIGHUP (what it wrote is kept;
+//! a sweep or an optimization continues with `--resume`). Errors are one line per
 //! problem on stderr, starting with `error:`; nothing panics and no partial
 //! output file is left behind.
 
 pub mod mjcf;
+pub mod optimize;
 mod output;
 mod simulation;
 mod summary;
@@ -56,10 +59,12 @@ enum Command {
         /// The scene file (RON), or a preset's name.
         scene: PathBuf,
     },
-    /// List the preset scenes and sweeps, each with its description.
+    /// List the preset scenes, sweeps and optimizations, each with its description.
     List,
     /// Run a parameter sweep in parallel; one CSV row per run.
     Sweep(sweep::SweepArgs),
+    /// Search network parameters (CMA-ES) for an objective over one or several scenes.
+    Optimize(optimize::OptimizeArgs),
     /// Draw a run's CSV as a PNG or SVG: CPG outputs, joint torques, phase differences, COM path.
     Plot(PlotArgs),
     /// Write a scene's robot as a MuJoCo model (MJCF).
@@ -187,6 +192,7 @@ pub fn main() -> ExitCode {
             Ok(())
         }
         Command::Sweep(args) => sweep::run(args),
+        Command::Optimize(args) => optimize::run(args),
         Command::ExportMjcf { scene, output } => export_mjcf(&scene, &output),
         Command::Plot(args) => plot(args),
     };
@@ -208,7 +214,11 @@ pub(crate) fn source(path: &std::path::Path, kind: PresetKind) -> Result<Source<
     if let Source::File(p) = source
         && let Err(e) = p.symlink_metadata()
     {
-        let what = if kind == PresetKind::Sweep { "sweep" } else { "scene" };
+        let what = match kind {
+            PresetKind::Scene => "scene",
+            PresetKind::Sweep => "sweep",
+            PresetKind::Optimization => "optimization",
+        };
         return Err(bad_input(format!(
             "{}: cannot read: {e}; nor is it a preset {what} (presets: {}; `serpens list` describes them)",
             p.display(),

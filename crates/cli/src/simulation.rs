@@ -6,6 +6,7 @@ use serpens_cpg::CpgErrorKind;
 use serpens_cpg::prelude::*;
 use serpens_physics::{
     Actuates, JointState, MetricsSummary, Physics, PhysicsFault, PhysicsPlugin, Placement, RobotMetrics,
+    SeriesElasticDrive,
 };
 use serpens_scene::Scene;
 use serpens_telemetry::{FinishedRecording, Recording, Telemetry, TelemetryError, TelemetryPlugin};
@@ -50,6 +51,9 @@ impl Simulation {
             let robot = physics.then(|| {
                 let placement = Placement { origin: r.origin, heading: r.heading };
                 let robot = serpens_physics::spawn_robot_at(&mut world, root, &r.body, placement);
+                if let Some(mut metrics) = world.get_mut::<RobotMetrics>(robot) {
+                    metrics.course = scene.course();
+                }
                 let joints = layout
                     .units
                     .iter()
@@ -159,14 +163,15 @@ impl Simulation {
     }
 
     /// Column names of the CSV: `t`, the CPG's, then with
-    /// physics the joints' angle and torque, the COM and the heading. With
+    /// physics the joints' angle and torque (and a series-elastic joint's
+    /// motor angle `joint.U.k.motor`), the COM and the heading. With
     /// several robots, each robot's columns in turn, prefixed `<robot>.`.
     pub fn columns(&self) -> Vec<String> {
         let several = self.robots.len() > 1;
         let mut cols = vec!["t".to_string()];
         for m in &self.robots {
             let prefix = if several { format!("{}.", m.name) } else { String::new() };
-            cols.extend(m.columns().into_iter().map(|c| format!("{prefix}{c}")));
+            cols.extend(m.columns(&self.world).into_iter().map(|c| format!("{prefix}{c}")));
         }
         cols
     }
@@ -262,7 +267,7 @@ impl Simulation {
 
 impl Member {
     /// This robot's CSV columns, without `t` and without its prefix.
-    fn columns(&self) -> Vec<String> {
+    fn columns(&self, world: &World) -> Vec<String> {
         let mut cols: Vec<String> =
             self.layout.units.iter().map(|u| format!("rgl.{}.theta", u.name)).collect();
         for u in &self.layout.units {
@@ -274,13 +279,16 @@ impl Member {
                 ]);
             }
         }
-        if self.robot.is_some() {
-            for u in &self.layout.units {
-                for k in 0..u.pattern.len() {
+        if let Some((_, joints)) = &self.robot {
+            for (u, unit) in self.layout.units.iter().zip(joints) {
+                for (k, &joint) in unit.iter().enumerate() {
                     cols.extend([
                         format!("joint.{}.{k}.angle", u.name),
                         format!("joint.{}.{k}.torque", u.name),
                     ]);
+                    if world.get::<SeriesElasticDrive>(joint).is_some() {
+                        cols.push(format!("joint.{}.{k}.motor", u.name));
+                    }
                 }
             }
             cols.extend(["com.x", "com.y", "com.z", "heading"].map(String::from));
@@ -301,6 +309,9 @@ impl Member {
                 for &joint in unit {
                     let state = world.get::<JointState>(joint).copied().unwrap_or_default();
                     row.extend([state.angle, state.torque]);
+                    if let Some(drive) = world.get::<SeriesElasticDrive>(joint) {
+                        row.push(drive.angle);
+                    }
                 }
             }
             let metrics = world.get::<RobotMetrics>(*robot);

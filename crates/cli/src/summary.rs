@@ -157,6 +157,31 @@ pub fn render_metrics(
     let _ = writeln!(out, "  energy            {:.3} J", m.energy);
     let _ = writeln!(
         out,
+        "  cost of transport {:.3} (energy / (m·g·displacement) over the steady window)",
+        Num(m.cost_of_transport)
+    );
+    let _ = writeln!(
+        out,
+        "  slip              {:.3} (contact points slide at {:.1} mm/s, over the links' mean speed)",
+        Num(m.slip),
+        Num(1e3 * m.slip_speed)
+    );
+    if let (Some(progress), Some(rate), Some(course)) = (m.progress, m.progress_speed, m.course) {
+        let goal = match (course.goal, m.goal_time) {
+            (Some(goal), Some(t)) => format!(", goal line at {goal} m crossed at {t:.2} s"),
+            (Some(goal), None) => format!(", goal line at {goal} m not reached"),
+            (None, _) => String::new(),
+        };
+        let _ = writeln!(
+            out,
+            "  progress          {:.3} m along {:.1}° ({:.1} mm/s in the steady window){goal}",
+            Num(progress),
+            Num(course.direction.to_degrees()),
+            Num(1e3 * rate)
+        );
+    }
+    let _ = writeln!(
+        out,
         "\n{:<16} {:>20} {:>21} {:>26}",
         "joint", "tracking RMS (rad)", "peak |torque| (N·m)", "peak |d²u/dt²| (rad/s²)"
     );

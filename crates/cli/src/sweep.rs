@@ -37,7 +37,7 @@ pub struct SweepArgs {
 }
 
 /// The metric columns of a run.
-const METRICS: [&str; 11] = [
+const METRICS: [&str; 16] = [
     "speed",
     "velocity.x",
     "velocity.y",
@@ -49,6 +49,11 @@ const METRICS: [&str; 11] = [
     "tracking_rms_max",
     "peak_torque_max",
     "peak_command_acceleration_max",
+    "cost_of_transport",
+    "slip",
+    "progress",
+    "progress_speed",
+    "goal_time",
 ];
 
 fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
@@ -70,12 +75,25 @@ pub fn run_one(sweep: &Sweep, run: usize, stop: &AtomicBool) -> Option<RunResult
         Ok(scene) => scene,
         Err(e) => return Some(Err(e)),
     };
-    let mut sim = match Simulation::new(&scene, sweep.physics) {
+    Some(
+        simulate(&scene, sweep.duration, sweep.physics, stop)?
+            .map(|sim| (metrics_of(&sim, &scene), scene.warnings())),
+    )
+}
+
+/// `scene` simulated for `duration` s (at least one step), or why it
+/// failed; `None` if `stop` was set before it ended.
+pub fn simulate(
+    scene: &serpens_scene::Scene,
+    duration: f64,
+    physics: bool,
+    stop: &AtomicBool,
+) -> Option<Result<Simulation, String>> {
+    let mut sim = match Simulation::new(scene, physics) {
         Ok(sim) => sim,
         Err(e) => return Some(Err(e)),
     };
-    let dt = scene.simulation().dt;
-    let steps = (sweep.duration / dt - 1e-9).ceil().max(1.0) as u64;
+    let steps = (duration / scene.simulation().dt - 1e-9).ceil().max(1.0) as u64;
     for _ in 0..steps {
         if stop.load(Ordering::Relaxed) {
             return None;
@@ -84,7 +102,7 @@ pub fn run_one(sweep: &Sweep, run: usize, stop: &AtomicBool) -> Option<RunResult
             return Some(Err(e));
         }
     }
-    Some(Ok((metrics_of(&sim, &scene), scene.warnings())))
+    Some(Ok(sim))
 }
 
 /// The metric columns of a finished run (NaN where there is no steady window).
@@ -104,6 +122,11 @@ fn metrics_of(sim: &Simulation, scene: &serpens_scene::Scene) -> Vec<f64> {
             max(&m.tracking_rms),
             max(&m.peak_torque),
             max(&m.peak_command_acceleration),
+            m.cost_of_transport,
+            m.slip,
+            m.progress.unwrap_or(f64::NAN),
+            m.progress_speed.unwrap_or(f64::NAN),
+            m.goal_time.unwrap_or(f64::NAN),
         ],
         None => vec![f64::NAN; METRICS.len()],
     }
@@ -142,7 +165,7 @@ pub fn run_many(
 /// goes out — to the operating system, so that not even SIGKILL loses it —
 /// as soon as every row before it is out. Rows after a run that never
 /// finished (a signal) go out at the end, in order.
-struct Table {
+pub(crate) struct Table {
     sink: Option<OutputFile>,
     rows: Vec<Option<String>>,
     next: usize,
@@ -151,7 +174,7 @@ struct Table {
 
 impl Table {
     /// A table to `sink` (`None`: standard output) of `len` rows after `header`.
-    fn new(sink: Option<OutputFile>, header: &[String], len: usize) -> Result<Self, String> {
+    pub(crate) fn new(sink: Option<OutputFile>, header: &[String], len: usize) -> Result<Self, String> {
         let mut table = Self { sink, rows: vec![None; len], next: 0, written: 0 };
         table.write(&header.join(","))?;
         table.flush()?;
@@ -173,7 +196,7 @@ impl Table {
     }
 
     /// Row `k` is known; write it and every known row after it without a gap.
-    fn put(&mut self, k: usize, row: String) -> Result<(), String> {
+    pub(crate) fn put(&mut self, k: usize, row: String) -> Result<(), String> {
         self.rows[k] = Some(row);
         let before = self.written;
         while let Some(Some(row)) = self.rows.get_mut(self.next).map(Option::take) {
@@ -185,7 +208,7 @@ impl Table {
     }
 
     /// Write the rows still held (after a gap), move the file into place; the rows written.
-    fn finish(mut self) -> Result<usize, String> {
+    pub(crate) fn finish(mut self) -> Result<usize, String> {
         for k in self.next..self.rows.len() {
             if let Some(row) = self.rows[k].take() {
                 self.write(&row)?;
@@ -241,16 +264,8 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     header.push("status".into());
     // Resumed from the finished table and from what killed runs left in temporary files.
     let (kept, leftovers) = match (&args.csv, args.resume) {
-        (Some(csv), true) => {
-            let leftovers = serpens_files::leftover_partials(csv);
-            let sources = csv
-                .exists()
-                .then_some(csv.as_path())
-                .into_iter()
-                .chain(leftovers.iter().map(|p| p.as_path()));
-            (earlier_rows(sources, &header.join(","), &runs)?, leftovers)
-        }
-        _ => (std::collections::BTreeMap::new(), vec![]),
+        (Some(csv), true) => resumed_rows("sweep", csv, &header, &runs)?,
+        _ => Default::default(),
     };
     let out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
     let todo: Vec<usize> = runs.iter().copied().filter(|i| !kept.contains_key(i)).collect();
@@ -287,17 +302,7 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         }
     })
     .map_err(run_failure)?;
-    if let Some(bar) = progress {
-        bar.finish_and_clear();
-    }
-    if let Some(e) = failed.into_inner().expect("no writer panics") {
-        return Err(run_failure(e));
-    }
-    let finished = table.into_inner().expect("no writer panics").finish().map_err(run_failure)?;
-    // Their rows are in the table now.
-    for leftover in leftovers {
-        let _ = std::fs::remove_file(leftover);
-    }
+    let finished = finish_table(progress, failed, table, leftovers)?;
     if finished < runs.len() {
         return Err(Failure {
             code: 130,
@@ -310,11 +315,48 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The rows of earlier tables of this sweep (same `header`: the finished
-/// table, or what a killed run left in its temporary file), by run; each
-/// must be one of `runs`. A last line without its newline (cut by the kill)
-/// is left out.
-fn earlier_rows<'a>(
+/// The rows an interrupted run of the same command left (`--resume`): in
+/// `csv` and in the temporary files of processes that no longer run, by row
+/// number; and those temporary files, to remove once their rows are out.
+pub(crate) fn resumed_rows(
+    what: &str,
+    csv: &std::path::Path,
+    header: &[String],
+    runs: &[usize],
+) -> Result<(std::collections::BTreeMap<usize, String>, Vec<PathBuf>), Failure> {
+    let leftovers = serpens_files::leftover_partials(csv);
+    let sources = csv.exists().then_some(csv).into_iter().chain(leftovers.iter().map(|p| p.as_path()));
+    Ok((earlier_rows(what, sources, &header.join(","), runs)?, leftovers))
+}
+
+/// The end of a streamed table: the progress bar cleared, a failed write
+/// reported, the table moved into place and the temporary files it resumed
+/// from removed (their rows are in it now); the rows written.
+pub(crate) fn finish_table(
+    bar: Option<indicatif::ProgressBar>,
+    failed: std::sync::Mutex<Option<String>>,
+    table: std::sync::Mutex<Table>,
+    leftovers: Vec<PathBuf>,
+) -> Result<usize, Failure> {
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if let Some(e) = failed.into_inner().expect("no writer panics") {
+        return Err(run_failure(e));
+    }
+    let written = table.into_inner().expect("no writer panics").finish().map_err(run_failure)?;
+    for leftover in leftovers {
+        let _ = std::fs::remove_file(leftover);
+    }
+    Ok(written)
+}
+
+/// The rows of earlier tables of this `what` (a sweep, an optimization: same
+/// `header`; the finished table, or what a killed run left in its temporary
+/// file), by the row number in their first column; each must be one of
+/// `runs` (sorted). A last line without its newline (cut by the kill) is left out.
+pub(crate) fn earlier_rows<'a>(
+    what: &str,
     tables: impl IntoIterator<Item = &'a std::path::Path>,
     header: &str,
     runs: &[usize],
@@ -333,7 +375,9 @@ fn earlier_rows<'a>(
             // A temporary file killed before its header was whole holds nothing.
             None => continue,
             Some(_) => {
-                return Err(fail("its header is not this sweep's: it is the table of another sweep".into()));
+                return Err(fail(format!(
+                    "its header is not this {what}'s: it is the table of another {what}"
+                )));
             }
         }
         for (n, line) in lines.enumerate() {
@@ -345,7 +389,7 @@ fn earlier_rows<'a>(
                 {
                     rows.insert(i, line.to_string());
                 }
-                _ => return Err(fail(format!("line {} is not a row of this sweep (or this shard)", n + 2))),
+                _ => return Err(fail(format!("line {} is not a row of this {what} (or this shard)", n + 2))),
             }
         }
     }

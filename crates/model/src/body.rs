@@ -8,7 +8,11 @@
 
 /// One link's box and mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct LinkSpec {
     /// Along the body (m).
     pub length: f64,
@@ -29,7 +33,11 @@ impl Default for LinkSpec {
 
 /// A position motor `τ = clamp(k·(u − q) + d·(u̇ − q̇), ±max_torque)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct MotorSpec {
     /// `k` (N·m/rad).
     pub stiffness: f64,
@@ -57,7 +65,7 @@ impl MotorSpec {
 /// Directional friction of each link with the ground: coefficients across
 /// (normal to) and along (tangential to) the link.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize), serde(deny_unknown_fields))]
 pub struct AnisotropicFriction {
     /// Across the link.
     pub normal: f64,
@@ -67,7 +75,11 @@ pub struct AnisotropicFriction {
 
 /// Ground contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct FrictionSpec {
     /// Isotropic Coulomb coefficient with the ground.
     pub coefficient: f64,
@@ -83,7 +95,7 @@ impl Default for FrictionSpec {
 
 /// How the physics engine models the joint chain.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
 pub enum JointModel {
     /// Maximal coordinates: every link a free body, each joint a set of impulse
     /// constraints solved iteratively. Its gait metrics keep moving with the
@@ -119,6 +131,58 @@ impl JointModel {
     }
 }
 
+/// A spring and damper between a joint's motor and its link: the link
+/// feels `τ_s = k_s·(φ − q) + d_s·(φ̇ − q̇)`, `φ` the motor's output angle.
+///
+/// The motor side is massless, so the motor law and the spring carry the
+/// same torque: `clamp(k·(u − φ) + d·(u̇ − φ̇), ±max) = τ_s` fixes `φ̇`
+/// ([`SeriesElastic::step`] integrates it implicitly).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize), serde(deny_unknown_fields))]
+pub struct SeriesElastic {
+    /// Spring `k_s` (N·m/rad).
+    pub stiffness: f64,
+    /// Damper `d_s` (N·m·s/rad).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub damping: f64,
+}
+
+impl SeriesElastic {
+    /// The spring law `k_s·(φ − q) + d_s·(φ̇ − q̇)`.
+    #[inline]
+    pub fn torque(&self, motor: f64, motor_rate: f64, angle: f64, rate: f64) -> f64 {
+        self.stiffness * (motor - angle) + self.damping * (motor_rate - rate)
+    }
+
+    /// The motor angle `φ` after a step of `dt` from `φ₀`, towards the
+    /// command `(u, u̇)` against the link at `(q, q̇)`, by implicit Euler
+    /// (`φ̇ = (φ − φ₀)/dt`) on the torque balance of the massless motor.
+    /// Unclamped, `(d + d_s)·φ̇ = k·u + d·u̇ + k_s·q + d_s·q̇ − (k + k_s)·φ`;
+    /// where the motor law saturates at `T = ±max`, the spring alone:
+    /// `k_s·(φ − q) + d_s·(φ̇ − q̇) = T`. Returns `(φ, φ̇)`.
+    pub fn step(
+        &self,
+        motor: &MotorSpec,
+        previous: f64,
+        command: [f64; 2],
+        link: [f64; 2],
+        dt: f64,
+    ) -> [f64; 2] {
+        let ([u, u_rate], [q, q_rate]) = (command, link);
+        let (k, d, ks, ds) = (motor.stiffness, motor.damping, self.stiffness, self.damping);
+        let c = (d + ds) / dt;
+        let phi = (c * previous + k * u + d * u_rate + ks * q + ds * q_rate) / (c + k + ks);
+        let rate = (phi - previous) / dt;
+        let drive = k * (u - phi) + d * (u_rate - rate);
+        if drive.abs() <= motor.max_torque {
+            return [phi, rate];
+        }
+        let limit = motor.max_torque.copysign(drive);
+        let phi = (limit + ks * q + ds * q_rate + ds * previous / dt) / (ks + ds / dt);
+        [phi, (phi - previous) / dt]
+    }
+}
+
 /// One joint of the chain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyJoint {
@@ -128,6 +192,9 @@ pub struct BodyJoint {
     pub index: usize,
     /// Unit rotation axis in the link frame.
     pub axis: [f64; 3],
+    /// A spring and damper between its motor and its link; `None`: the
+    /// motor drives the link directly.
+    pub series_elastic: Option<SeriesElastic>,
 }
 
 /// The whole body.
@@ -160,5 +227,41 @@ impl BodySpec {
     /// Body length (m).
     pub fn length(&self) -> f64 {
         self.link_count() as f64 * self.link.length
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MOTOR: MotorSpec = MotorSpec { stiffness: 30.0, damping: 1.0, max_torque: 3.0 };
+    const SPRING: SeriesElastic = SeriesElastic { stiffness: 4.0, damping: 0.1 };
+
+    #[test]
+    fn the_massless_motor_and_the_spring_carry_one_torque() {
+        let dt = 1.0 / 240.0;
+        let [phi, rate] = SPRING.step(&MOTOR, 0.1, [0.4, 0.5], [0.05, -0.2], dt);
+        let motor = MOTOR.torque(0.4, 0.5, phi, rate);
+        let spring = SPRING.torque(phi, rate, 0.05, -0.2);
+        assert!((motor - spring).abs() < 1e-12, "motor {motor} vs spring {spring}");
+        assert!((rate - (phi - 0.1) / dt).abs() < 1e-12);
+        // At rest the angles divide as the compliances: k·(u − φ) = k_s·(φ − q).
+        let mut phi = 0.0;
+        for _ in 0..2000 {
+            phi = SPRING.step(&MOTOR, phi, [0.3, 0.0], [0.0, 0.0], dt)[0];
+        }
+        assert!((phi - 0.3 * 30.0 / 34.0).abs() < 1e-9, "φ = {phi}");
+    }
+
+    #[test]
+    fn a_saturated_motor_leaves_the_spring_at_the_torque_limit() {
+        let dt = 1.0 / 240.0;
+        // A command far from the link: the motor law would exceed 3 N·m.
+        let [phi, rate] = SPRING.step(&MOTOR, 0.0, [1.5, 0.0], [0.0, 0.0], dt);
+        assert!((SPRING.torque(phi, rate, 0.0, 0.0) - 3.0).abs() < 1e-12);
+        assert!(
+            MOTOR.stiffness * (1.5 - phi) - MOTOR.damping * rate > 3.0,
+            "the law itself is beyond the limit"
+        );
     }
 }

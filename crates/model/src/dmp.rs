@@ -31,7 +31,11 @@ pub enum DmpMode {
 
 /// Time constant and gain of a motoneuron. `β = α/4` always.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct DmpGains {
     /// Time constant `τ` (s), `> 0`.
     pub tau: f64,

@@ -78,7 +78,7 @@ pub struct FeedbackSpec {
 
 /// What a phase feedback senses at each joint of its units.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
 pub enum PhaseSignal {
     /// The joint's motor torque (N·m).
     JointTorque,

@@ -26,6 +26,7 @@ pub mod kernel;
 pub mod kuramoto;
 pub mod mask;
 pub mod network;
+pub mod random;
 pub mod rk4;
 pub mod serpenoid;
 pub mod terrain;

@@ -18,7 +18,11 @@ pub fn logistic(x: f64) -> f64 {
 
 /// Steepness `κ` (1/s) and midpoint `μ` (s) of the start-up mask.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct StartupMask {
     /// `κ` (1/s), `> 0`.
     pub steepness: f64,

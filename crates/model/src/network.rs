@@ -596,6 +596,56 @@ impl NetworkSpec {
         true
     }
 
+    /// The value of the parameter [`set_parameter`](Self::set_parameter)
+    /// would set; for a unit's motoneuron parameter, its first joint's (the
+    /// joints of a unit may differ). `None` if the target names nothing (or
+    /// a harmonic the joint does not have).
+    pub fn parameter(&self, target: TransitionTarget) -> Option<f64> {
+        let of_joint = |u: &UnitSpec, j: &JointSpec, parameter: JointParameter| match parameter {
+            JointParameter::Frequency => Some(j.frequency),
+            JointParameter::Amplitude => Some(j.desired.amplitude),
+            JointParameter::Offset => Some(j.desired.offset),
+            JointParameter::TimeConstant => Some(j.gains.tau),
+            JointParameter::Gain => Some(j.gains.alpha),
+            JointParameter::Weight => Some(j.weight.unwrap_or(u.weight)),
+            JointParameter::Lag => Some(j.lag.unwrap_or(u.lag)),
+            JointParameter::HarmonicSin(m) => {
+                j.desired.harmonics.iter().find(|h| h.order == m).map(|h| h.sin)
+            }
+            JointParameter::HarmonicCos(m) => {
+                j.desired.harmonics.iter().find(|h| h.order == m).map(|h| h.cos)
+            }
+        };
+        match target {
+            TransitionTarget::Unit { unit, parameter } => {
+                let u = self.units.get(unit)?;
+                match parameter {
+                    UnitParameter::Frequency | UnitParameter::RhythmFrequency => Some(u.frequency),
+                    UnitParameter::Weight => Some(u.weight),
+                    UnitParameter::DriveWeight => Some(u.drive_weight),
+                    UnitParameter::DrivePhaseBias => Some(u.drive_phase_bias),
+                    UnitParameter::Lag => Some(u.lag),
+                    other => of_joint(u, u.joints.first()?, parameter_of_unit(other)),
+                }
+            }
+            TransitionTarget::Joint { unit, joint, parameter } => {
+                let u = self.units.get(unit)?;
+                of_joint(u, u.joints.get(joint)?, parameter)
+            }
+            TransitionTarget::Coupling { coupling, parameter } => {
+                let c = self.rhythm_couplings.get(coupling)?;
+                Some(match parameter {
+                    CouplingParameter::Weight => c.weight,
+                    CouplingParameter::PhaseBias => c.phase_bias,
+                })
+            }
+            TransitionTarget::Mask { parameter } => Some(match parameter {
+                MaskParameter::Steepness => self.mask.steepness,
+                MaskParameter::Midpoint => self.mask.midpoint,
+            }),
+        }
+    }
+
     /// Upper bound on `|λ|` of the CPG's Jacobian (Gershgorin on the phase
     /// couplings, `2·Σ_j |w_ij|`, and the DMP's `α/(2τ)`), over the initial
     /// parameters and every transition target.
@@ -1365,6 +1415,39 @@ mod tests {
             ]
         );
         assert!(errors.to_string().contains("`steer` names feedback[0] already"), "{errors}");
+    }
+
+    #[test]
+    fn a_parameter_reads_back_what_set_parameter_set() {
+        let mut spec = figure8();
+        let unit = |parameter| TransitionTarget::Unit { unit: 1, parameter };
+        let joint = |parameter| TransitionTarget::Joint { unit: 0, joint: 1, parameter };
+        let targets = [
+            unit(UnitParameter::Frequency),
+            unit(UnitParameter::RhythmFrequency),
+            unit(UnitParameter::Weight),
+            unit(UnitParameter::DriveWeight),
+            unit(UnitParameter::DrivePhaseBias),
+            unit(UnitParameter::Lag),
+            unit(UnitParameter::Amplitude),
+            unit(UnitParameter::Offset),
+            unit(UnitParameter::TimeConstant),
+            unit(UnitParameter::Gain),
+            joint(JointParameter::Amplitude),
+            joint(JointParameter::Weight),
+            joint(JointParameter::Lag),
+            TransitionTarget::Coupling { coupling: 0, parameter: CouplingParameter::PhaseBias },
+            TransitionTarget::Coupling { coupling: 0, parameter: CouplingParameter::Weight },
+            TransitionTarget::Mask { parameter: MaskParameter::Midpoint },
+            TransitionTarget::Mask { parameter: MaskParameter::Steepness },
+        ];
+        for (k, target) in targets.into_iter().enumerate() {
+            let value = 0.125 + k as f64;
+            assert!(spec.set_parameter(target, value));
+            assert_eq!(spec.parameter(target), Some(value), "{target:?}");
+        }
+        assert_eq!(spec.parameter(TransitionTarget::Unit { unit: 9, parameter: UnitParameter::Gain }), None);
+        assert_eq!(spec.parameter(joint(JointParameter::HarmonicSin(7))), None, "no such harmonic");
     }
 
     #[test]

@@ -117,14 +117,11 @@ fn value_noise(seed: u64, x: f64, y: f64) -> f64 {
     let (xi, yi) = (x.floor(), y.floor());
     let (fx, fy) = (x - xi, y - yi);
     let lattice = |i: f64, j: f64| {
-        // SplitMix64 of the cell and the seed, to [−1, 1].
-        let mut z = seed
+        // SplitMix64's mix of the cell and the seed, to [−1, 1].
+        let z = seed
             ^ ((i as i64 as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
             ^ ((j as i64 as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F));
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        crate::random::unit(crate::random::mix(z)) * 2.0 - 1.0
     };
     let smooth = |t: f64| t * t * (3.0 - 2.0 * t);
     let (sx, sy) = (smooth(fx), smooth(fy));
@@ -270,5 +267,24 @@ mod tests {
         assert!((surface.height_at(0.5, 0.5) - 0.4).abs() < 1e-12);
         assert!((surface.height_at(0.25, 0.25) - 0.2).abs() < 1e-12);
         assert_eq!(Obstacle::pegs([1.0, 2.0], 2, 3, 0.5, 0.02, 0.1).len(), 6);
+    }
+}
+
+/// The task across the ground that the terrain metrics measure: progress
+/// along `direction` and, if given, the time to cross a goal line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Course {
+    /// Direction of progress in the ground plane (rad from +x).
+    pub direction: f64,
+    /// Distance (m) from the robot's starting centre of mass, along
+    /// `direction`, of a goal line perpendicular to it.
+    pub goal: Option<f64>,
+}
+
+impl Course {
+    /// Progress of a displacement `d` (m) along the course: `d · (cos a, sin a)`.
+    pub fn progress(&self, displacement: [f64; 2]) -> f64 {
+        let (sin, cos) = self.direction.sin_cos();
+        displacement[0] * cos + displacement[1] * sin
     }
 }

@@ -531,15 +531,9 @@ mod tests {
 
     #[test]
     fn random_schedules_follow_the_formula() {
-        // SplitMix64: a fixed stream of schedules of 1–4 transitions of every shape.
-        let mut state = 0x5eed_u64;
-        let mut next = move || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        // A fixed stream of schedules of 1–4 transitions of every shape.
+        let mut rng = crate::random::SplitMix64(0x5eed);
+        let mut next = move || rng.next_unit();
         let mut worst: f64 = 0.0;
         for _ in 0..400 {
             let count = 1 + (next() * 4.0) as usize;

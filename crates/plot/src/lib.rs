@@ -336,25 +336,38 @@ impl Figure {
             match kind {
                 PanelKind::Layers => {
                     let lines = self.layer_lines(table);
-                    let ψ =
-                        TimePanel { title: "RGL and PGL outputs ψ = sin θ", y_label: "ψ", lines: &lines };
+                    let ψ = TimePanel {
+                        title: "RGL and PGL outputs ψ = sin θ",
+                        x_label: "t (s)",
+                        y_label: "ψ",
+                        lines: &lines,
+                    };
                     self.time_panel(area, &style, &ψ, t_range.clone())?;
                 }
                 PanelKind::Motoneurons => {
                     let lines = self.joint_lines(table, "mnl", "y", None);
-                    let y = TimePanel { title: "MNL outputs y", y_label: "y (rad)", lines: &lines };
+                    let y = TimePanel {
+                        title: "MNL outputs y",
+                        x_label: "t (s)",
+                        y_label: "y (rad)",
+                        lines: &lines,
+                    };
                     self.time_panel(area, &style, &y, t_range.clone())?;
                 }
                 PanelKind::Torques => {
                     let lines = self.joint_lines(table, "joint", "torque", self.joints.as_deref());
-                    let torques =
-                        TimePanel { title: "Joint torques", y_label: "torque (N·m)", lines: &lines };
+                    let torques = TimePanel {
+                        title: "Joint torques",
+                        x_label: "t (s)",
+                        y_label: "torque (N·m)",
+                        lines: &lines,
+                    };
                     self.time_panel(area, &style, &torques, t_range.clone())?;
                 }
                 PanelKind::Phases => {
                     let lines = self.phase_lines(table);
                     let title = "RGL phase differences θ_b − θ_a (dashed: bias ϕ)";
-                    let phases = TimePanel { title, y_label: "Δθ (rad)", lines: &lines };
+                    let phases = TimePanel { title, x_label: "t (s)", y_label: "Δθ (rad)", lines: &lines };
                     self.time_panel(area, &style, &phases, t_range.clone())?;
                 }
                 PanelKind::Com => self.trajectory(area, &style, table)?,
@@ -480,7 +493,7 @@ impl Figure {
             false => panel.title.to_string(),
         };
         let mut chart = chart_on(area, style, &title, x.clone(), y.clone())?;
-        mesh(&mut chart, style, "t (s)", panel.y_label)?;
+        mesh(&mut chart, style, panel.x_label, panel.y_label)?;
         self.shade_windows(&mut chart, &x, &y)?;
         if lines.is_empty() {
             let (w, h) = area.dim_in_pixel();
@@ -607,6 +620,38 @@ pub fn render_png(table: &RunTable, title: &str, width: u32, height: u32) -> Res
     Figure::new(title, width, height).png(table)
 }
 
+/// A chart of a search's progress as a `width × height` PNG: one line per
+/// `(label, values)`, value `i` drawn at `x[i]` (e.g. the best score so far
+/// and each generation's mean against the generation).
+pub fn progress_png(
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    x: &[f64],
+    series: &[(String, Vec<f64>)],
+    (width, height): (u32, u32),
+) -> Result<Vec<u8>, PlotError> {
+    let figure = Figure { panels: vec![PanelKind::Com], ..Figure::new(title, width, height) };
+    figure.check()?;
+    let style = figure.style();
+    let thick = figure.size(3.0, 2.0) as u32;
+    let lines: Vec<Line> = series
+        .iter()
+        .enumerate()
+        .map(|(i, (label, values))| {
+            line(x, values.iter().copied(), unit_colour(i), thick, Some(label.clone()))
+        })
+        .collect();
+    let mut pixels = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let panel = TimePanel { title, x_label, y_label, lines: &lines };
+        figure.time_panel(&root, &style, &panel, span(x.iter().copied()))?;
+        root.present().map_err(draw_err)?;
+    }
+    encode_png(&pixels, width, height)
+}
+
 /// One line of a panel.
 struct Line {
     /// Finite points only, each coordinate within `±PLOT_LIMIT`.
@@ -655,6 +700,7 @@ fn polyline(points: &[(f64, f64)], stroke: ShapeStyle) -> Vec<PathElement<(f64, 
 /// A time panel's title, y axis and lines.
 struct TimePanel<'a> {
     title: &'a str,
+    x_label: &'a str,
     y_label: &'a str,
     lines: &'a [Line],
 }

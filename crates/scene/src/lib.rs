@@ -20,6 +20,7 @@
 //! assert_eq!(scene.body().joints[1].unit, 1); // pitch, yaw, pitch, …
 //! ```
 
+pub mod optimize;
 pub mod presets;
 pub mod schema;
 pub mod sweep;
@@ -28,12 +29,13 @@ mod validate;
 use std::fmt;
 use std::path::Path;
 
-use serpens_model::body::{BodyJoint, BodySpec};
+use serpens_model::body::{BodyJoint, BodySpec, SeriesElastic};
 use serpens_model::dmp::{DesiredFunction, Harmonic};
 use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PiLaw};
 use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
+use serpens_model::random::SplitMix64;
 use serpens_model::serpenoid::SerpenoidShape;
-use serpens_model::terrain::{Heightfield, Obstacle, Surface, Terrain};
+use serpens_model::terrain::{Course, Heightfield, Obstacle, Surface, Terrain};
 use serpens_model::transition::{Transition, TransitionShape};
 
 pub use schema::*;
@@ -258,13 +260,63 @@ impl Scene {
             }
         };
         let terrain = resolve_terrain(&file.ground, references).map_err(|e| fail(vec![e]))?;
-        Ok(Scene { name, origin: origin.to_string(), file, robots, terrain })
+        let parameters = file.parameters.clone();
+        let mut scene = Scene { name, origin: origin.to_string(), file, robots, terrain };
+        for (i, p) in parameters.iter().enumerate() {
+            let at = |field: &str, message: String| {
+                fail(vec![SceneError::Semantic { path: format!("parameters[{i}].{field}"), message }])
+            };
+            let Some(target) = resolve_target(&scene.file, &p.target) else {
+                return Err(at("target", format!("{:?} names nothing in this scene", p.target)));
+            };
+            if let Some(problem) = validate::value_problem(&p.target, p.value) {
+                return Err(at("value", problem));
+            }
+            scene = scene.with_parameter(target, p.value).map_err(|m| at("target", m))?;
+        }
+        Ok(scene)
     }
 
     /// The ground every robot of the scene moves on (this file's `ground`;
     /// a referenced scene's is not used).
     pub fn terrain(&self) -> &Terrain {
         &self.terrain
+    }
+
+    /// The course the terrain metrics measure (this file's `course`).
+    pub fn course(&self) -> Option<Course> {
+        self.file.course.map(|c| Course { direction: c.direction, goal: c.goal })
+    }
+
+    /// This scene as a RON scene file with `parameters` added to its own
+    /// (every field written out); loading it gives this scene with those
+    /// parameters set. Files it names relative to itself (a heights file,
+    /// robots' scenes) are named by their absolute paths, so the text may
+    /// be saved anywhere.
+    pub fn to_ron_with(&self, parameters: &[ParameterSettings]) -> Result<String, String> {
+        let mut file = self.file.clone();
+        file.parameters.extend_from_slice(parameters);
+        let beside = Path::new(&self.origin).parent().unwrap_or(Path::new("."));
+        let absolute = |name: &mut String| -> Result<(), String> {
+            if Path::new(name.as_str()).is_relative() {
+                let resolved = std::fs::canonicalize(beside.join(&*name))
+                    .map_err(|e| format!("{}: cannot resolve {name}: {e}", self.origin))?;
+                *name = resolved.display().to_string();
+            }
+            Ok(())
+        };
+        if let SurfaceSettings::Heights { file: heights, .. } = &mut file.ground.surface {
+            absolute(heights)?;
+        }
+        for robot in file.robots.iter_mut().flatten() {
+            if let Some(scene) = &mut robot.scene {
+                absolute(scene)?;
+            }
+        }
+        let config = ron::ser::PrettyConfig::new()
+            .extensions(ron::extensions::Extensions::IMPLICIT_SOME)
+            .struct_names(false);
+        ron::ser::to_string_pretty(&file, config).map_err(|e| format!("cannot write the scene: {e}"))
     }
 
     /// The robots of the scene: one, unless it lists `robots`.
@@ -295,7 +347,7 @@ impl Scene {
         let mut scene = self.clone();
         let [robot] = scene.robots.as_mut_slice() else {
             return Err(format!(
-                "{} places {} robots; a sweep needs a scene of one",
+                "{} places {} robots; a parameter is set only in a scene of one robot",
                 self.origin,
                 self.robots.len()
             ));
@@ -340,10 +392,28 @@ pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 /// or socket) of at most [`MAX_INPUT_BYTES`], UTF-8, a leading byte-order mark
 /// skipped. Errors say what is wrong, without the path.
 pub fn read_input(path: &Path) -> Result<String, String> {
+    let bytes = read_input_bytes(path)?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = String::from_utf8_lossy(&bytes[..at]);
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        format!("not UTF-8 text: byte 0x{:02X} at line {line}, column {column}", bytes[at])
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
+
+/// The bytes of an input file, refused (with why) if it is not a regular
+/// file or longer than [`MAX_INPUT_BYTES`].
+pub fn read_input_bytes(path: &Path) -> Result<Vec<u8>, String> {
     use std::io::Read as _;
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
     if meta.is_dir() {
-        return Err("is a directory, not a scene file".into());
+        return Err("is a directory, not a file".into());
     }
     if !meta.is_file() {
         return Err("is not a regular file (a pipe, device or socket): name a file".into());
@@ -359,18 +429,7 @@ pub fn read_input(path: &Path) -> Result<String, String> {
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(too_large(bytes.len() as u64));
     }
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let bytes = e.as_bytes();
-        let before = String::from_utf8_lossy(&bytes[..at]);
-        let line = before.matches('\n').count() + 1;
-        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        format!("not UTF-8 text: byte 0x{:02X} at line {line}, column {column}", bytes[at])
-    })?;
-    Ok(match text.strip_prefix('\u{feff}') {
-        Some(rest) => rest.to_string(),
-        None => text,
-    })
+    Ok(bytes)
 }
 
 /// The scene files being loaded on this thread, outermost first (to find
@@ -426,9 +485,13 @@ fn resolve_terrain(ground: &GroundSettings, references: &References) -> Result<T
     Ok(Terrain { surface, obstacles, friction: ground.friction })
 }
 
-/// A heights file: one grid row per line (row 0 at the lowest y), heights
-/// in metres separated by commas, every row as long as the first, at least
-/// 2 × 2; centred on the origin, `cell` apart, each height times `scale`.
+/// A heights file, centred on the origin, `cell` apart, each height times
+/// `scale`, at least 2 × 2:
+/// - CSV: one grid row per line (row 0 at the lowest y), heights in metres
+///   separated by commas, every row as long as the first;
+/// - PNG (by its `.png` extension): a grayscale image (8 or 16 bits, any
+///   alpha ignored) seen from above, its top row at the highest y; black is
+///   height 0, white height `scale`.
 fn read_heights(
     references: &References,
     file: &str,
@@ -440,40 +503,9 @@ fn read_heights(
         return Err(semantic(format!("{file}: a preset reads no files (use `Rough` noise)")));
     };
     let path = base.join(file);
-    let text = read_input(&path).map_err(|m| semantic(format!("{}: {m}", path.display())))?;
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let mut row = Vec::new();
-        for (c, cell_text) in line.split(',').enumerate() {
-            let at = || format!("{}: line {}, column {}", path.display(), n + 1, c + 1);
-            let h: f64 = cell_text.trim().parse().map_err(|_| {
-                semantic(format!("{}: `{}` is not a number", at(), cell_text.trim().escape_debug()))
-            })?;
-            if !h.is_finite() {
-                return Err(semantic(format!("{}: a height must be finite, got {}", at(), cell_text.trim())));
-            }
-            row.push(h * scale);
-        }
-        if let Some(first) = rows.first()
-            && first.len() != row.len()
-        {
-            return Err(semantic(format!(
-                "{}: line {} has {} heights, the first row {}: the grid must be rectangular",
-                path.display(),
-                n + 1,
-                row.len(),
-                first.len()
-            )));
-        }
-        rows.push(row);
-        if rows.len() * rows[0].len() > validate::MAX_HEIGHTFIELD_POINTS {
-            return Err(semantic(format!(
-                "{}: more than {} heights",
-                path.display(),
-                validate::MAX_HEIGHTFIELD_POINTS
-            )));
-        }
-    }
+    let is_png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let rows = if is_png { png_heights(&path, scale) } else { csv_heights(&path, scale) };
+    let rows = rows.map_err(|m| semantic(format!("{}: {m}", path.display())))?;
     let (n_rows, columns) = (rows.len(), rows.first().map_or(0, Vec::len));
     if n_rows < 2 || columns < 2 {
         return Err(semantic(format!(
@@ -483,6 +515,81 @@ fn read_heights(
     }
     let origin = [-((columns - 1) as f64) * cell / 2.0, -((n_rows - 1) as f64) * cell / 2.0];
     Ok(Heightfield { rows: n_rows, columns, cell, origin, heights: rows.concat() })
+}
+
+fn too_many_heights() -> String {
+    format!("more than {} heights", validate::MAX_HEIGHTFIELD_POINTS)
+}
+
+/// The rows of a CSV heights file (row 0 first), each height times `scale`.
+fn csv_heights(path: &Path, scale: f64) -> Result<Vec<Vec<f64>>, String> {
+    let text = read_input(path)?;
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let mut row = Vec::new();
+        for (c, cell_text) in line.split(',').enumerate() {
+            let at = || format!("line {}, column {}", n + 1, c + 1);
+            let h: f64 = cell_text
+                .trim()
+                .parse()
+                .map_err(|_| format!("{}: `{}` is not a number", at(), cell_text.trim().escape_debug()))?;
+            if !h.is_finite() {
+                return Err(format!("{}: a height must be finite, got {}", at(), cell_text.trim()));
+            }
+            row.push(h * scale);
+        }
+        if let Some(first) = rows.first()
+            && first.len() != row.len()
+        {
+            return Err(format!(
+                "line {} has {} heights, the first row {}: the grid must be rectangular",
+                n + 1,
+                row.len(),
+                first.len()
+            ));
+        }
+        rows.push(row);
+        if rows.len() * rows[0].len() > validate::MAX_HEIGHTFIELD_POINTS {
+            return Err(too_many_heights());
+        }
+    }
+    Ok(rows)
+}
+
+/// The rows of a grayscale PNG from the bottom of the image up (so that
+/// row 0 is at the lowest y), each pixel's value over the largest value
+/// times `scale`.
+fn png_heights(path: &Path, scale: f64) -> Result<Vec<Vec<f64>>, String> {
+    let bytes = read_input_bytes(path)?;
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::EXPAND);
+    let not_png = |e: png::DecodingError| format!("not a readable PNG image: {e}");
+    let mut reader = decoder.read_info().map_err(not_png)?;
+    let (width, height) = (reader.info().width as usize, reader.info().height as usize);
+    if width.saturating_mul(height) > validate::MAX_HEIGHTFIELD_POINTS {
+        return Err(format!("{width} × {height} pixels is {}", too_many_heights()));
+    }
+    let (color, depth) = reader.output_color_type();
+    let channels = match color {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        other => return Err(format!("a heightfield image must be grayscale, this one is {other:?}")),
+    };
+    let mut pixels = vec![0; reader.output_buffer_size().ok_or("the image is too large")?];
+    reader.next_frame(&mut pixels).map_err(not_png)?;
+    let (bytes_per_value, max) = match depth {
+        png::BitDepth::Sixteen => (2, f64::from(u16::MAX)),
+        _ => (1, f64::from(u8::MAX)),
+    };
+    let value = |at: usize| match bytes_per_value {
+        2 => f64::from(u16::from_be_bytes([pixels[at], pixels[at + 1]])),
+        _ => f64::from(pixels[at]),
+    };
+    let stride = channels * bytes_per_value;
+    Ok((0..height)
+        .rev()
+        .map(|r| (0..width).map(|c| scale * value((r * width + c) * stride) / max).collect())
+        .collect())
 }
 
 /// Where the scene files a scene refers to (`robots[].scene`) are found.
@@ -652,25 +759,6 @@ fn fraction_for_integer(text: &str, line: usize, column: usize) -> Option<String
     Some(format!("expected a whole number here, found `{number}`"))
 }
 
-/// SplitMix64: a small, seedable, portable generator (initial phases, sweep samples).
-pub(crate) struct SplitMix64(pub(crate) u64);
-
-impl SplitMix64 {
-    /// Uniform in `[0, 1)`.
-    pub(crate) fn next_unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn next_phase(&mut self) -> f64 {
-        self.next_unit() * std::f64::consts::TAU
-    }
-}
-
 /// The network parameter a target names, if it exists in `file`.
 pub(crate) fn resolve_target(file: &SceneFile, target: &TargetSettings) -> Option<TransitionTarget> {
     let unit = |name: &str| file.units.iter().position(|u| u.name == name);
@@ -700,7 +788,7 @@ fn harmonics(list: &[HarmonicSettings]) -> Vec<Harmonic> {
 fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_model::network::SpecErrors> {
     let mut rng = SplitMix64(file.simulation.seed);
     let random = file.simulation.initial_phases == InitialPhases::Random;
-    let mut draw = move || if random { rng.next_phase() } else { 0.0 };
+    let mut draw = move || if random { rng.next_unit() * std::f64::consts::TAU } else { 0.0 };
     let rhythm_phases: Vec<f64> =
         file.units.iter().map(|u| u.initial_phase.unwrap_or_else(&mut draw)).collect();
     let mut builder = NetworkBuilder::new(name).mask(file.mask);
@@ -851,7 +939,17 @@ fn resolve_body(file: &SceneFile) -> BodySpec {
                     [x / n, y / n, z / n]
                 }
             };
-            BodyJoint { unit, index, axis }
+            let names = |e: &&SeriesElasticSettings| {
+                e.unit.as_ref().is_none_or(|n| *n == file.units[unit].name)
+                    && e.joint.is_none_or(|k| k == index)
+            };
+            let series_elastic = file
+                .body
+                .series_elastic
+                .iter()
+                .rfind(names)
+                .map(|e| SeriesElastic { stiffness: e.stiffness, damping: e.damping });
+            BodyJoint { unit, index, axis, series_elastic }
         })
         .collect();
     let b = &file.body;

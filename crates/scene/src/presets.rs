@@ -1,5 +1,5 @@
-//! The scenes that ship with serpens, compiled in: every file of `scenes/`
-//! and `scenes/sweeps/`, found by name wherever serpens runs.
+//! The scenes that ship with serpens, compiled in: every file of `scenes/`,
+//! `scenes/sweeps/` and `scenes/optimize/`, found by name wherever serpens runs.
 //!
 //! A command that takes a scene (or a sweep) reads the file when one exists
 //! at the path it is given, and otherwise looks the argument up here by name
@@ -25,6 +25,8 @@ pub enum PresetKind {
     Scene,
     /// A parameter sweep (`serpens sweep`).
     Sweep,
+    /// A parameter search (`serpens optimize`).
+    Optimization,
 }
 
 /// One preset: its name, its file in the repository and its text.
@@ -71,6 +73,7 @@ pub const PRESETS: &[Preset] = presets![
     Scene "scenes/" "two_snakes",
     Scene "scenes/" "vertical_undulation",
     Sweep "scenes/sweeps/" "sidewinding_grid",
+    Optimization "scenes/optimize/" "sidewinding_rough",
 ];
 
 impl Preset {
@@ -145,12 +148,17 @@ impl<'a> Source<'a> {
     }
 }
 
-/// `serpens list`: every preset with its description, one per line, scenes
-/// then sweeps.
+/// `serpens list`: every preset with its description, one per line, scenes,
+/// sweeps, then optimizations.
 pub fn listing() -> String {
     let width = PRESETS.iter().map(|p| p.name.len()).max().unwrap_or(0);
     let mut out = String::new();
-    for (kind, title) in [(PresetKind::Scene, "scenes"), (PresetKind::Sweep, "sweeps")] {
+    let kinds = [
+        (PresetKind::Scene, "scenes"),
+        (PresetKind::Sweep, "sweeps"),
+        (PresetKind::Optimization, "optimizations"),
+    ];
+    for (kind, title) in kinds {
         out.push_str(title);
         out.push_str(":\n");
         for p in PRESETS.iter().filter(|p| p.kind == kind) {
@@ -169,13 +177,13 @@ pub fn names(kind: PresetKind) -> Vec<&'static str> {
 mod tests {
     use super::*;
 
-    /// Every `.ron` file of `scenes/` and `scenes/sweeps/` is a preset, and
+    /// Every `.ron` file of `scenes/`, `scenes/sweeps/` and `scenes/optimize/` is a preset, and
     /// every preset is such a file with the same text: a new scene file
     /// cannot be forgotten here.
     #[test]
     fn the_presets_are_exactly_the_scene_files() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let mut files: Vec<String> = ["scenes", "scenes/sweeps"]
+        let mut files: Vec<String> = ["scenes", "scenes/sweeps", "scenes/optimize"]
             .iter()
             .flat_map(|dir| {
                 std::fs::read_dir(root.join(dir))
@@ -204,6 +212,9 @@ mod tests {
                 }
                 PresetKind::Sweep => {
                     crate::sweep::Sweep::from_preset(p).unwrap_or_else(|e| panic!("{e}"));
+                }
+                PresetKind::Optimization => {
+                    crate::optimize::Optimization::from_preset(p).unwrap_or_else(|e| panic!("{e}"));
                 }
             }
         }

@@ -1,7 +1,7 @@
 //! The RON schema of a scene file: plain serde structs. Every optional field
 //! has the paper's default; unknown fields are errors.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
 use serpens_model::dmp::{DmpGains, DmpMode};
 pub use serpens_model::feedback::PhaseSignal;
@@ -9,7 +9,7 @@ use serpens_model::mask::StartupMask;
 use serpens_model::network::{CouplingParameter, JointParameter, MaskParameter, UnitParameter};
 
 /// A whole scene file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
     /// Name of the scene (default: the file stem).
@@ -47,10 +47,41 @@ pub struct SceneFile {
     /// The ground: its surface, obstacles and friction. Default: flat.
     #[serde(default)]
     pub ground: GroundSettings,
+    /// The course the terrain metrics measure progress along. Default: none.
+    #[serde(default)]
+    pub course: Option<CourseSettings>,
+    /// Network parameters set for the whole run once the network is
+    /// built, as a sweep's axis sets them (in order; a later one wins).
+    /// Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parameters: Vec<ParameterSettings>,
+}
+
+/// `(target: Unit("yaw", Amplitude), value: 0.7)`: a parameter and its value.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSettings {
+    /// The parameter, as in a transition's `target`.
+    pub target: TargetSettings,
+    /// Its value for the whole run.
+    pub value: f64,
+}
+
+/// `course: (direction: 1.5708, goal: 1.0)`: progress is measured along
+/// `direction` from each robot's starting centre of mass, and the summary
+/// says when it crossed the goal line `goal` metres ahead.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CourseSettings {
+    /// Direction of progress (rad from +x, world frame).
+    pub direction: f64,
+    /// Distance of the goal line (m, > 0). Default: none.
+    #[serde(default)]
+    pub goal: Option<f64>,
 }
 
 /// `ground: (surface: …, obstacles: […], friction: …)`.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GroundSettings {
     /// Default `Flat`.
@@ -66,7 +97,7 @@ pub struct GroundSettings {
 }
 
 /// The ground's surface.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum SurfaceSettings {
     /// `Flat`: the plane z = 0.
@@ -113,11 +144,12 @@ pub enum SurfaceSettings {
         #[serde(default = "default_cell")]
         cell: f64,
     },
-    /// `Heights(file: "ground.csv", cell: 0.05)`: a CSV grid of heights (m)
-    /// relative to this scene, row 0 at the lowest y, centred on the origin;
-    /// each height times `scale`.
+    /// `Heights(file: "ground.csv", cell: 0.05)`: a grid of heights from a
+    /// file relative to this scene, centred on the origin, each height
+    /// times `scale`: a CSV (m; row 0 at the lowest y) or a grayscale PNG
+    /// (`.png`; seen from above, black 0, white `scale` m).
     Heights {
-        /// The CSV file (one row of the grid per line, comma-separated).
+        /// The CSV (one row of the grid per line, comma-separated) or PNG file.
         file: String,
         /// Grid spacing (m).
         cell: f64,
@@ -144,7 +176,7 @@ fn default_height_scale() -> f64 {
 }
 
 /// One obstacle, or an array of pegs.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum ObstacleSettings {
     /// `Box(center: (1.0, 0.0), size: (0.1, 0.4, 0.05), yaw: 0.0)`: base centre, length × width × height.
@@ -184,7 +216,7 @@ pub enum ObstacleSettings {
 }
 
 /// `robots: [(…)]`: one robot of a world with several.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSettings {
     /// Unique name: prefixes its CSV columns, telemetry paths and summary.
@@ -204,7 +236,7 @@ pub struct RobotSettings {
 
 /// `phase_feedback: [(…)]`: adds `σ·F̄·cos θ` to the `θ̇` of each PGL neuron
 /// of some units, `F̄` a low-pass of its joint's sensor signal.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseFeedbackSettings {
     /// Name for telemetry (default `phase<i>`); unique among all feedback.
@@ -230,7 +262,7 @@ fn fifty_milliseconds() -> f64 {
 }
 
 /// `feedback: [(…)]`: a PI controller moving one parameter from a sensor signal.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FeedbackSettings {
     /// Name for telemetry (default `feedback<i>`).
@@ -265,7 +297,7 @@ fn one_second() -> f64 {
 }
 
 /// What a feedback controller measures.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 pub enum SignalSettings {
     /// Hold the heading the robot has when control starts.
     HoldHeading,
@@ -276,7 +308,7 @@ pub enum SignalSettings {
 }
 
 /// `simulation: (…)`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimulationSettings {
     /// Fixed step (s). Default 1/240.
@@ -307,7 +339,7 @@ impl Default for SimulationSettings {
 }
 
 /// How interneurons start.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum InitialPhases {
     /// Every phase 0 (the paper's start).
     #[default]
@@ -317,7 +349,7 @@ pub enum InitialPhases {
 }
 
 /// Axis of a unit's joints.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
 pub enum JointAxis {
     /// The link's lateral axis: the joint bends the body up and down.
     Pitch,
@@ -329,7 +361,7 @@ pub enum JointAxis {
 }
 
 /// One functional unit, `units: [(…), …]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct UnitSettings {
     /// Unique name, used by `body.order`, couplings and transitions.
@@ -387,7 +419,7 @@ fn default_weight() -> f64 {
 }
 
 /// `(order: m, sin: a_m, cos: b_m)`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct HarmonicSettings {
     /// `m ≥ 1`.
@@ -401,7 +433,7 @@ pub struct HarmonicSettings {
 }
 
 /// `shape: (a: …, b: …, c: …)`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SerpenoidSettings {
     /// Winding angle `a` (rad).
@@ -414,7 +446,7 @@ pub struct SerpenoidSettings {
 }
 
 /// Settings of one joint that differ from its unit's.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct JointOverride {
     /// Amplitude `A` (rad).
@@ -451,7 +483,7 @@ pub struct JointOverride {
 
 /// `motoneuron: (tau: …, alpha: …, mode: …)` of one joint: each field left out
 /// is its unit's.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MotoneuronOverride {
     /// `τ` (s).
@@ -478,7 +510,7 @@ impl MotoneuronOverride {
 
 /// `(between: ("a", "b"), weight: …, phase_bias: …)`: at lock `b` leads `a`
 /// by `phase_bias`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingSettings {
     /// The two units.
@@ -492,7 +524,7 @@ pub struct CouplingSettings {
 }
 
 /// `body: (…)`: the robot the motoneurons drive.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct BodySettings {
     /// Unit of each joint from head to tail, e.g. `["pitch", "yaw", …]`.
@@ -514,6 +546,30 @@ pub struct BodySettings {
     /// Gauss–Seidel sweeps over the constraints per substep (1 to 64).
     /// Default 4 for `Multibody`, 1 for `Impulse`.
     pub pgs_iterations: Option<usize>,
+    /// Series-elastic joints: a spring and damper between motor and link,
+    /// for every joint, a unit's or one joint; a later entry replaces an
+    /// earlier one's for the joints both name. Default: none (rigid drives).
+    pub series_elastic: Vec<SeriesElasticSettings>,
+}
+
+/// `(unit: "yaw", joint: 2, stiffness: 4.0, damping: 0.05)`: the joints it
+/// names get the spring `k_s` (N·m/rad) and damper `d_s` (N·m·s/rad)
+/// between motor and link. Without `unit`, every joint; without `joint`,
+/// every joint of the unit.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SeriesElasticSettings {
+    /// The unit whose joints it sets. Default: every unit.
+    #[serde(default)]
+    pub unit: Option<String>,
+    /// One joint of that unit (body order). Default: all of them.
+    #[serde(default)]
+    pub joint: Option<usize>,
+    /// Spring `k_s` (N·m/rad, > 0).
+    pub stiffness: f64,
+    /// Damper `d_s` (N·m·s/rad, ≥ 0). Default 0.
+    #[serde(default)]
+    pub damping: f64,
 }
 
 impl Default for BodySettings {
@@ -527,12 +583,13 @@ impl Default for BodySettings {
             joints: JointModel::default(),
             solver_iterations: None,
             pgs_iterations: None,
+            series_elastic: Vec::new(),
         }
     }
 }
 
 /// What a transition moves.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub enum TargetSettings {
     /// `Unit("yaw", Amplitude)`.
     Unit(String, UnitParameter),
@@ -545,7 +602,7 @@ pub enum TargetSettings {
 }
 
 /// Shape of a transition.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum ShapeSettings {
     /// The paper's sigmoid, midpoint `D/2`, steepness `12/D` unless set.
     #[default]
@@ -557,7 +614,7 @@ pub enum ShapeSettings {
 }
 
 /// `(target: …, to: …, start: …, duration: …, shape: …)`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TransitionSettings {
     /// What moves.

@@ -22,7 +22,9 @@ use std::path::Path;
 use serde::Deserialize;
 use serpens_model::network::TransitionTarget;
 
-use crate::{Scene, SceneError, SceneErrors, SplitMix64, TargetSettings, parse_ron, resolve_target};
+use serpens_model::random::SplitMix64;
+
+use crate::{Scene, SceneError, SceneErrors, TargetSettings, parse_ron, resolve_target};
 
 /// Most runs a sweep may have (grid or samples).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -78,7 +80,8 @@ pub struct Sweep {
     pub physics: bool,
 }
 
-fn label(target: &TargetSettings) -> String {
+/// A target's column label: `yaw.Amplitude`, `yaw.2.Offset`, `pitch-yaw.PhaseBias`, `mask.Midpoint`.
+pub(crate) fn label(target: &TargetSettings) -> String {
     match target {
         TargetSettings::Unit(u, p) => format!("{u}.{p:?}"),
         TargetSettings::Joint(u, k, p) => format!("{u}.{k}.{p:?}"),
@@ -156,18 +159,12 @@ impl Sweep {
                 ),
             }
             // Each value as the scene's own field would be checked.
-            let (positive, non_negative) = crate::validate::value_bounds(&axis.target);
             let range = axis.range.map(|(lo, hi)| [("range.0", lo), ("range.1", hi)]);
             let values = axis.values.iter().enumerate().map(|(j, &v)| (format!("values[{j}]"), v));
             let ends = range.into_iter().flatten().map(|(f, v)| (f.to_string(), v));
             for (field, v) in values.chain(ends) {
-                let at = format!("axes[{i}].{field}");
-                if !v.is_finite() {
-                    err(at, format!("must be a finite number, got {v}"));
-                } else if positive && v <= 0.0 {
-                    err(at, format!("must be > 0 (τ, α, the mask's steepness), got {v}"));
-                } else if non_negative && v < 0.0 {
-                    err(at, format!("must be ≥ 0 (frequencies and weights), got {v}"));
+                if let Some(problem) = crate::validate::value_problem(&axis.target, v) {
+                    err(format!("axes[{i}].{field}"), problem);
                 }
             }
             match (file.samples, &axis.range) {

@@ -372,6 +372,30 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             p.add(format!("body.{field}"), format!("must be 1 to 64, got {n}"));
         }
     }
+    for (i, e) in body.series_elastic.iter().enumerate() {
+        let at = format!("body.series_elastic[{i}]");
+        p.positive(format!("{at}.stiffness"), e.stiffness, " N·m/rad");
+        p.non_negative(format!("{at}.damping"), e.damping, " N·m·s/rad");
+        match (&e.unit, e.joint) {
+            (None, Some(_)) => p.add(format!("{at}.joint"), "names a joint of which unit? give `unit` too"),
+            (Some(name), joint) => match file.units.iter().find(|u| &u.name == name) {
+                None => p.add(format!("{at}.unit"), format!("no unit is named `{name}`")),
+                Some(unit) => {
+                    if let Some(k) = joint.filter(|&k| k >= unit.joints) {
+                        p.add(
+                            format!("{at}.joint"),
+                            format!(
+                                "unit `{name}` has {} joints (0 to {}), got {k}",
+                                unit.joints,
+                                unit.joints.saturating_sub(1)
+                            ),
+                        );
+                    }
+                }
+            },
+            (None, None) => {}
+        }
+    }
     p.non_negative("body.friction.coefficient", body.friction.coefficient, "");
     if let Some(a) = body.friction.anisotropic {
         p.non_negative("body.friction.anisotropic.normal", a.normal, "");
@@ -484,6 +508,12 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         }
     }
     ground(&mut p, &file.ground);
+    if let Some(course) = &file.course {
+        p.finite("course.direction", course.direction);
+        if let Some(goal) = course.goal {
+            p.positive("course.goal", goal, " m");
+        }
+    }
     p.0
 }
 
@@ -573,6 +603,21 @@ pub(crate) fn value_bounds(target: &TargetSettings) -> (bool, bool) {
         ),
         TargetSettings::Coupling(_, _, parameter) => (false, *parameter == CouplingParameter::Weight),
         TargetSettings::Mask(parameter) => (*parameter == MaskParameter::Steepness, false),
+    }
+}
+
+/// What is wrong with `v` as a value of `target` (a scene's own check of
+/// that field), if anything.
+pub(crate) fn value_problem(target: &TargetSettings, v: f64) -> Option<String> {
+    let (positive, non_negative) = value_bounds(target);
+    if !v.is_finite() {
+        Some(format!("must be a finite number, got {v}"))
+    } else if positive && v <= 0.0 {
+        Some(format!("must be > 0 (τ, α, the mask's steepness), got {v}"))
+    } else if non_negative && v < 0.0 {
+        Some(format!("must be ≥ 0 (frequencies and weights), got {v}"))
+    } else {
+        None
     }
 }
 

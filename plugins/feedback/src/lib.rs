@@ -65,7 +65,7 @@
 //! let root = spawn_network(&mut world, &spec).unwrap();
 //! // Pitch and yaw joints alternate along the body.
 //! let joints = (0..6)
-//!     .map(|i| BodyJoint { unit: i % 2, index: i / 2, axis: [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][i % 2] })
+//!     .map(|i| BodyJoint { unit: i % 2, index: i / 2, axis: [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][i % 2], series_elastic: None })
 //!     .collect();
 //! let body = BodySpec {
 //!     joints,

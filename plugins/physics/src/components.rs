@@ -4,14 +4,14 @@
 //! |---|---|
 //! | robot | [`Robot`], [`RobotMetrics`] |
 //! | link | [`Link`], [`LinkPose`] |
-//! | joint | [`Joint`], [`JointState`] |
+//! | joint | [`Joint`], [`JointState`] (+ [`SeriesElasticDrive`] if series-elastic) |
 //! | motoneuron (from the CPG) | + [`Actuates`] |
 
 use bevy_ecs::prelude::*;
 use rapier3d::prelude::{
     ColliderHandle, GenericJoint, ImpulseJointHandle, MultibodyJointHandle, RigidBodyHandle,
 };
-use serpens_model::body::BodySpec;
+use serpens_model::body::{BodySpec, SeriesElastic};
 
 use crate::metrics::RobotMetrics;
 
@@ -92,6 +92,19 @@ pub struct JointState {
     pub target: f64,
     /// The target rate `u̇` (rad/s).
     pub target_velocity: f64,
+}
+
+/// A series-elastic joint's spring and its motor's output angle `φ`: the
+/// motor law drives `φ` (massless), the spring `k_s·(φ − q) + d_s·(φ̇ − q̇)`
+/// drives the link (see [`SeriesElastic`]).
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct SeriesElasticDrive {
+    /// Spring and damper.
+    pub spring: SeriesElastic,
+    /// Motor output angle `φ` (rad), after the last step.
+    pub angle: f64,
+    /// Its rate `φ̇` (rad/s).
+    pub rate: f64,
 }
 
 /// The joint a motoneuron drives.

@@ -17,6 +17,7 @@
 //! directional Coulomb forces per link ([`systems::apply_anisotropic_friction`]).
 
 pub mod components;
+pub mod contacts;
 
 /// The `rapier3d` this plugin is built on (and its glam types).
 pub use rapier3d as rapier;
@@ -30,7 +31,8 @@ use bevy_ecs::prelude::*;
 use serpens_cpg::CpgSet;
 
 pub use components::*;
-pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER};
+pub use contacts::{PressingContact, pressing_contacts};
+pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER, SlipSums};
 pub use robot::{Placement, link_centre, spawn_robot, spawn_robot_at, start_clearance};
 pub use systems::{
     MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, link_pose, revolute_angle, step_physics,

@@ -10,8 +10,17 @@
 //! - Per joint over the steady window: RMS tracking error `u − q`; over the
 //!   whole run: peak |torque|, peak |d²u/dt²| (second difference of the
 //!   command), and mechanical energy `Σ |τ·q̇|·dt`.
+//! - Terrain metrics: progress `(c − c₀)·d̂` of the COM along a [`Course`]'s
+//!   direction since the start, its rate over the steady window, and the
+//!   first time it reaches the course's goal line; cost of transport
+//!   `E / (m·g·s)` over the steady window (mechanical energy `E`, the
+//!   robot's weight `m·g`, net COM displacement `s`); slip: the mean
+//!   sliding speed `|v − (v·n)n|` of the links' ground contact points
+//!   divided by the links' mean speed (0: every contact grips, 1: the body
+//!   slides as fast as it moves).
 
 use bevy_ecs::prelude::*;
+use serpens_model::terrain::Course;
 
 /// Time (s) after which the gait counts as steady: the start-up mask
 /// (μ = 1 s) has faded in and the motors have caught up.
@@ -38,6 +47,27 @@ pub struct RobotMetrics {
     steps: u64,
     /// Mechanical energy `Σ |τ·q̇|·dt` (J).
     pub energy: f64,
+    /// The course the terrain metrics measure progress along.
+    pub course: Option<Course>,
+    /// The robot's weight `m·g` (N), for the cost of transport.
+    pub weight: f64,
+    start_com: Option<[f64; 3]>,
+    steady_energy: f64,
+    goal_time: Option<f64>,
+    slip: SlipSums,
+}
+
+/// Sums over the steady window for the slip ratio.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlipSums {
+    /// `Σ |v_t|` over ground contact points (m/s).
+    pub contact_speed: f64,
+    /// Contact points summed.
+    pub contacts: u64,
+    /// `Σ |v|` over links (m/s).
+    pub link_speed: f64,
+    /// Links summed.
+    pub links: u64,
 }
 
 /// The metrics of a run, ready to print.
@@ -66,6 +96,22 @@ pub struct MetricsSummary {
     pub peak_command_acceleration: Vec<f64>,
     /// Energy (J).
     pub energy: f64,
+    /// The course progress is measured along.
+    pub course: Option<Course>,
+    /// Progress (m) of the COM along the course since the start (`None` without a course).
+    pub progress: Option<f64>,
+    /// Rate of progress along the course over the steady window (m/s).
+    pub progress_speed: Option<f64>,
+    /// When the COM first crossed the course's goal line (s); `None`
+    /// without a goal or when it was not reached.
+    pub goal_time: Option<f64>,
+    /// Cost of transport over the steady window: energy / (m·g·net
+    /// displacement); NaN without displacement.
+    pub cost_of_transport: f64,
+    /// Mean sliding speed of the ground contact points over the steady window (m/s).
+    pub slip_speed: f64,
+    /// That over the links' mean speed (NaN when nothing moved or touched).
+    pub slip: f64,
     /// Final COM (m).
     pub com: [f64; 3],
     /// Final heading (rad, unwrapped).
@@ -107,13 +153,22 @@ impl RobotMetrics {
             self.previous_commands = vec![[0.0; 2]; n];
             self.heading = unwrapped_heading(head, tail, 0.0);
         }
+        let start = *self.start_com.get_or_insert(self.com);
         self.time = t;
         self.com = com;
         self.heading = unwrapped_heading(head, tail, self.heading);
+        if let Some(course) = self.course
+            && let Some(goal) = course.goal
+            && self.goal_time.is_none()
+            && course.progress([com[0] - start[0], com[1] - start[1]]) >= goal
+        {
+            self.goal_time = Some(t);
+        }
         let steady = t >= STEADY_AFTER;
         if steady && self.steady_start.is_none() {
             self.steady_start = Some((t, com, self.heading));
             self.last_cycle_com = Some((t, com));
+            self.steady_energy = self.energy;
         }
         if let Some((t0, c0)) = self.last_cycle_com
             && t - t0 >= cycle
@@ -140,6 +195,20 @@ impl RobotMetrics {
         self.steps += 1;
     }
 
+    /// Whether the steady window has begun (the slip sums count from then).
+    pub fn is_steady(&self) -> bool {
+        self.steady_start.is_some()
+    }
+
+    /// Add one step's contact and link speeds to the slip sums (see [`SlipSums`]).
+    pub fn record_slip(&mut self, step: SlipSums) {
+        let s = &mut self.slip;
+        s.contact_speed += step.contact_speed;
+        s.contacts += step.contacts;
+        s.link_speed += step.link_speed;
+        s.links += step.links;
+    }
+
     /// The summary so far, for a body of `length` m and a gait of `frequency` Hz.
     pub fn summary(&self, length: f64, frequency: f64) -> MetricsSummary {
         let (t0, c0, h0) = self.steady_start.unwrap_or((self.time, self.com, self.heading));
@@ -150,7 +219,19 @@ impl RobotMetrics {
         let travel = velocity[1].atan2(velocity[0]) - h0;
         let travel_angle = travel.sin().atan2(travel.cos()).to_degrees();
         let samples = self.tracking_samples.max(1) as f64;
+        let start = self.start_com.unwrap_or(self.com);
+        let distance = (self.com[0] - c0[0]).hypot(self.com[1] - c0[1]);
+        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
+        let slip_speed = ratio(self.slip.contact_speed, self.slip.contacts as f64);
+        let link_speed = ratio(self.slip.link_speed, self.slip.links as f64);
         MetricsSummary {
+            course: self.course,
+            progress: self.course.map(|c| c.progress([self.com[0] - start[0], self.com[1] - start[1]])),
+            progress_speed: self.course.map(|c| c.progress(velocity)),
+            goal_time: self.goal_time,
+            cost_of_transport: ratio(self.energy - self.steady_energy, self.weight * distance),
+            slip_speed,
+            slip: ratio(slip_speed, link_speed),
             window,
             velocity,
             speed,

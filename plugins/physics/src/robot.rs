@@ -6,7 +6,8 @@
 //! resting on the ground `z = 0`. Joint `i` joins link `i` and
 //! `i + 1` at their touching faces, turns about its unit's axis, is limited to
 //! `±joint_limit` and carries a force-based position motor
-//! `τ = k·(u − q) + d·(u̇ − q̇)`, clamped to `±max_torque`. Contacts between
+//! `τ = k·(u − q) + d·(u̇ − q̇)`, clamped to `±max_torque` (a series-elastic
+//! joint's motor drives its spring instead, see [`SeriesElasticDrive`]). Contacts between
 //! the two links of a joint are off; every other pair of links collides.
 
 use bevy_ecs::prelude::*;
@@ -160,13 +161,20 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
         let heading = crate::metrics::unwrapped_heading(head.translation, tail.translation, 0.0);
         let mut metrics = RobotMetrics::default();
         (metrics.com, metrics.heading) = (com, heading);
+        let gravity = world.resource::<Physics>().world.gravity.length() as f64;
+        metrics.weight = body.link.mass * body.link_count() as f64 * gravity;
         world.entity_mut(robot).insert(metrics);
     }
     let joint_entities: Vec<Entity> = joints
         .into_iter()
         .enumerate()
         .map(|(index, (handle, data, bodies))| {
-            world.spawn((Joint { robot, index, handle, data, bodies }, JointState::default())).id()
+            let mut joint =
+                world.spawn((Joint { robot, index, handle, data, bodies }, JointState::default()));
+            if let Some(spring) = body.joints[index].series_elastic {
+                joint.insert(SeriesElasticDrive { spring, angle: 0.0, rate: 0.0 });
+            }
+            joint.id()
         })
         .collect();
     if let Some(layout) = world.get::<NetworkLayout>(network).cloned() {

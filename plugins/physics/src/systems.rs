@@ -5,8 +5,8 @@
 //! | `CpgSet::MotorTargets` | [`drive_joint_motors`] | each joint motor tracks its motoneuron's `u`, `u̇` |
 //! | [`PhysicsSet::Friction`] | [`apply_anisotropic_friction`] | directional ground friction forces per link |
 //! | [`PhysicsSet::Step`] | [`step_physics`] | one rapier step of `dt` |
-//! | [`PhysicsSet::Writeback`] | [`write_back`] | link poses; joint angle, rate and motor-law torque; divergence guard |
-//! | [`PhysicsSet::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy |
+//! | [`PhysicsSet::Writeback`] | [`write_back`] | link poses; joint angle, rate and torque (motor law, or spring law if series-elastic); divergence guard |
+//! | [`PhysicsSet::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy, progress, slip |
 //!
 //! [`PhysicsSet::Friction`]: crate::PhysicsSet::Friction
 //! [`PhysicsSet::Step`]: crate::PhysicsSet::Step
@@ -18,7 +18,8 @@ use rapier3d::prelude::*;
 use serpens_cpg::{CpgFault, IntrinsicFrequency, MotorCommand, NetworkLayout, SimClock};
 
 use crate::components::*;
-use crate::metrics::RobotMetrics;
+use crate::contacts::pressing_contacts;
+use crate::metrics::{RobotMetrics, SlipSums};
 use crate::world::{Physics, PhysicsError, PhysicsFault};
 
 /// A link moving faster than this (m/s) has exploded.
@@ -59,27 +60,39 @@ fn set_motor(
     }
 }
 
-/// Each joint motor tracks its motoneuron's command: position `u`, velocity `u̇`.
+/// Each joint motor tracks its motoneuron's command: position `u`, velocity
+/// `u̇`. A series-elastic joint's motor angle `φ` steps towards the command
+/// first ([`SeriesElastic::step`](serpens_model::body::SeriesElastic::step),
+/// against the link's last `q`, `q̇`), and the link's drive becomes the
+/// spring: target `φ`, `φ̇`, gains `k_s`, `d_s`.
 pub fn drive_joint_motors(
     mut physics: ResMut<Physics>,
+    clock: Res<SimClock>,
     motoneurons: Query<(&MotorCommand, &Actuates)>,
-    mut joints: Query<(&Joint, &mut JointState)>,
+    mut joints: Query<(&Joint, &mut JointState, Option<&mut SeriesElasticDrive>)>,
     robots: Query<&Robot>,
 ) {
     for (command, actuates) in &motoneurons {
-        let Ok((joint, mut state)) = joints.get_mut(actuates.0) else { continue };
+        let Ok((joint, mut state, elastic)) = joints.get_mut(actuates.0) else { continue };
         let Ok(robot) = robots.get(joint.robot) else { continue };
         state.target = command.position;
         state.target_velocity = command.velocity;
         let motor = robot.body.motor;
-        set_motor(
-            &mut physics,
-            joint.handle,
-            command.position,
-            command.velocity,
-            motor.stiffness,
-            motor.damping,
-        );
+        let (target, rate, stiffness, damping) = match elastic {
+            None => (command.position, command.velocity, motor.stiffness, motor.damping),
+            Some(mut drive) => {
+                let [angle, rate] = drive.spring.step(
+                    &motor,
+                    drive.angle,
+                    [command.position, command.velocity],
+                    [state.angle, state.velocity],
+                    clock.dt(),
+                );
+                (drive.angle, drive.rate) = (angle, rate);
+                (angle, rate, drive.spring.stiffness, drive.spring.damping)
+            }
+        };
+        set_motor(&mut physics, joint.handle, target, rate, stiffness, damping);
     }
 }
 
@@ -154,7 +167,7 @@ pub fn write_back(
     mut fault: ResMut<PhysicsFault>,
     robots: Query<&Robot>,
     mut links: Query<(&Link, &mut LinkPose)>,
-    mut joints: Query<(&Joint, &mut JointState)>,
+    mut joints: Query<(&Joint, &mut JointState, Option<&SeriesElasticDrive>)>,
 ) {
     if fault.0.is_some() {
         return;
@@ -180,22 +193,45 @@ pub fn write_back(
         fault.0 = Some(PhysicsError { time: clock.time(), robot, link, message });
         return;
     }
-    for (joint, mut state) in &mut joints {
+    for (joint, mut state, elastic) in &mut joints {
         let (Some(b1), Some(b2)) = (bodies.get(joint.bodies.0), bodies.get(joint.bodies.1)) else { continue };
         let Ok(robot) = robots.get(joint.robot) else { continue };
         let frame1 = *b1.rotation() * joint.data.local_frame1.rotation;
         let axis = frame1 * Vector::X;
         state.angle = revolute_angle(&joint.data, b1.rotation(), b2.rotation());
         state.velocity = (b2.angvel() - b1.angvel()).dot(axis) as f64;
-        state.torque =
-            robot.body.motor.torque(state.target, state.target_velocity, state.angle, state.velocity);
+        let max = robot.body.motor.max_torque;
+        state.torque = match elastic {
+            None => robot.body.motor.torque(state.target, state.target_velocity, state.angle, state.velocity),
+            Some(d) => d.spring.torque(d.angle, d.rate, state.angle, state.velocity).clamp(-max, max),
+        };
     }
+}
+
+/// One step's slip sums of `links`: the sliding speed `|v − (v·n)n|` of
+/// every contact point pressing on the terrain (`v` the link's velocity at
+/// the point, `n` the contact normal), and the speed of every link's centre.
+fn slip_of(physics: &Physics, links: impl Iterator<Item = Link>) -> SlipSums {
+    let mut sums = SlipSums::default();
+    for link in links {
+        let Some(rb) = physics.world.bodies.get(link.body) else { continue };
+        sums.link_speed += rb.linvel().length() as f64;
+        sums.links += 1;
+        for contact in pressing_contacts(physics, link.collider).filter(|c| physics.is_terrain(c.other)) {
+            let (v, n) = (rb.velocity_at_point(contact.point), contact.normal);
+            sums.contact_speed += (v - n * v.dot(n)).length() as f64;
+            sums.contacts += 1;
+        }
+    }
+    sums
 }
 
 /// Accumulate every robot's [`RobotMetrics`].
 pub fn update_metrics(
     clock: Res<SimClock>,
+    physics: Res<Physics>,
     mut robots: Query<(&Robot, &mut RobotMetrics)>,
+    robot_links: Query<&Link>,
     links: Query<&LinkPose>,
     joints: Query<&JointState>,
     layouts: Query<&NetworkLayout>,
@@ -226,5 +262,10 @@ pub fn update_metrics(
             states.map(|s| (s.target, s.angle, s.torque, s.velocity)),
             cycle,
         );
+        if metrics.is_steady() {
+            let step =
+                slip_of(&physics, robot.links.iter().filter_map(|&e| robot_links.get(e).ok().copied()));
+            metrics.record_slip(step);
+        }
     }
 }

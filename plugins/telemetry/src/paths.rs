@@ -14,7 +14,8 @@
 //! | `robot/com` | `Points3D` + `LineStrips3D` | centre of mass, and its trail so far |
 //! | `robot/contacts` | `Arrows3D` | with contacts on: every link contact point and the force on the link there (2 cm per N) |
 //! | `robot/joints/U/k/angle` | `Scalars` | measured joint angle `q` (rad) |
-//! | `robot/joints/U/k/torque` | `Scalars` | motor torque (N·m) |
+//! | `robot/joints/U/k/torque` | `Scalars` | torque on the link (N·m): the motor's, or a series-elastic joint's spring |
+//! | `robot/joints/U/k/motor` | `Scalars` | a series-elastic joint's motor angle `φ` (rad) |
 //! | `metrics/speed` | `Scalars` | COM speed in the ground plane (m/s) |
 //! | `metrics/heading` | `Scalars` | heading (deg, unwrapped) |
 //! | `metrics/energy` | `Scalars` | mechanical energy so far (J) |
@@ -112,6 +113,11 @@ pub fn joint_angle(prefix: &[String], unit: &str, k: usize) -> EntityPath {
 /// `robot/joints/U/k/torque`.
 pub fn joint_torque(prefix: &[String], unit: &str, k: usize) -> EntityPath {
     path(prefix, &["robot", "joints", unit, &k.to_string(), "torque"])
+}
+
+/// `robot/joints/U/k/motor`.
+pub fn joint_motor(prefix: &[String], unit: &str, k: usize) -> EntityPath {
+    path(prefix, &["robot", "joints", unit, &k.to_string(), "motor"])
 }
 
 /// `metrics/NAME`.

@@ -86,6 +86,7 @@ enum Source {
     Command(Entity),
     JointAngle(Entity),
     JointTorque(Entity),
+    MotorAngle(Entity),
     HeadingDegrees(Entity),
     Energy(Entity),
     MeanHeadingDegrees(Entity),
@@ -105,6 +106,7 @@ impl Source {
             Source::Command(e) => world.get::<MotorCommand>(e).map(|c| c.position),
             Source::JointAngle(e) => world.get::<JointState>(e).map(|s| s.angle),
             Source::JointTorque(e) => world.get::<JointState>(e).map(|s| s.torque),
+            Source::MotorAngle(e) => world.get::<serpens_physics::SeriesElasticDrive>(e).map(|d| d.angle),
             Source::HeadingDegrees(e) => world.get::<RobotMetrics>(e).map(|m| m.heading.to_degrees()),
             Source::Energy(e) => world.get::<RobotMetrics>(e).map(|m| m.energy),
             Source::MeanHeadingDegrees(e) => world.get::<BodySensors>(e).map(|s| s.mean_heading.to_degrees()),
@@ -158,9 +160,9 @@ struct ContactSeries {
 const FORCE_SCALE: f32 = 0.02;
 
 impl ContactSeries {
-    /// Append the contacts of the colliders `links` now: each manifold point
-    /// that carries an impulse, at its world position, with the force on
-    /// the link (`±n·λ/dt`, `n` pointing from the pair's first collider to its second).
+    /// Append the contacts of the colliders `links` now: each point that
+    /// presses on the link, at its world position, with the force on the
+    /// link there (`n·λ/dt`, `n` pushing the link away).
     fn sample(&mut self, world: &World, links: &[LinkSeries], dt: f64) {
         let Some(physics) = world.get_resource::<serpens_physics::Physics>() else {
             self.counts.push(0);
@@ -171,18 +173,10 @@ impl ContactSeries {
             let Some(collider) = world.get::<serpens_physics::Link>(link.entity).map(|l| l.collider) else {
                 continue;
             };
-            for pair in physics.world.narrow_phase.contact_pairs_with(collider) {
-                let Some(first) = physics.world.colliders.get(pair.collider1) else { continue };
-                let sign = if pair.collider1 == collider { -1.0 } else { 1.0 };
-                for manifold in pair.manifolds() {
-                    let n = manifold.data.normal;
-                    for point in manifold.points.iter().filter(|p| p.data.impulse > 0.0) {
-                        let p = first.position().transform_point(point.local_p1);
-                        let f = n * (sign * point.data.impulse / dt as f32 * FORCE_SCALE);
-                        self.origins.push([p.x, p.y, p.z]);
-                        self.forces.push([f.x, f.y, f.z]);
-                    }
-                }
+            for contact in serpens_physics::pressing_contacts(physics, collider) {
+                let (p, f) = (contact.point, contact.normal * (contact.impulse / dt as f32 * FORCE_SCALE));
+                self.origins.push([p.x, p.y, p.z]);
+                self.forces.push([f.x, f.y, f.z]);
             }
         }
         self.counts.push(self.origins.len() - before);
@@ -460,6 +454,9 @@ impl NetworkRecorder {
                     };
                     series(paths::joint_angle(&prefix, &u.name, k), Source::JointAngle(joint));
                     series(paths::joint_torque(&prefix, &u.name, k), Source::JointTorque(joint));
+                    if world.get::<serpens_physics::SeriesElasticDrive>(joint).is_some() {
+                        series(paths::joint_motor(&prefix, &u.name, k), Source::MotorAngle(joint));
+                    }
                 }
             }
             series(paths::metric(&prefix, "heading"), Source::HeadingDegrees(entity));

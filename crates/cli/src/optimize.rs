@@ -1,0 +1,425 @@
+//! `serpens optimize OPT.ron`: CMA-ES over network parameters. Each
+//! generation's candidates run in parallel (rayon), each in every scene of
+//! the optimization; their scores come back in candidate order, so the search
+//! is the same bits whatever the thread count. Every evaluation is a row of
+//! the log, written as it finishes; `--resume` replays the search from the
+//! log and evaluates only what it lacks.
+//!
+//! Generation 0 is the starting point (the first scene's own parameters);
+//! generations 1 … G are CMA-ES's. The score of a candidate is the mean over
+//! the scenes of `Σ weight · term`, each term measured over the run's steady
+//! window; a run that fails scores NaN and ranks last.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use clap::Args;
+use rayon::prelude::*;
+use serpens_optimize::{CmaEs, reflect};
+use serpens_scene::optimize::{ObjectiveTerm, Optimization};
+use serpens_scene::presets::PresetKind;
+
+use crate::sweep::{Table, finish_table, resumed_rows, simulate};
+use crate::{Failure, Num, bad_input, emit, output::OutputFile, run_failure};
+
+/// `serpens optimize` arguments.
+#[derive(Args, Debug)]
+pub struct OptimizeArgs {
+    /// The optimization file (RON), or a preset optimization's name (`serpens list`).
+    optimization: PathBuf,
+    /// Where the log (`log.csv`), the best scenes (`best_<scene>.ron`) and
+    /// the progress chart (`progress.png`) go [default: runs/optimize/<name>].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Continue from the log in the output directory (left by an interrupted
+    /// run of the same file): its evaluations are reused, the rest run; the
+    /// log ends byte-identical to one uninterrupted run's.
+    #[arg(long)]
+    resume: bool,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// No progress bar and no summary: only errors.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// One candidate's result: per scene, the value of each objective term; and the score.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    /// `terms[scene][term]`, NaN where a run failed.
+    pub terms: Vec<Vec<f64>>,
+    /// Mean over the scenes of `Σ weight · term` (NaN if any run failed).
+    pub score: f64,
+    /// Why a run failed, if one did.
+    pub failure: Option<String>,
+}
+
+/// The value of `term` in a finished run's metrics.
+fn term_value(term: ObjectiveTerm, m: &serpens_physics::MetricsSummary) -> f64 {
+    match term {
+        ObjectiveTerm::Speed => m.speed,
+        ObjectiveTerm::SpeedAlong(a) => m.velocity[0] * a.cos() + m.velocity[1] * a.sin(),
+        ObjectiveTerm::CostOfTransport => m.cost_of_transport,
+        ObjectiveTerm::TurnRate => m.heading_rate,
+    }
+}
+
+/// Evaluate the parameter `values` in every scene of `opt`; `None` if `stop`
+/// was set before it ended.
+pub fn evaluate(opt: &Optimization, values: &[f64], stop: &AtomicBool) -> Option<Evaluation> {
+    let mut terms = Vec::new();
+    let mut failure = None;
+    for k in 0..opt.scenes.len() {
+        let measured = opt.scene(k, values).and_then(|scene| {
+            let sim = match simulate(&scene, opt.duration, true, stop) {
+                None => return Ok(None),
+                Some(sim) => sim?,
+            };
+            let frequency = scene.network().units.first().map_or(0.0, |u| u.frequency);
+            let m = sim
+                .metrics(scene.body().length(), frequency)
+                .filter(|m| m.window > 0.0)
+                .ok_or_else(|| "no steady window".to_string())?;
+            Ok(Some(opt.objective.iter().map(|&(term, _)| term_value(term, &m)).collect::<Vec<f64>>()))
+        });
+        match measured {
+            Ok(Some(values)) => terms.push(values),
+            Ok(None) => return None,
+            Err(e) => {
+                failure.get_or_insert(format!("{}: {e}", opt.scenes[k].name));
+                terms.push(vec![f64::NAN; opt.objective.len()]);
+            }
+        }
+    }
+    let score =
+        terms.iter().map(|t| t.iter().zip(&opt.objective).map(|(v, (_, w))| w * v).sum::<f64>()).sum::<f64>()
+            / terms.len() as f64;
+    Some(Evaluation { terms, score, failure })
+}
+
+/// Evaluate `candidates` (parameter values) on `threads` worker threads (0:
+/// every core), in candidate order; `None` for those `stop` interrupted.
+/// `done(k, evaluation)` is called on the worker as soon as candidate `k` has finished.
+pub fn evaluate_many(
+    opt: &Optimization,
+    candidates: &[Vec<f64>],
+    pool: &rayon::ThreadPool,
+    stop: &AtomicBool,
+    done: impl Fn(usize, &Evaluation) + Sync,
+) -> Vec<Option<Evaluation>> {
+    pool.install(|| {
+        candidates
+            .par_iter()
+            .enumerate()
+            .map(|(k, values)| {
+                let evaluation = evaluate(opt, values, stop);
+                if let Some(e) = &evaluation {
+                    done(k, e);
+                }
+                evaluation
+            })
+            .collect()
+    })
+}
+
+/// The log's header: which evaluation, the parameters, each scene's terms, the score.
+fn header(opt: &Optimization) -> Vec<String> {
+    let mut header = vec!["evaluation".to_string(), "generation".into(), "candidate".into()];
+    header.extend(opt.axes.iter().map(|a| a.label.clone()));
+    for scene in &opt.scenes {
+        header.extend(opt.objective.iter().map(|(term, _)| format!("{}.{}", scene.name, term.label())));
+    }
+    header.extend(["score".to_string(), "status".into()]);
+    header
+}
+
+/// The log row of evaluation `index` (generation, candidate) at `values`.
+fn row(index: usize, (generation, candidate): (usize, usize), values: &[f64], e: &Evaluation) -> String {
+    let mut cells = vec![index.to_string(), generation.to_string(), candidate.to_string()];
+    cells.extend(values.iter().map(f64::to_string));
+    cells.extend(e.terms.iter().flatten().map(f64::to_string));
+    cells.push(e.score.to_string());
+    cells.push(e.failure.as_deref().map_or("ok".into(), |f| f.replace([',', '\n'], ";")));
+    cells.join(",")
+}
+
+/// The score in a logged row of evaluation `index` at `values`; an error if
+/// the row holds other values (the log of another search).
+fn logged_score(row: &str, index: usize, values: &[f64]) -> Result<f64, String> {
+    let cells: Vec<&str> = row.split(',').collect();
+    let logged = &cells[3..3 + values.len()];
+    if logged.iter().zip(values).any(|(cell, v)| *cell != v.to_string()) {
+        return Err(format!(
+            "evaluation {index} of the log was of other parameters than this search's: \
+             the log is of another optimization (or seed)"
+        ));
+    }
+    let score = cells[cells.len() - 2];
+    score.parse().map_err(|_| format!("evaluation {index} of the log has no score (`{score}`)"))
+}
+
+/// What the search found: per generation, the best and mean scores; the best candidate.
+struct Progress {
+    best_so_far: Vec<f64>,
+    generation_mean: Vec<f64>,
+    /// `(score, values, generation, candidate)` of the best evaluation.
+    best: Option<(f64, Vec<f64>, usize, usize)>,
+    start: f64,
+}
+
+impl Progress {
+    fn generation(&mut self, g: usize, values: &[Vec<f64>], scores: &[f64]) {
+        for (c, (&score, v)) in scores.iter().zip(values).enumerate() {
+            if score.is_finite() && self.best.as_ref().is_none_or(|b| score > b.0) {
+                self.best = Some((score, v.clone(), g, c));
+            }
+        }
+        let finite: Vec<f64> = scores.iter().copied().filter(|s| s.is_finite()).collect();
+        let mean = finite.iter().sum::<f64>() / finite.len() as f64;
+        self.generation_mean.push(mean);
+        self.best_so_far.push(self.best.as_ref().map_or(f64::NAN, |b| b.0));
+    }
+}
+
+/// The `serpens optimize` command.
+pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
+    // SIGINT, SIGTERM, SIGHUP: the evaluations in progress stop, the log keeps
+    // every finished one, exit 130; `--resume` continues.
+    let interrupted = crate::interrupt_flag();
+    let source = crate::source(&args.optimization, PresetKind::Optimization)?;
+    let stem = source.stem();
+    let opt = Optimization::from_source(source).map_err(|e| bad_input(e.to_string()))?;
+    let origin = args.optimization.display().to_string();
+    if opt.duration <= serpens_physics::STEADY_AFTER {
+        return Err(bad_input(format!(
+            "{origin}: duration: the objective is measured after {} s; a run must last longer, got {} s",
+            serpens_physics::STEADY_AFTER,
+            opt.duration
+        )));
+    }
+    if args.threads == Some(0) {
+        return Err(bad_input("--threads must be ≥ 1"));
+    }
+    let out = args.out.clone().unwrap_or_else(|| Path::new("runs/optimize").join(&stem));
+    std::fs::create_dir_all(&out).map_err(|e| bad_input(format!("{}: cannot create: {e}", out.display())))?;
+    let log = out.join("log.csv");
+    let bests: Vec<PathBuf> = opt.scenes.iter().map(|s| out.join(format!("best_{}.ron", s.name))).collect();
+    let chart = out.join("progress.png");
+    let outputs: Vec<(&str, &Path)> = std::iter::once(("the log", log.as_path()))
+        .chain(bests.iter().map(|b| ("a best scene", b.as_path())))
+        .chain([("the progress chart", chart.as_path())])
+        .collect();
+    crate::refuse_overwriting_input("optimization", &args.optimization, &outputs)?;
+    for scene in &opt.scenes {
+        crate::refuse_overwriting_input("scene", Path::new(&scene.origin), &outputs)?;
+    }
+
+    let lambda = opt.population;
+    let evaluations = 1 + opt.generations * lambda;
+    // Evaluation 0 is the start; evaluation 1 + (g − 1) λ + c is candidate c of generation g.
+    let index = |g: usize, c: usize| if g == 0 { 0 } else { 1 + (g - 1) * lambda + c };
+    let header = header(&opt);
+    let (kept, leftovers) = if args.resume {
+        resumed_rows("optimization", &log, &header, &(0..evaluations).collect::<Vec<usize>>())?
+    } else {
+        Default::default()
+    };
+    let threads = args.threads.map_or(0, |t| t.min(lambda).min(256));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| run_failure(format!("cannot start worker threads: {e}")))?;
+    let sink = OutputFile::create(&log).map_err(bad_input)?;
+    let mut table = Table::new(Some(sink), &header, evaluations).map_err(run_failure)?;
+    for (&i, row) in &kept {
+        table.put(i, row.clone()).map_err(run_failure)?;
+    }
+    let table = std::sync::Mutex::new(table);
+    let failed = std::sync::Mutex::new(None::<String>);
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(evaluations as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} evaluations, {elapsed} elapsed, ETA {eta}; {msg}",
+            )
+            .expect("valid template"),
+        );
+        bar.set_position(kept.len() as u64);
+        bar
+    });
+
+    let started = Instant::now();
+    let mut es = CmaEs::new(opt.start.clone(), opt.sigma, Some(lambda), opt.seed);
+    let mut progress = Progress { best_so_far: vec![], generation_mean: vec![], best: None, start: f64::NAN };
+    let mut evaluated = 0usize;
+    let mut complete = true;
+    for g in 0..=opt.generations {
+        let unit: Vec<Vec<f64>> = if g == 0 {
+            vec![opt.start.clone()]
+        } else {
+            es.ask().into_iter().map(|c| c.into_iter().map(reflect).collect()).collect()
+        };
+        let values: Vec<Vec<f64>> = unit.iter().map(|u| opt.values(u)).collect();
+        let mut scores = vec![f64::NAN; values.len()];
+        let mut todo = Vec::new();
+        for (c, v) in values.iter().enumerate() {
+            match kept.get(&index(g, c)) {
+                Some(row) => {
+                    scores[c] = logged_score(row, index(g, c), v)
+                        .map_err(|e| bad_input(format!("--resume: {}: {e}", log.display())))?
+                }
+                None => todo.push(c),
+            }
+        }
+        let candidates: Vec<Vec<f64>> = todo.iter().map(|&c| values[c].clone()).collect();
+        let results = evaluate_many(&opt, &candidates, &pool, &interrupted, |k, e| {
+            let (c, i) = (todo[k], index(g, todo[k]));
+            if let Err(err) = table.lock().expect("no writer panics").put(i, row(i, (g, c), &values[c], e)) {
+                // A full disk: stop, say so.
+                failed.lock().expect("no writer panics").get_or_insert(err);
+                interrupted.store(true, Ordering::SeqCst);
+            }
+            if let Some(bar) = &bar {
+                bar.inc(1);
+            }
+        });
+        for (&c, result) in todo.iter().zip(&results) {
+            match result {
+                Some(e) => {
+                    scores[c] = e.score;
+                    evaluated += 1;
+                }
+                None => complete = false,
+            }
+        }
+        if !complete {
+            break;
+        }
+        if g == 0 {
+            progress.start = scores[0];
+        } else {
+            // CMA-ES minimises: the cost is the negated score.
+            es.tell(&unit, &scores.iter().map(|s| -s).collect::<Vec<f64>>());
+        }
+        progress.generation(g, &values, &scores);
+        if let Some(bar) = &bar {
+            bar.set_message(format!("best {:.4}", Num(progress.best_so_far[g])));
+        }
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    let written = finish_table(bar, failed, table, leftovers)?;
+    if !complete {
+        return Err(Failure {
+            code: 130,
+            message: format!(
+                "interrupted: {written} of {evaluations} evaluations are in {}; `--resume` continues",
+                log.display()
+            ),
+        });
+    }
+    let Some((best_score, best_values, best_generation, best_candidate)) = progress.best.clone() else {
+        return Err(run_failure(format!("no candidate could be evaluated; {} says why", log.display())));
+    };
+    for (scene, path) in opt.scenes.iter().zip(&bests) {
+        let text = scene.to_ron_with(&opt.parameters(&best_values)).map_err(run_failure)?;
+        let header = format!(
+            "// best_{} — {} with the best parameters `serpens optimize {}` found\n\
+             // (score {:.6} at generation {best_generation}, candidate {best_candidate}).\n",
+            scene.name,
+            scene.name,
+            args.optimization.display(),
+            Num(best_score),
+        );
+        write_file(path, format!("{header}{text}\n").as_bytes())?;
+    }
+    let generations: Vec<f64> = (0..=opt.generations).map(|g| g as f64).collect();
+    let series = [
+        ("best so far".to_string(), progress.best_so_far.clone()),
+        ("generation mean".to_string(), progress.generation_mean.clone()),
+    ];
+    let objective: Vec<String> =
+        opt.objective.iter().map(|(term, w)| format!("{}·{}", Num(*w), term.label())).collect();
+    let png = serpens_plot::progress_png(
+        &format!(
+            "serpens optimize {stem}: score = {}, mean over {} scene(s)",
+            objective.join(" + ").replace("+ -", "− "),
+            opt.scenes.len()
+        ),
+        ("generation", "score"),
+        &generations,
+        &series,
+        (1200, 700),
+    )
+    .map_err(|e| run_failure(e.0))?;
+    write_file(&chart, &png)?;
+    if !args.quiet {
+        emit(&summary(
+            &opt,
+            &progress,
+            (evaluated, elapsed, pool.current_num_threads()),
+            &bests,
+            &log,
+            &chart,
+        ));
+    }
+    Ok(())
+}
+
+/// Write `bytes` to `path` atomically.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    let mut file = OutputFile::create(path).map_err(bad_input)?;
+    file.write_all(bytes).map_err(run_failure)?;
+    file.finish().map_err(run_failure)
+}
+
+/// The end-of-search summary: scores, parameters start → best, files.
+fn summary(
+    opt: &Optimization,
+    progress: &Progress,
+    (evaluated, elapsed, threads): (usize, f64, usize),
+    bests: &[PathBuf],
+    log: &Path,
+    chart: &Path,
+) -> String {
+    use std::fmt::Write as _;
+    let (best_score, best_values, g, c) = progress.best.clone().expect("a best candidate");
+    let start = opt.values(&opt.start);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "searched {} parameters in {} scene(s): {} generations of {}, {evaluated} evaluations in {:.1} s ({:.2} per second, {threads} threads)",
+        opt.axes.len(),
+        opt.scenes.len(),
+        opt.generations,
+        opt.population,
+        Num(elapsed),
+        Num(evaluated as f64 / elapsed.max(1e-9)),
+    );
+    let _ = writeln!(
+        s,
+        "score: start {:.4} → best {:.4} (generation {g}, candidate {c})",
+        Num(progress.start),
+        Num(best_score)
+    );
+    let width = opt.axes.iter().map(|a| a.label.len()).max().unwrap_or(0).max(9);
+    let _ = writeln!(s, "  {:width$}  {:>10}  {:>10}  range", "parameter", "start", "best");
+    for ((axis, from), to) in opt.axes.iter().zip(&start).zip(&best_values) {
+        let _ = writeln!(
+            s,
+            "  {:width$}  {:>10}  {:>10}  {} … {}",
+            axis.label,
+            format!("{:.4}", Num(*from)),
+            format!("{:.4}", Num(*to)),
+            Num(axis.range.0),
+            Num(axis.range.1)
+        );
+    }
+    for path in bests {
+        let _ = writeln!(s, "best scene: {}", path.display());
+    }
+    let _ = writeln!(s, "log: {}\nprogress: {}", log.display(), chart.display());
+    s
+}
