@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 
-/// A 3-parameter search of the sidewinding speed: `generations` of 6
+/// A 4-parameter search of the sidewinding speed: `generations` of 6
 /// candidates, 3 s runs (the objective is measured over 2 … 3 s).
 fn optimization(dir: &Path, generations: usize) -> PathBuf {
     std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"), dir.join("s.ron"))
@@ -22,6 +22,9 @@ fn optimization(dir: &Path, generations: usize) -> PathBuf {
         (target: Unit("yaw", Amplitude), range: (0.3, 1.0)),
         (target: Unit("pitch", Amplitude), range: (0.1, 0.5)),
         (target: Coupling("pitch", "yaw", PhaseBias), range: (0.0, 1.6)),
+        // The scene's π/3 mapped to [0, 1] and back is one ulp off: the
+        // start must be evaluated at the scene's own value.
+        (target: Unit("pitch", Lag), range: (0.3, 1.6)),
     ],
     objective: [(Speed, 1.0)],
     generations: {generations},
@@ -72,16 +75,26 @@ fn a_quick_search_improves_on_its_start_with_the_same_log_on_one_and_two_threads
     let header = log.lines().next().unwrap();
     assert_eq!(
         header,
-        "evaluation,generation,candidate,yaw.Amplitude,pitch.Amplitude,pitch-yaw.PhaseBias,sidewinding.speed,score,status"
+        "evaluation,generation,candidate,yaw.Amplitude,pitch.Amplitude,pitch-yaw.PhaseBias,pitch.Lag,sidewinding.speed,score,status"
     );
     let scores = scores(&log);
     assert_eq!(scores.len(), 1 + 3 * 6, "the start and 3 generations of 6");
     let best = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     assert!(scores[0] > 0.03, "the preset sidewinds: {}", scores[0]);
     assert!(best > scores[0] * 1.02, "best {best} vs start {}", scores[0]);
-    // The start is the scene's own parameters.
+    // The start is the scene's own parameters, bit for bit: its score is the
+    // speed of the scene run as it is (a sweep of one run that changes nothing).
     let start: Vec<&str> = log.lines().nth(1).unwrap().split(',').collect();
-    assert_eq!(&start[..6], ["0", "0", "0", "0.6", "0.3", "0.7853981633974483"]);
+    assert_eq!(&start[..7], ["0", "0", "0", "0.6", "0.3", "0.7853981633974483", "1.0471975511965976"]);
+    std::fs::write(
+        d.join("same.ron"),
+        r#"(scene: "s.ron", duration: 3.0, axes: [(target: Mask(Midpoint), values: [1.0])])"#,
+    )
+    .unwrap();
+    let sweep = serpens(d).args(["sweep", "same.ron", "--quiet"]).output().unwrap();
+    let table = String::from_utf8(sweep.stdout).unwrap();
+    let speed: f64 = table.lines().nth(1).unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    assert_eq!(speed.to_bits(), scores[0].to_bits(), "{table}");
     assert!(
         summary.contains("score: start") && summary.contains("best scene: one/best_sidewinding.ron"),
         "{summary}"
@@ -100,7 +113,7 @@ fn a_quick_search_improves_on_its_start_with_the_same_log_on_one_and_two_threads
         parameter: serpens::model::network::UnitParameter::Amplitude,
     };
     let best_row =
-        log.lines().skip(1).find(|l| l.split(',').nth(7).unwrap().parse::<f64>().unwrap() == best).unwrap();
+        log.lines().skip(1).find(|l| l.split(',').nth(8).unwrap().parse::<f64>().unwrap() == best).unwrap();
     let best_yaw: f64 = best_row.split(',').nth(3).unwrap().parse().unwrap();
     assert_eq!(scene.network().parameter(yaw), Some(best_yaw));
 }

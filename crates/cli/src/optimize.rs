@@ -262,7 +262,10 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
         } else {
             es.ask().into_iter().map(|c| c.into_iter().map(reflect).collect()).collect()
         };
-        let values: Vec<Vec<f64>> = unit.iter().map(|u| opt.values(u)).collect();
+        let values: Vec<Vec<f64>> = match g {
+            0 => vec![opt.start_values.clone()],
+            _ => unit.iter().map(|u| opt.values(u)).collect(),
+        };
         let mut scores = vec![f64::NAN; values.len()];
         let mut todo = Vec::new();
         for (c, v) in values.iter().enumerate() {
@@ -386,7 +389,7 @@ fn summary(
 ) -> String {
     use std::fmt::Write as _;
     let (best_score, best_values, g, c) = progress.best.clone().expect("a best candidate");
-    let start = opt.values(&opt.start);
+    let start = &opt.start_values;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -406,7 +409,7 @@ fn summary(
     );
     let width = opt.axes.iter().map(|a| a.label.len()).max().unwrap_or(0).max(9);
     let _ = writeln!(s, "  {:width$}  {:>10}  {:>10}  range", "parameter", "start", "best");
-    for ((axis, from), to) in opt.axes.iter().zip(&start).zip(&best_values) {
+    for ((axis, from), to) in opt.axes.iter().zip(start).zip(&best_values) {
         let _ = writeln!(
             s,
             "  {:width$}  {:>10}  {:>10}  {} … {}",

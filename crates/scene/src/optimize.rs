@@ -137,8 +137,10 @@ pub struct Optimization {
     pub sigma: f64,
     /// Seed of the candidates.
     pub seed: u64,
-    /// Where the search starts, in range-normalised coordinates: the first
-    /// scene's value of each parameter, clamped into its range.
+    /// Where the search starts: the first scene's value of each parameter,
+    /// clamped into its range.
+    pub start_values: Vec<f64>,
+    /// The same in range-normalised coordinates (the search's first mean).
     pub start: Vec<f64>,
 }
 
@@ -292,14 +294,18 @@ impl Optimization {
         if !errors.is_empty() {
             return Err(SceneErrors { origin: origin.to_string(), errors });
         }
-        let start = axes
+        let start_values: Vec<f64> = axes
             .iter()
             .map(|a| {
                 let (lo, hi) = a.range;
-                let value = scenes[0].network().parameter(a.targets[0]).unwrap_or((lo + hi) / 2.0);
-                ((value - lo) / (hi - lo)).clamp(0.0, 1.0)
+                scenes[0].network().parameter(a.targets[0]).unwrap_or((lo + hi) / 2.0).clamp(lo, hi)
             })
             .collect();
+        // Mapped back, these need not give the same bits (on rough ground one
+        // ulp of a lag moves the speed by tenths of a percent): the start is
+        // evaluated at `start_values` themselves.
+        let start =
+            axes.iter().zip(&start_values).map(|(a, v)| (v - a.range.0) / (a.range.1 - a.range.0)).collect();
         Ok(Optimization {
             scenes,
             axes,
@@ -309,6 +315,7 @@ impl Optimization {
             population,
             sigma: file.sigma,
             seed: file.seed,
+            start_values,
             start,
         })
     }
