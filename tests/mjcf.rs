@@ -139,3 +139,49 @@ print('lowest link bottom %r' % float(min(d.geom_xpos[i][2] - m.geom_size[i][2] 
         assert!((bottom - clearance - 1e-3).abs() < 1e-6, "{preset}: the robot starts at {bottom} m");
     }
 }
+
+/// MuJoCo combines two geoms' friction by the larger unless one has the
+/// higher priority: every terrain geom has priority 1 and the smaller of the
+/// links' friction and its own (an obstacle's, else the ground's), so that
+/// MuJoCo's contacts have serpens' `Min` friction.
+#[test]
+fn terrain_geoms_carry_their_own_friction_with_priority() {
+    let required = std::env::var("SERPENS_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
+    let dir = tempfile::tempdir().unwrap();
+    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"))
+        .unwrap()
+        .replacen(
+            "    body: (",
+            "    ground: (friction: 0.6, obstacles: [\n        Box(center: (1.0, 1.0), size: (0.2, 0.2, 0.05), friction: 0.2),\n        Cylinder(center: (-1.0, 1.0), radius: 0.02, height: 0.1),\n        Box(center: (2.0, 1.0), size: (0.2, 0.2, 0.05), friction: 1.5),\n    ]),\n    body: (",
+            1,
+        );
+    let path = dir.path().join("frictions.ron");
+    std::fs::write(&path, scene).unwrap();
+    let xml = dir.path().join("frictions.xml");
+    export(&path, &xml);
+    let probe = r#"
+import sys
+try:
+    import mujoco
+except ImportError:
+    print('no mujoco'); sys.exit(0)
+m = mujoco.MjModel.from_xml_path(sys.argv[1])
+for name in ['ground', 'obstacle0', 'obstacle1', 'obstacle2', 'link0']:
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name) if name != 'link0' else m.body_geomadr[1]
+    print(name, repr(float(m.geom_friction[g][0])), int(m.geom_priority[g]))
+"#;
+    let out = Command::new("python3").arg("-c").arg(probe).arg(&xml).output().expect("python3 runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    if text.trim() == "no mujoco" {
+        assert!(!required, "SERPENS_REQUIRE_MUJOCO=1 but mujoco is not importable");
+        eprintln!("skipped: MuJoCo's Python package is not installed");
+        return;
+    }
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines,
+        ["ground 0.6 1", "obstacle0 0.2 1", "obstacle1 0.6 1", "obstacle2 0.8 1", "link0 0.8 0"],
+        "the smaller of the links' 0.8 and the geom's own, with priority"
+    );
+}

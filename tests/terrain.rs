@@ -1,7 +1,7 @@
 //! Terrain: the physics of a slope and of a heightfield, scenes on terrain,
 //! and bad terrain input.
 
-use serpens::model::terrain::{Heightfield, Surface, Terrain};
+use serpens::model::terrain::{Heightfield, Obstacle, Surface, Terrain};
 use serpens::physics::Physics;
 use serpens::physics::rapier::prelude::*;
 use serpens::scene::Scene;
@@ -40,6 +40,36 @@ fn a_box_rests_on_a_slope_below_its_friction_angle_and_slides_above_it() {
     assert!(below.abs() < 0.005, "below the friction angle it moved {below} m");
     // Sliding: a = g (sin a − μ cos a) = 0.99 m/s², 0.5 m in 1 s.
     assert!(above > 0.3, "above the friction angle it slid only {above} m");
+}
+
+/// How far a 10 cm box (friction 1) launched at 1 m/s along +x slides in
+/// 1 s across a 5 cm high platform obstacle of `platform` friction, on
+/// ground of `ground` friction.
+fn slide_on_platform(platform: Option<f64>, ground: Option<f64>) -> f32 {
+    let platform = Obstacle::Box { center: [1.0, 0.0], size: [3.0, 1.0, 0.05], yaw: 0.0, friction: platform };
+    let mut p = world(Terrain { obstacles: vec![platform], friction: ground, ..Default::default() });
+    let body = p.world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, 0.1 + 1e-4))
+            .linvel(Vector::new(1.0, 0.0, 0.0)),
+    );
+    let collider = ColliderBuilder::cuboid(0.05, 0.05, 0.05).friction(1.0).mass(1.0).build();
+    p.world.colliders.insert_with_parent(collider, body, &mut p.world.bodies);
+    for _ in 0..240 {
+        p.world.step();
+    }
+    p.world.bodies[body].translation().x
+}
+
+#[test]
+fn an_obstacle_has_its_own_friction_or_else_the_grounds() {
+    // μ = 0.5 stops 1 m/s within v²/(2 μ g) = 10.2 cm; frictionless, it glides 1 m.
+    let own = slide_on_platform(Some(0.5), Some(0.0));
+    let inherited = slide_on_platform(None, Some(0.5));
+    let frictionless = slide_on_platform(Some(0.0), Some(0.5));
+    assert!((own - 0.102).abs() < 0.02, "μ 0.5 of its own: {own} m");
+    assert_eq!(own, inherited, "without one, the ground's friction");
+    assert!((frictionless - 1.0).abs() < 0.02, "frictionless: {frictionless} m");
 }
 
 #[test]
@@ -142,6 +172,9 @@ fn bad_terrain_is_refused_with_its_field_path() {
     assert!(e.contains("line 2 has 2 heights, the first row 3: the grid must be rectangular"), "{e}");
     let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n")]);
     assert!(e.contains("1 × 3 heights; a heightfield needs at least 2 × 2"), "{e}");
+    let e =
+        load("(obstacles: [Cylinder(center: (0.0, 0.0), radius: 0.02, height: 0.1, friction: -0.3)])", &[]);
+    assert!(e.contains("ground.obstacles[0].friction: must be ≥ 0, got -0.3"), "{e}");
     let e = load(
         "(obstacles: [Pegs(origin: (0.0, 0.0), rows: 200, columns: 200, spacing: 0.1, radius: 0.06, height: 0.1)])",
         &[],

@@ -10,8 +10,10 @@
 //! or tilted by its `zaxis` for a slope), boxes for steps and box obstacles,
 //! vertical cylinders for pegs, an `hfield` for a heightfield (its elevation
 //! data inline, highest y first, normalised by MuJoCo to `[0, size z]` above
-//! the geom's position, which is the lowest height), all with the smaller of the
-//! links' and the terrain's friction (serpens combines them by `Min`); the
+//! the geom's position, which is the lowest height), each with the smaller of
+//! the links' friction and its own (an obstacle's, else the terrain's) and
+//! `priority="1"`, so that MuJoCo's contacts take the terrain geom's friction
+//! instead of the larger of the two (serpens combines them by `Min`); the
 //! robot starts as high above the terrain as in serpens. Gravity −9.81 along
 //! z; the timestep is the scene's `dt`.
 //! MuJoCo filters parent–child contacts, as serpens does for adjacent links.
@@ -62,7 +64,6 @@ pub fn mjcf(scene: &Scene) -> String {
     );
     let _ = writeln!(x, "  </default>");
     let terrain = scene.terrain();
-    let ground_mu = terrain.friction.map_or(mu, |f| f.min(mu));
     if let Surface::Heightfield(field) = &terrain.surface {
         let (low, high) = field.range();
         let [x0, y0, x1, y1] = field.extent();
@@ -85,7 +86,7 @@ pub fn mjcf(scene: &Scene) -> String {
         let _ = writeln!(x, "  </asset>");
     }
     let _ = writeln!(x, "  <worldbody>");
-    let _ = x.write_str(&terrain_geoms(terrain, ground_mu));
+    let _ = x.write_str(&terrain_geoms(terrain, mu));
     let names: Vec<String> = body
         .joints
         .iter()
@@ -130,22 +131,33 @@ pub fn mjcf(scene: &Scene) -> String {
     x
 }
 
-/// The terrain's geoms in the world body (see the module docs).
-fn terrain_geoms(terrain: &Terrain, mu: f64) -> String {
+/// The terrain's geoms in the world body (see the module docs); `link_mu`
+/// is the links' friction.
+fn terrain_geoms(terrain: &Terrain, link_mu: f64) -> String {
     let mut x = String::new();
-    let friction = format!("friction=\"{mu} 0.005 0.0001\"");
+    let contact = |own: Option<f64>| {
+        let mu = own.or(terrain.friction).map_or(link_mu, |f| f.min(link_mu));
+        format!("friction=\"{mu} 0.005 0.0001\" priority=\"1\"")
+    };
+    let friction = contact(None);
     let plane = |x: &mut String, zaxis: Option<[f64; 3]>| {
         let tilt = zaxis.map_or(String::new(), |[a, b, c]| format!(" zaxis=\"{a} {b} {c}\""));
         let _ = writeln!(x, "    <geom name=\"ground\" type=\"plane\" size=\"50 50 0.1\"{tilt} {friction}/>");
     };
-    let standing_box = |x: &mut String, name: String, [cx, cy]: [f64; 2], [l, w, h]: [f64; 3], yaw: f64| {
+    let standing_box = |x: &mut String,
+                        name: String,
+                        [cx, cy]: [f64; 2],
+                        [l, w, h]: [f64; 3],
+                        yaw: f64,
+                        own| {
         let _ = writeln!(
             x,
-            "    <geom name=\"{name}\" type=\"box\" pos=\"{cx} {cy} {}\" size=\"{} {} {}\" euler=\"0 0 {yaw}\" {friction}/>",
+            "    <geom name=\"{name}\" type=\"box\" pos=\"{cx} {cy} {}\" size=\"{} {} {}\" euler=\"0 0 {yaw}\" {}/>",
             h / 2.0,
             l / 2.0,
             w / 2.0,
-            h / 2.0
+            h / 2.0,
+            contact(own)
         );
     };
     match &terrain.surface {
@@ -158,7 +170,7 @@ fn terrain_geoms(terrain: &Terrain, mu: f64) -> String {
         steps @ Surface::Steps { .. } => {
             plane(&mut x, None);
             for (k, (centre, size, yaw)) in steps.step_boxes().into_iter().enumerate() {
-                standing_box(&mut x, format!("step{k}"), centre, size, yaw);
+                standing_box(&mut x, format!("step{k}"), centre, size, yaw, None);
             }
         }
         Surface::Heightfield(field) => {
@@ -174,15 +186,16 @@ fn terrain_geoms(terrain: &Terrain, mu: f64) -> String {
     }
     for (i, o) in terrain.obstacles.iter().enumerate() {
         match *o {
-            Obstacle::Box { center, size, yaw } => {
-                standing_box(&mut x, format!("obstacle{i}"), center, size, yaw)
+            Obstacle::Box { center, size, yaw, friction } => {
+                standing_box(&mut x, format!("obstacle{i}"), center, size, yaw, friction)
             }
-            Obstacle::Cylinder { center: [cx, cy], radius, height } => {
+            Obstacle::Cylinder { center: [cx, cy], radius, height, friction } => {
                 let _ = writeln!(
                     x,
-                    "    <geom name=\"obstacle{i}\" type=\"cylinder\" pos=\"{cx} {cy} {}\" size=\"{radius} {}\" {friction}/>",
+                    "    <geom name=\"obstacle{i}\" type=\"cylinder\" pos=\"{cx} {cy} {}\" size=\"{radius} {}\" {}/>",
                     height / 2.0,
-                    height / 2.0
+                    height / 2.0,
+                    contact(friction)
                 );
             }
         }

@@ -141,6 +141,8 @@ pub enum Obstacle {
         size: [f64; 3],
         /// Rotation about z (rad).
         yaw: f64,
+        /// Its Coulomb friction; `None`: the terrain's.
+        friction: Option<f64>,
     },
     /// A vertical cylinder (a peg) with its base centred at `center`.
     Cylinder {
@@ -150,18 +152,20 @@ pub enum Obstacle {
         radius: f64,
         /// Height (m).
         height: f64,
+        /// Its Coulomb friction; `None`: the terrain's.
+        friction: Option<f64>,
     },
 }
 
 impl Obstacle {
-    /// A `rows × columns` array of pegs `spacing` apart, the first at `origin`.
+    /// A `rows × columns` array of pegs `spacing` apart, the first at
+    /// `origin`, each `(radius, height)` with `friction`.
     pub fn pegs(
         origin: [f64; 2],
-        rows: usize,
-        columns: usize,
+        (rows, columns): (usize, usize),
         spacing: f64,
-        radius: f64,
-        height: f64,
+        (radius, height): (f64, f64),
+        friction: Option<f64>,
     ) -> Vec<Obstacle> {
         (0..rows)
             .flat_map(|r| {
@@ -169,9 +173,17 @@ impl Obstacle {
                     center: [origin[0] + c as f64 * spacing, origin[1] + r as f64 * spacing],
                     radius,
                     height,
+                    friction,
                 })
             })
             .collect()
+    }
+
+    /// Its own friction, if it has one.
+    pub fn friction(&self) -> Option<f64> {
+        match *self {
+            Obstacle::Box { friction, .. } | Obstacle::Cylinder { friction, .. } => friction,
+        }
     }
 }
 
@@ -266,7 +278,7 @@ mod tests {
         let surface = Surface::Heightfield(field);
         assert!((surface.height_at(0.5, 0.5) - 0.4).abs() < 1e-12);
         assert!((surface.height_at(0.25, 0.25) - 0.2).abs() < 1e-12);
-        assert_eq!(Obstacle::pegs([1.0, 2.0], 2, 3, 0.5, 0.02, 0.1).len(), 6);
+        assert_eq!(Obstacle::pegs([1.0, 2.0], (2, 3), 0.5, (0.02, 0.1), None).len(), 6);
     }
 }
 

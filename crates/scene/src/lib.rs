@@ -471,14 +471,17 @@ fn resolve_terrain(ground: &GroundSettings, references: &References) -> Result<T
         .obstacles
         .iter()
         .flat_map(|o| match *o {
-            ObstacleSettings::Box { center, size, yaw } => {
-                vec![Obstacle::Box { center: [center.0, center.1], size: [size.0, size.1, size.2], yaw }]
+            ObstacleSettings::Box { center, size, yaw, friction } => vec![Obstacle::Box {
+                center: [center.0, center.1],
+                size: [size.0, size.1, size.2],
+                yaw,
+                friction,
+            }],
+            ObstacleSettings::Cylinder { center, radius, height, friction } => {
+                vec![Obstacle::Cylinder { center: [center.0, center.1], radius, height, friction }]
             }
-            ObstacleSettings::Cylinder { center, radius, height } => {
-                vec![Obstacle::Cylinder { center: [center.0, center.1], radius, height }]
-            }
-            ObstacleSettings::Pegs { origin, rows, columns, spacing, radius, height } => {
-                Obstacle::pegs([origin.0, origin.1], rows, columns, spacing, radius, height)
+            ObstacleSettings::Pegs { origin, rows, columns, spacing, radius, height, friction } => {
+                Obstacle::pegs([origin.0, origin.1], (rows, columns), spacing, (radius, height), friction)
             }
         })
         .collect();

@@ -188,6 +188,9 @@ pub enum ObstacleSettings {
         /// Rotation about z (rad). Default 0.
         #[serde(default)]
         yaw: f64,
+        /// Its Coulomb friction. Default: the ground's.
+        #[serde(default)]
+        friction: Option<f64>,
     },
     /// `Cylinder(center: (1.0, 0.3), radius: 0.02, height: 0.1)`: a vertical peg.
     Cylinder {
@@ -197,6 +200,9 @@ pub enum ObstacleSettings {
         radius: f64,
         /// Height (m).
         height: f64,
+        /// Its Coulomb friction. Default: the ground's.
+        #[serde(default)]
+        friction: Option<f64>,
     },
     /// `Pegs(origin: (0.5, -1.0), rows: 5, columns: 8, spacing: 0.25, radius: 0.02, height: 0.1)`.
     Pegs {
@@ -212,6 +218,9 @@ pub enum ObstacleSettings {
         radius: f64,
         /// Height (m).
         height: f64,
+        /// Every peg's Coulomb friction. Default: the ground's.
+        #[serde(default)]
+        friction: Option<f64>,
     },
 }
 

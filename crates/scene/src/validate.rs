@@ -679,8 +679,14 @@ fn ground(p: &mut Problems, g: &GroundSettings) {
     let mut count = 0usize;
     for (i, o) in g.obstacles.iter().enumerate() {
         let at = format!("ground.obstacles[{i}]");
+        let (ObstacleSettings::Box { friction, .. }
+        | ObstacleSettings::Cylinder { friction, .. }
+        | ObstacleSettings::Pegs { friction, .. }) = o;
+        if let Some(mu) = friction {
+            p.non_negative(format!("{at}.friction"), *mu, "");
+        }
         match o {
-            ObstacleSettings::Box { center, size, yaw } => {
+            ObstacleSettings::Box { center, size, yaw, .. } => {
                 p.finite(format!("{at}.center.0"), center.0);
                 p.finite(format!("{at}.center.1"), center.1);
                 for (k, v) in [size.0, size.1, size.2].into_iter().enumerate() {
@@ -689,14 +695,14 @@ fn ground(p: &mut Problems, g: &GroundSettings) {
                 p.finite(format!("{at}.yaw"), *yaw);
                 count += 1;
             }
-            ObstacleSettings::Cylinder { center, radius, height } => {
+            ObstacleSettings::Cylinder { center, radius, height, .. } => {
                 p.finite(format!("{at}.center.0"), center.0);
                 p.finite(format!("{at}.center.1"), center.1);
                 p.within(format!("{at}.radius"), *radius, 1e-3, 100.0, " m");
                 p.within(format!("{at}.height"), *height, 1e-3, 100.0, " m");
                 count += 1;
             }
-            ObstacleSettings::Pegs { origin, rows, columns, spacing, radius, height } => {
+            ObstacleSettings::Pegs { origin, rows, columns, spacing, radius, height, .. } => {
                 p.finite(format!("{at}.origin.0"), origin.0);
                 p.finite(format!("{at}.origin.1"), origin.1);
                 p.within(format!("{at}.radius"), *radius, 1e-3, 100.0, " m");

@@ -11,9 +11,9 @@
 //! - obstacles: cuboids turned by their yaw, and cylinders (parry's are along
 //!   y, turned to z), standing on `z = 0`.
 //!
-//! Every collider has the terrain's friction (`Min` combine: the smaller of
-//! the terrain's and the link's acts); without one it is 10³, so the link's
-//! decides, as on the default ground.
+//! Every collider has the terrain's friction, an obstacle its own where it
+//! has one (`Min` combine: the smaller of the collider's and the link's
+//! acts); without either it is 10³, so the link's decides, as on the default ground.
 
 use rapier3d::parry::utils::Array2;
 use rapier3d::prelude::*;
@@ -21,18 +21,20 @@ use serpens_model::terrain::{Obstacle, Surface, Terrain};
 
 /// The colliders of `terrain`, the surface's first.
 pub fn colliders(terrain: &Terrain) -> Vec<Collider> {
-    let friction = terrain.friction.unwrap_or(1.0e3) as f32;
-    let finish = |builder: ColliderBuilder| {
-        builder.friction(friction).friction_combine_rule(CoefficientCombineRule::Min).build()
+    let with_friction = |builder: ColliderBuilder, friction: Option<f64>| {
+        let mu = friction.or(terrain.friction).unwrap_or(1.0e3) as f32;
+        builder.friction(mu).friction_combine_rule(CoefficientCombineRule::Min).build()
     };
+    let finish = |builder: ColliderBuilder| with_friction(builder, None);
     let plane = |normal: Vector, at: f32| {
         finish(ColliderBuilder::new(SharedShape::halfspace(normal)).translation(Vector::new(0.0, 0.0, at)))
     };
-    let standing_box = |[x, y]: [f64; 2], [l, w, h]: [f64; 3], yaw: f64| {
-        finish(
+    let standing_box = |[x, y]: [f64; 2], [l, w, h]: [f64; 3], yaw: f64, friction: Option<f64>| {
+        with_friction(
             ColliderBuilder::cuboid(l as f32 / 2.0, w as f32 / 2.0, h as f32 / 2.0)
                 .translation(Vector::new(x as f32, y as f32, h as f32 / 2.0))
                 .rotation(Vector::new(0.0, 0.0, yaw as f32)),
+            friction,
         )
     };
     let mut out = match &terrain.surface {
@@ -44,7 +46,7 @@ pub fn colliders(terrain: &Terrain) -> Vec<Collider> {
             vec![plane(normal, 0.0)]
         }
         steps @ Surface::Steps { .. } => std::iter::once(plane(Vector::Z, 0.0))
-            .chain(steps.step_boxes().into_iter().map(|(c, size, yaw)| standing_box(c, size, yaw)))
+            .chain(steps.step_boxes().into_iter().map(|(c, size, yaw)| standing_box(c, size, yaw, None)))
             .collect(),
         Surface::Heightfield(field) => {
             let (rows, columns) = (field.rows, field.columns);
@@ -68,11 +70,12 @@ pub fn colliders(terrain: &Terrain) -> Vec<Collider> {
     };
     out.extend(terrain.obstacles.iter().map(|o| {
         match *o {
-            Obstacle::Box { center, size, yaw } => standing_box(center, size, yaw),
-            Obstacle::Cylinder { center: [x, y], radius, height } => finish(
+            Obstacle::Box { center, size, yaw, friction } => standing_box(center, size, yaw, friction),
+            Obstacle::Cylinder { center: [x, y], radius, height, friction } => with_friction(
                 ColliderBuilder::cylinder(height as f32 / 2.0, radius as f32)
                     .translation(Vector::new(x as f32, y as f32, height as f32 / 2.0))
                     .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+                friction,
             ),
         }
     }));

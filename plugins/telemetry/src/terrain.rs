@@ -68,7 +68,7 @@ pub(crate) fn log_terrain(stream: &RecordingStream, terrain: &Terrain) -> rerun:
         .obstacles
         .iter()
         .filter_map(|o| match *o {
-            Obstacle::Box { center, size, yaw } => Some((center, size, yaw)),
+            Obstacle::Box { center, size, yaw, .. } => Some((center, size, yaw)),
             Obstacle::Cylinder { .. } => None,
         })
         .collect();
@@ -77,7 +77,7 @@ pub(crate) fn log_terrain(stream: &RecordingStream, terrain: &Terrain) -> rerun:
         .obstacles
         .iter()
         .filter_map(|o| match *o {
-            Obstacle::Cylinder { center, radius, height } => Some((center, radius, height)),
+            Obstacle::Cylinder { center, radius, height, .. } => Some((center, radius, height)),
             Obstacle::Box { .. } => None,
         })
         .collect();
