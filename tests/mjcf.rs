@@ -135,7 +135,7 @@ print('lowest link bottom %r' % float(min(d.geom_xpos[i][2] - m.geom_size[i][2] 
             );
         }
         let bottom: f64 = lines.next().unwrap().trim_start_matches("lowest link bottom ").parse().unwrap();
-        let clearance = serpens::physics::start_clearance(scene.body(), Default::default(), surface);
+        let clearance = serpens::physics::start_clearance(scene.body(), Default::default(), scene.terrain());
         assert!((bottom - clearance - 1e-3).abs() < 1e-6, "{preset}: the robot starts at {bottom} m");
     }
 }

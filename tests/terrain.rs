@@ -129,6 +129,32 @@ fn scene_text(ground: &str) -> String {
 }
 
 #[test]
+fn a_snake_placed_on_a_platform_starts_on_top_of_it_and_sidewinds_off_it() {
+    // A 5 cm box under the whole body (it extends from the head at x = 0 back to −0.91 m).
+    let ground = "(obstacles: [Box(center: (-0.45, 0.0), size: (1.2, 0.6, 0.05))])";
+    let scene = Scene::parse(&scene_text(ground), "platform.ron").unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = serpens::cli::Simulation::new(&scene, true).unwrap();
+    let com_z = |sim: &serpens::cli::Simulation| sim.metrics(scene.body().length(), 0.3).unwrap().com[2];
+    sim.step().unwrap();
+    // Links 5 cm high rest on the platform's top: their centres 2.5 cm above it.
+    let start = com_z(&sim);
+    assert!((start - 0.076).abs() < 0.002, "the body starts at z = {start} m");
+    for _ in 0..(0.5 / scene.simulation().dt) as usize {
+        sim.step().unwrap();
+    }
+    let resting = com_z(&sim);
+    assert!((resting - 0.075).abs() < 0.003, "after 0.5 s the body is at z = {resting} m");
+    // Sidewinding along +y takes it off the 30 cm half-width within 6 s, down
+    // to the ground: its lifted waves keep the COM ≈ 5.4 cm up on flat
+    // ground, ≈ 10 cm on the platform.
+    for _ in 0..(5.5 / scene.simulation().dt) as usize {
+        sim.step().unwrap();
+    }
+    let m = sim.metrics(scene.body().length(), 0.3).unwrap();
+    assert!(m.com[1].abs() > 0.35 && m.com[2] < 0.075, "COM at {:?}", m.com);
+}
+
+#[test]
 fn a_snake_sidewinds_on_every_kind_of_ground() {
     for ground in [
         "(surface: Slope(angle: 0.05, direction: 1.5707963267948966))",

@@ -93,8 +93,7 @@ pub fn mjcf(scene: &Scene) -> String {
         .map(|j| xml_attribute(&format!("{}_{}", net.units[j.unit].name, j.index)))
         .collect();
     let mut indent = "    ".to_string();
-    let lift =
-        serpens_physics::start_clearance(body, serpens_physics::Placement::default(), &terrain.surface);
+    let lift = serpens_physics::start_clearance(body, serpens_physics::Placement::default(), terrain);
     let _ = writeln!(x, "{indent}<body name=\"link0\" pos=\"0 0 {}\">", lift + h / 2.0 + 1e-3);
     let _ = writeln!(x, "{indent}  <freejoint name=\"root\"/>");
     let _ = writeln!(x, "{indent}  <geom name=\"link0\"/>");

@@ -157,7 +157,34 @@ pub enum Obstacle {
     },
 }
 
+impl Terrain {
+    /// The height of the ground at `(x, y)`: the surface's, or the top of an
+    /// obstacle standing there if that is higher.
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        self.obstacles
+            .iter()
+            .filter(|o| o.covers(x, y))
+            .map(|o| match *o {
+                Obstacle::Box { size, .. } => size[2],
+                Obstacle::Cylinder { height, .. } => height,
+            })
+            .fold(self.surface.height_at(x, y), f64::max)
+    }
+}
+
 impl Obstacle {
+    /// Whether `(x, y)` lies within its footprint.
+    pub fn covers(&self, x: f64, y: f64) -> bool {
+        match *self {
+            Obstacle::Box { center: [cx, cy], size: [l, w, _], yaw, .. } => {
+                let (s, c) = yaw.sin_cos();
+                let (dx, dy) = (x - cx, y - cy);
+                (dx * c + dy * s).abs() <= l / 2.0 && (-dx * s + dy * c).abs() <= w / 2.0
+            }
+            Obstacle::Cylinder { center: [cx, cy], radius, .. } => (x - cx).hypot(y - cy) <= radius,
+        }
+    }
+
     /// A `rows × columns` array of pegs `spacing` apart, the first at
     /// `origin`, each `(radius, height)` with `friction`.
     pub fn pegs(

@@ -14,7 +14,7 @@ use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
 use serpens_cpg::NetworkLayout;
 use serpens_model::body::{BodySpec, JointModel};
-use serpens_model::terrain::Surface;
+use serpens_model::terrain::Terrain;
 
 use crate::components::*;
 use crate::metrics::RobotMetrics;
@@ -39,9 +39,10 @@ pub fn link_centre(body: &BodySpec, placement: Placement, i: usize) -> (f64, f64
     (placement.origin[0] - back * cos, placement.origin[1] - back * sin)
 }
 
-/// How high the level body starts above `z = 0`: the highest ground under
-/// any link's centre or ends (never below 0); its links' bottoms are 1 mm above it.
-pub fn start_clearance(body: &BodySpec, placement: Placement, surface: &Surface) -> f64 {
+/// How high the level body starts above `z = 0`: the highest ground (the
+/// surface, or an obstacle's top) under any link's centre or ends (never
+/// below 0); its links' bottoms are 1 mm above it.
+pub fn start_clearance(body: &BodySpec, placement: Placement, terrain: &Terrain) -> f64 {
     let (sin, cos) = placement.heading.sin_cos();
     let half = 0.5 * body.link.length;
     (0..body.link_count())
@@ -49,7 +50,7 @@ pub fn start_clearance(body: &BodySpec, placement: Placement, surface: &Surface)
             let (x, y) = link_centre(body, placement, i);
             [(x, y), (x + half * cos, y + half * sin), (x - half * cos, y - half * sin)]
         })
-        .map(|(x, y)| surface.height_at(x, y))
+        .map(|(x, y)| terrain.height_at(x, y))
         .fold(0.0, f64::max)
 }
 
@@ -84,7 +85,7 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
         let groups = p.link_groups(p.robots);
         p.robots += 1;
         let centre = |i: usize| link_centre(body, placement, i);
-        let clearance = start_clearance(body, placement, &p.terrain().surface) as f32;
+        let clearance = start_clearance(body, placement, p.terrain()) as f32;
         let links: Vec<(RigidBodyHandle, ColliderHandle)> = (0..body.link_count())
             .map(|i| {
                 let (x, y) = centre(i);
