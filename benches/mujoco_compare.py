@@ -51,7 +51,16 @@ PRESETS = [
 
 
 def with_body(scene_text, extra):
-    """The scene with `extra` fields added to its `body: (...)` section."""
+    """The scene with `extra` fields added to its `body: (...)` section (a
+    field the section already names, as in the scenes `serpens optimize`
+    writes, is replaced)."""
+    for field, value in re.findall(r"(\w+):\s*([^,]+),", extra):
+        scene_text, n = re.subn(r"^(\s*)%s: [^,\n]+,$" % field, r"\g<1>%s: %s," % (field, value), scene_text,
+                                count=1, flags=re.M)
+        if n:
+            extra = extra.replace("%s: %s," % (field, value), "")
+    if not extra.strip():
+        return scene_text
     if re.search(r"^\s*body: \($", scene_text, re.M):
         return re.sub(r"^(\s*body: \()$", r"\1 " + extra, scene_text, count=1, flags=re.M)
     end = scene_text.rstrip().rfind(")")
