@@ -99,6 +99,10 @@ fn a_quick_search_improves_on_its_start_with_the_same_log_on_one_and_two_threads
         summary.contains("score: start") && summary.contains("best scene: one/best_sidewinding.ron"),
         "{summary}"
     );
+    // Each scene's objective terms, start → best (the best's speed is its score here).
+    let speed_line =
+        summary.lines().find(|l| l.trim_start().starts_with("sidewinding: speed")).expect(&summary);
+    assert!(speed_line.ends_with(&format!("{best:.4}")), "{summary}");
     assert!(d.join("one/progress.png").exists());
 
     // The best scene runs, with the best parameters set: its speed is the logged best.

@@ -146,9 +146,15 @@ fn row(index: usize, (generation, candidate): (usize, usize), values: &[f64], e:
     cells.join(",")
 }
 
-/// The score in a logged row of evaluation `index` at `values`; an error if
-/// the row holds other values (the log of another search).
-fn logged_score(row: &str, index: usize, values: &[f64]) -> Result<f64, String> {
+/// The evaluation a logged row (of evaluation `index` at `values`, `scenes`
+/// × `terms` term columns) holds; an error if the row holds other values
+/// (the log of another search).
+fn logged_evaluation(
+    row: &str,
+    index: usize,
+    values: &[f64],
+    (scenes, terms): (usize, usize),
+) -> Result<Evaluation, String> {
     let cells: Vec<&str> = row.split(',').collect();
     let logged = &cells[3..3 + values.len()];
     if logged.iter().zip(values).any(|(cell, v)| *cell != v.to_string()) {
@@ -157,30 +163,49 @@ fn logged_score(row: &str, index: usize, values: &[f64]) -> Result<f64, String> 
              the log is of another optimization (or seed)"
         ));
     }
-    let score = cells[cells.len() - 2];
-    score.parse().map_err(|_| format!("evaluation {index} of the log has no score (`{score}`)"))
+    let number = |cell: &str| {
+        cell.parse::<f64>().map_err(|_| format!("evaluation {index} of the log has `{cell}` for a number"))
+    };
+    let from = 3 + values.len();
+    let terms = (0..scenes)
+        .map(|k| cells[from + k * terms..from + (k + 1) * terms].iter().map(|c| number(c)).collect())
+        .collect::<Result<Vec<Vec<f64>>, String>>()?;
+    let status = cells[cells.len() - 1];
+    let failure = (status != "ok").then(|| status.to_string());
+    Ok(Evaluation { terms, score: number(cells[cells.len() - 2])?, failure })
 }
 
-/// What the search found: per generation, the best and mean scores; the best candidate.
+/// The best candidate so far: its evaluation, values, generation and index.
+#[derive(Clone)]
+struct Best {
+    evaluation: Evaluation,
+    values: Vec<f64>,
+    generation: usize,
+    candidate: usize,
+}
+
+/// What the search found: per generation, the best and mean scores; the
+/// start's evaluation and the best candidate.
 struct Progress {
     best_so_far: Vec<f64>,
     generation_mean: Vec<f64>,
-    /// `(score, values, generation, candidate)` of the best evaluation.
-    best: Option<(f64, Vec<f64>, usize, usize)>,
-    start: f64,
+    best: Option<Best>,
+    start: Option<Evaluation>,
 }
 
 impl Progress {
-    fn generation(&mut self, g: usize, values: &[Vec<f64>], scores: &[f64]) {
-        for (c, (&score, v)) in scores.iter().zip(values).enumerate() {
-            if score.is_finite() && self.best.as_ref().is_none_or(|b| score > b.0) {
-                self.best = Some((score, v.clone(), g, c));
+    fn generation(&mut self, g: usize, values: &[Vec<f64>], evaluations: &[Evaluation]) {
+        for (c, (e, v)) in evaluations.iter().zip(values).enumerate() {
+            if e.score.is_finite() && self.best.as_ref().is_none_or(|b| e.score > b.evaluation.score) {
+                self.best =
+                    Some(Best { evaluation: e.clone(), values: v.clone(), generation: g, candidate: c });
             }
         }
+        let scores: Vec<f64> = evaluations.iter().map(|e| e.score).collect();
         let finite: Vec<f64> = scores.iter().copied().filter(|s| s.is_finite()).collect();
         let mean = finite.iter().sum::<f64>() / finite.len() as f64;
         self.generation_mean.push(mean);
-        self.best_so_far.push(self.best.as_ref().map_or(f64::NAN, |b| b.0));
+        self.best_so_far.push(self.best.as_ref().map_or(f64::NAN, |b| b.evaluation.score));
     }
 }
 
@@ -253,7 +278,8 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
 
     let started = Instant::now();
     let mut es = CmaEs::new(opt.start.clone(), opt.sigma, Some(lambda), opt.seed);
-    let mut progress = Progress { best_so_far: vec![], generation_mean: vec![], best: None, start: f64::NAN };
+    let mut progress = Progress { best_so_far: vec![], generation_mean: vec![], best: None, start: None };
+    let shape = (opt.scenes.len(), opt.objective.len());
     let mut evaluated = 0usize;
     let mut complete = true;
     for g in 0..=opt.generations {
@@ -266,13 +292,14 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
             0 => vec![opt.start_values.clone()],
             _ => unit.iter().map(|u| opt.values(u)).collect(),
         };
-        let mut scores = vec![f64::NAN; values.len()];
+        let mut evaluations: Vec<Option<Evaluation>> = vec![None; values.len()];
         let mut todo = Vec::new();
         for (c, v) in values.iter().enumerate() {
             match kept.get(&index(g, c)) {
                 Some(row) => {
-                    scores[c] = logged_score(row, index(g, c), v)
-                        .map_err(|e| bad_input(format!("--resume: {}: {e}", log.display())))?
+                    let logged = logged_evaluation(row, index(g, c), v, shape)
+                        .map_err(|e| bad_input(format!("--resume: {}: {e}", log.display())))?;
+                    evaluations[c] = Some(logged);
                 }
                 None => todo.push(c),
             }
@@ -289,25 +316,21 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
                 bar.inc(1);
             }
         });
-        for (&c, result) in todo.iter().zip(&results) {
-            match result {
-                Some(e) => {
-                    scores[c] = e.score;
-                    evaluated += 1;
-                }
-                None => complete = false,
-            }
+        evaluated += results.iter().flatten().count();
+        for (&c, result) in todo.iter().zip(results) {
+            evaluations[c] = result;
         }
-        if !complete {
+        let Some(evaluations) = evaluations.into_iter().collect::<Option<Vec<Evaluation>>>() else {
+            complete = false;
             break;
-        }
+        };
         if g == 0 {
-            progress.start = scores[0];
+            progress.start = Some(evaluations[0].clone());
         } else {
             // CMA-ES minimises: the cost is the negated score.
-            es.tell(&unit, &scores.iter().map(|s| -s).collect::<Vec<f64>>());
+            es.tell(&unit, &evaluations.iter().map(|e| -e.score).collect::<Vec<f64>>());
         }
-        progress.generation(g, &values, &scores);
+        progress.generation(g, &values, &evaluations);
         if let Some(bar) = &bar {
             bar.set_message(format!("best {:.4}", Num(progress.best_so_far[g])));
         }
@@ -323,18 +346,20 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
             ),
         });
     }
-    let Some((best_score, best_values, best_generation, best_candidate)) = progress.best.clone() else {
+    let Some(best) = &progress.best else {
         return Err(run_failure(format!("no candidate could be evaluated; {} says why", log.display())));
     };
     for (scene, path) in opt.scenes.iter().zip(&bests) {
-        let text = scene.to_ron_with(&opt.parameters(&best_values)).map_err(run_failure)?;
+        let text = scene.to_ron_with(&opt.parameters(&best.values)).map_err(run_failure)?;
         let header = format!(
             "// best_{} — {} with the best parameters `serpens optimize {}` found\n\
-             // (score {:.6} at generation {best_generation}, candidate {best_candidate}).\n",
+             // (score {:.6} at generation {}, candidate {}).\n",
             scene.name,
             scene.name,
             args.optimization.display(),
-            Num(best_score),
+            Num(best.evaluation.score),
+            best.generation,
+            best.candidate,
         );
         write_file(path, format!("{header}{text}\n").as_bytes())?;
     }
@@ -388,8 +413,8 @@ fn summary(
     chart: &Path,
 ) -> String {
     use std::fmt::Write as _;
-    let (best_score, best_values, g, c) = progress.best.clone().expect("a best candidate");
-    let start = &opt.start_values;
+    let best = progress.best.as_ref().expect("a best candidate");
+    let start = progress.start.as_ref().expect("the start was evaluated");
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -403,13 +428,33 @@ fn summary(
     );
     let _ = writeln!(
         s,
-        "score: start {:.4} → best {:.4} (generation {g}, candidate {c})",
-        Num(progress.start),
-        Num(best_score)
+        "score: start {:.4} → best {:.4} (generation {}, candidate {})",
+        Num(start.score),
+        Num(best.evaluation.score),
+        best.generation,
+        best.candidate
     );
-    let width = opt.axes.iter().map(|a| a.label.len()).max().unwrap_or(0).max(9);
+    let terms: Vec<String> = opt
+        .scenes
+        .iter()
+        .flat_map(|scene| {
+            opt.objective.iter().map(move |(term, _)| format!("{}: {}", scene.name, term.label()))
+        })
+        .collect();
+    let width =
+        opt.axes.iter().map(|a| a.label.len()).chain(terms.iter().map(String::len)).max().unwrap_or(0);
+    let _ = writeln!(s, "  {:width$}  {:>10}  {:>10}", "objective term", "start", "best");
+    let measured = start.terms.iter().flatten().zip(best.evaluation.terms.iter().flatten());
+    for (label, (from, to)) in terms.iter().zip(measured) {
+        let _ = writeln!(
+            s,
+            "  {label:width$}  {:>10}  {:>10}",
+            format!("{:.4}", Num(*from)),
+            format!("{:.4}", Num(*to))
+        );
+    }
     let _ = writeln!(s, "  {:width$}  {:>10}  {:>10}  range", "parameter", "start", "best");
-    for ((axis, from), to) in opt.axes.iter().zip(start).zip(&best_values) {
+    for ((axis, from), to) in opt.axes.iter().zip(&opt.start_values).zip(&best.values) {
         let _ = writeln!(
             s,
             "  {:width$}  {:>10}  {:>10}  {} … {}",
