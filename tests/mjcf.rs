@@ -6,6 +6,24 @@ use std::path::Path;
 use std::process::Command;
 
 /// `serpens export-mjcf SCENE -o XML`, which must succeed.
+/// The output of the Python `probe` run on `xml` with `args`; `None` (the
+/// test skips) when MuJoCo's Python package is missing, which
+/// `SERPENS_REQUIRE_MUJOCO=1` makes a failure. The probe prints `no mujoco`
+/// when it cannot import it.
+fn mujoco_probe(probe: &str, xml: &Path, args: &[String]) -> Option<String> {
+    let out =
+        Command::new("python3").arg("-c").arg(probe).arg(xml).args(args).output().expect("python3 runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{}: {}", xml.display(), String::from_utf8_lossy(&out.stderr));
+    if text.trim() == "no mujoco" {
+        let required = std::env::var("SERPENS_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
+        assert!(!required, "SERPENS_REQUIRE_MUJOCO=1 but mujoco is not importable");
+        eprintln!("skipped: MuJoCo's Python package is not installed");
+        return None;
+    }
+    Some(text)
+}
+
 fn export(scene: &Path, xml: &Path) {
     let out = assert_cmd::Command::cargo_bin("serpens")
         .unwrap()
@@ -83,7 +101,6 @@ print('mujoco loads it')
 /// starts clear of it.
 #[test]
 fn the_terrain_is_exported_with_its_heights() {
-    let required = std::env::var("SERPENS_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
     let dir = tempfile::tempdir().unwrap();
     let probe = r#"
 import sys
@@ -107,20 +124,7 @@ print('lowest link bottom %r' % float(min(d.geom_xpos[i][2] - m.geom_size[i][2] 
         let xml = dir.path().join(format!("{preset}.xml"));
         export(Path::new(preset), &xml);
         let args: Vec<String> = points.iter().map(|(x, y)| format!("{x},{y}")).collect();
-        let out = Command::new("python3")
-            .arg("-c")
-            .arg(probe)
-            .arg(&xml)
-            .args(&args)
-            .output()
-            .expect("python3 runs");
-        let text = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success(), "{preset}: {}", String::from_utf8_lossy(&out.stderr));
-        if text.trim() == "no mujoco" {
-            assert!(!required, "SERPENS_REQUIRE_MUJOCO=1 but mujoco is not importable");
-            eprintln!("skipped: MuJoCo's Python package is not installed");
-            return;
-        }
+        let Some(text) = mujoco_probe(probe, &xml, &args) else { return };
         let scene =
             serpens::scene::Scene::from_preset(serpens::scene::presets::find(preset).unwrap()).unwrap();
         let surface = &scene.terrain().surface;
@@ -146,7 +150,6 @@ print('lowest link bottom %r' % float(min(d.geom_xpos[i][2] - m.geom_size[i][2] 
 /// MuJoCo's contacts have serpens' `Min` friction.
 #[test]
 fn terrain_geoms_carry_their_own_friction_with_priority() {
-    let required = std::env::var("SERPENS_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
     let dir = tempfile::tempdir().unwrap();
     let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"))
         .unwrap()
@@ -170,14 +173,7 @@ for name in ['ground', 'obstacle0', 'obstacle1', 'obstacle2', 'link0']:
     g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name) if name != 'link0' else m.body_geomadr[1]
     print(name, repr(float(m.geom_friction[g][0])), int(m.geom_priority[g]))
 "#;
-    let out = Command::new("python3").arg("-c").arg(probe).arg(&xml).output().expect("python3 runs");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    if text.trim() == "no mujoco" {
-        assert!(!required, "SERPENS_REQUIRE_MUJOCO=1 but mujoco is not importable");
-        eprintln!("skipped: MuJoCo's Python package is not installed");
-        return;
-    }
+    let Some(text) = mujoco_probe(probe, &xml, &[]) else { return };
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines,

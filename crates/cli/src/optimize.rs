@@ -283,10 +283,10 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let mut evaluated = 0usize;
     let mut complete = true;
     for g in 0..=opt.generations {
-        let unit: Vec<Vec<f64>> = if g == 0 {
-            vec![opt.start.clone()]
-        } else {
-            es.ask().into_iter().map(|c| c.into_iter().map(reflect).collect()).collect()
+        // Generation 0: the start itself; then CMA-ES's candidates, folded into the unit cube.
+        let unit: Vec<Vec<f64>> = match g {
+            0 => vec![],
+            _ => es.ask().into_iter().map(|c| c.into_iter().map(reflect).collect()).collect(),
         };
         let values: Vec<Vec<f64>> = match g {
             0 => vec![opt.start_values.clone()],

@@ -346,11 +346,7 @@ impl Scene {
     pub fn with_parameter(&self, target: TransitionTarget, value: f64) -> Result<Scene, String> {
         let mut scene = self.clone();
         let [robot] = scene.robots.as_mut_slice() else {
-            return Err(format!(
-                "{} places {} robots; a parameter is set only in a scene of one robot",
-                self.origin,
-                self.robots.len()
-            ));
+            return Err(self.several_robots("a parameter is set only in a scene of one robot"));
         };
         let network = &mut robot.network;
         if !network.set_parameter(target, value) {
@@ -367,6 +363,12 @@ impl Scene {
             return Err(format!("with {value}, dt = {dt} s is unstable (RK4 needs dt ≤ {max_dt} s)"));
         }
         Ok(scene)
+    }
+
+    /// "`origin` places N robots; `why`": why a command that varies one
+    /// robot's parameters refuses this scene.
+    pub(crate) fn several_robots(&self, why: &str) -> String {
+        format!("{} places {} robots; {why}", self.origin, self.robots.len())
     }
 
     /// Settings that are valid but probably not what was meant: a joint whose

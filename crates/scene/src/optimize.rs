@@ -208,11 +208,7 @@ impl Optimization {
             if scene.robots().len() > 1 {
                 err(
                     format!("scenes[{i}]"),
-                    format!(
-                        "{} places {} robots; an optimization varies scenes of one robot",
-                        scene.origin,
-                        scene.robots().len()
-                    ),
+                    scene.several_robots("an optimization varies scenes of one robot"),
                 );
             }
         }

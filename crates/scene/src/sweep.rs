@@ -137,14 +137,7 @@ impl Sweep {
         let mut errors = Vec::new();
         let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
         if base.robots().len() > 1 {
-            err(
-                "scene".into(),
-                format!(
-                    "{} places {} robots; a sweep varies a scene of one robot",
-                    base.origin,
-                    base.robots().len()
-                ),
-            );
+            err("scene".into(), base.several_robots("a sweep varies a scene of one robot"));
         }
         if file.axes.is_empty() {
             err("axes".into(), "a sweep needs at least one axis".into());
