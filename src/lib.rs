@@ -2,7 +2,7 @@
 //!
 //! Simulation of CPG-controlled snake robots: a triple-layered central
 //! pattern generator (rhythm generation, pattern generation and motoneuron
-//! layers) as a `bevy_ecs` dataflow.
+//! layers) as a `bevy_ecs` dataflow driving a `rapier3d` snake.
 //!
 //! This facade re-exports the building blocks:
 //!
@@ -13,25 +13,36 @@
 //! | [`scene`] | `serpens_scene` | the RON scene format (feature `scene`, on by default) |
 //! | [`physics`] | `serpens_physics` | the rapier3d robot and gait metrics (feature `physics`, on by default) |
 //! | [`feedback`] | `serpens_feedback` | sensors and feedback controllers around the CPG (feature `physics`) |
+//! | [`sim`] | `serpens_sim` | a scene's robots spawned in one call; the stepping loop (feature `physics`) |
 //! | [`telemetry`] | `serpens_telemetry` | Rerun recordings and live viewing (feature `telemetry`, with `cli`) |
-//! | [`cli`] | `serpens_cli` | the command line and its scene runner (feature `cli`, on by default) |
+//! | [`cli`] | `serpens_cli` | the command line (feature `cli`, on by default) |
 //!
-//! An app that embeds only the CPG (and the physics) builds without the
-//! Rerun SDK: `serpens = { default-features = false, features = ["physics"] }`.
+//! and [`SerpensPlugins`], every plugin as one Bevy plugin group.
+//!
+//! An app that embeds the CPG and the physics builds without the Rerun SDK:
+//!
+//! ```toml
+//! [dependencies]
+//! serpens = { version = "0.1", default-features = false, features = ["physics"] }
+//! bevy_ecs = { version = "0.20", default-features = false, features = ["std"] }
+//! bevy_app = { version = "0.20", default-features = false, features = ["std"] }
+//! ```
 //!
 //! ```
+//! use bevy_app::App;
 //! use serpens::prelude::*;
 //!
-//! let mut world = World::new();
-//! let mut schedule = Schedule::default();
-//! CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
-//! let network = spawn_network(&mut world, &serpens::model::network::figure8()).unwrap();
-//! for _ in 0..(20 * 240) {
-//!     schedule.run(&mut world);
+//! let scene = serpens::scene::presets::find("sidewinding").unwrap().scene().unwrap();
+//! let mut app = App::new();
+//! app.add_plugins(SerpensPlugins::for_scene(&scene).build().disable::<serpens::telemetry::TelemetryPlugin>());
+//! let spawned = spawn_scene(app.world_mut(), &scene).unwrap();
+//! for _ in 0..240 {
+//!     app.update();
 //! }
-//! let s = NetworkSnapshot::read(&mut world, network).unwrap();
-//! let lead = s.units[1].rhythm_phase - s.units[0].rhythm_phase;
-//! assert!((lead - std::f64::consts::FRAC_PI_4).abs() < 1e-6);
+//! assert_eq!(app.world().resource::<SimClock>().steps(), 240);
+//! let network = spawned.robots[0].network;
+//! let layout = app.world().get::<NetworkLayout>(network).unwrap();
+//! assert!(app.world().get::<MotorCommand>(layout.motoneuron("yaw", 3).unwrap()).is_some());
 //! ```
 
 #[cfg(feature = "cli")]
@@ -44,12 +55,31 @@ pub use serpens_model as model;
 pub use serpens_physics as physics;
 #[cfg(feature = "scene")]
 pub use serpens_scene as scene;
+#[cfg(feature = "physics")]
+pub use serpens_sim as sim;
 #[cfg(feature = "telemetry")]
 pub use serpens_telemetry as telemetry;
 
-/// The model's types, the CPG plugin and `bevy_ecs`'s own prelude.
+mod plugins;
+pub use plugins::{ExitOnFaultPlugin, SerpensPlugins};
+
+/// The plugins, the model's types, spawning and run-time control, and
+/// `bevy_ecs`'s own prelude.
 pub mod prelude {
+    pub use crate::{ExitOnFaultPlugin, SerpensPlugins};
+    pub use bevy_app::PluginGroup;
     pub use bevy_ecs::prelude::*;
     pub use serpens_cpg::prelude::*;
+    #[cfg(feature = "physics")]
+    pub use serpens_feedback::{FeedbackPlugin, FeedbackSystems};
     pub use serpens_model::prelude::*;
+    #[cfg(feature = "physics")]
+    pub use serpens_physics::{
+        JointLookup, JointState, PhysicsFaulted, PhysicsPlugin, PhysicsSystems, Placement, Robot,
+        RobotMetrics, spawn_robot, spawn_robot_at,
+    };
+    #[cfg(feature = "scene")]
+    pub use serpens_scene::Scene;
+    #[cfg(feature = "physics")]
+    pub use serpens_sim::{SceneEntities, Simulation, SpawnSceneExt, spawn_scene};
 }

@@ -189,7 +189,7 @@ fn the_csv_of_figure8_equals_the_in_process_network() {
     assert_eq!(rows.len(), 501);
 
     let spec = Scene::load(&path).unwrap().network().clone();
-    let mut sim = common::Sim::new(&spec, 1.0 / 240.0);
+    let mut sim = common::network_sim(&spec, 1.0 / 240.0);
     let mut rows = rows.iter().peekable();
     let mut compared = 0;
     loop {
@@ -209,7 +209,7 @@ fn the_csv_of_figure8_equals_the_in_process_network() {
         if rows.peek().is_none() {
             break;
         }
-        sim.step();
+        sim.step().unwrap();
     }
     assert_eq!(compared, 501);
 }

@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
-use serpens::cli::Simulation;
 use serpens::physics::MetricsSummary;
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 
 const SECONDS: f64 = 16.0;
 

@@ -5,7 +5,6 @@ mod common;
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
 
-use common::*;
 use serpens::model::network::{MaskParameter, ParameterRef, figure8};
 use serpens::prelude::*;
 
@@ -123,11 +122,11 @@ fn every_transition_of_a_schedule_reaches_its_target() {
 #[test]
 fn ecs_and_flat_paths_give_the_same_numbers() {
     let spec = busy_network();
-    let mut sim = Sim::new(&spec, DT);
+    let mut sim = common::network_sim(&spec, DT);
     let mut flat = FlatCpg::new(&spec, DT);
     let mut worst: f64 = 0.0;
     for _ in 0..(10.0 / DT) as usize {
-        sim.step();
+        sim.step().unwrap();
         flat.step().unwrap();
         let s = sim.snapshot();
         let mut ecs_theta: Vec<f64> = s.units.iter().map(|u| u.rhythm_phase).collect();
@@ -148,8 +147,8 @@ fn ecs_and_flat_paths_give_the_same_numbers() {
 
 /// Run `spec` alone for `seconds`.
 fn solo(spec: &NetworkSpec, seconds: f64) -> NetworkSnapshot {
-    let mut sim = Sim::new(spec, DT);
-    sim.record(seconds);
+    let mut sim = common::network_sim(spec, DT);
+    common::record(&mut sim, seconds);
     sim.snapshot()
 }
 
@@ -157,11 +156,11 @@ fn solo(spec: &NetworkSpec, seconds: f64) -> NetworkSnapshot {
 fn two_networks_in_one_world_do_not_interact() {
     let a = figure8();
     let b = busy_network();
-    let mut sim = Sim::new(&a, DT);
-    let second = spawn_network(&mut sim.world, &b).unwrap();
-    sim.record(8.0);
+    let mut sim = common::network_sim(&a, DT);
+    let second = spawn_network(sim.world_mut(), &b).unwrap();
+    common::record(&mut sim, 8.0);
     let both_a = sim.snapshot();
-    let both_b = NetworkSnapshot::read(&mut sim.world, second).unwrap();
+    let both_b = NetworkSnapshot::read(sim.world_mut(), second).unwrap();
     assert_eq!(both_a, solo(&a, 8.0));
     assert_eq!(both_b, solo(&b, 8.0));
 }
@@ -170,13 +169,13 @@ fn two_networks_in_one_world_do_not_interact() {
 fn networks_spawned_and_despawned_at_run_time_are_picked_up() {
     let a = figure8();
     let b = busy_network();
-    let mut sim = Sim::new(&a, DT);
-    sim.record(2.0);
+    let mut sim = common::network_sim(&a, DT);
+    common::record(&mut sim, 2.0);
     // Spawned at t = 2 s: its mask and schedule count from then.
-    let late = spawn_network(&mut sim.world, &b).unwrap();
-    sim.record(6.0);
+    let late = spawn_network(sim.world_mut(), &b).unwrap();
+    common::record(&mut sim, 6.0);
     let reference = solo(&b, 4.0);
-    let now = NetworkSnapshot::read(&mut sim.world, late).unwrap();
+    let now = NetworkSnapshot::read(sim.world_mut(), late).unwrap();
     for (x, y) in now.units.iter().zip(&reference.units) {
         for (p, q) in x.pattern_phases.iter().zip(&y.pattern_phases).chain(x.outputs.iter().zip(&y.outputs)) {
             assert!((p - q).abs() < 1e-9, "{p} vs {q}");
@@ -185,35 +184,36 @@ fn networks_spawned_and_despawned_at_run_time_are_picked_up() {
     }
     // Despawning the first network leaves the second running unchanged.
     // One rebuild for the first spawn, one for the second; none while stepping.
-    assert_eq!(sim.world.resource::<CpgKernel>().rebuilds(), 2);
-    assert!(despawn_network(&mut sim.world, sim.root));
-    let before = NetworkSnapshot::read(&mut sim.world, late).unwrap();
-    sim.step();
-    assert!(sim.world.resource::<CpgKernel>().neurons().len() == 2 + 7);
-    let after = NetworkSnapshot::read(&mut sim.world, late).unwrap();
+    assert_eq!(sim.world().resource::<CpgKernel>().rebuilds(), 2);
+    let first = sim.network(0);
+    assert!(despawn_network(sim.world_mut(), first));
+    let before = NetworkSnapshot::read(sim.world_mut(), late).unwrap();
+    sim.step().unwrap();
+    assert!(sim.world().resource::<CpgKernel>().neurons().len() == 2 + 7);
+    let after = NetworkSnapshot::read(sim.world_mut(), late).unwrap();
     assert_ne!(before, after);
-    assert!(NetworkSnapshot::read(&mut sim.world, sim.root).is_none());
+    assert!(NetworkSnapshot::read(sim.world_mut(), first).is_none());
 }
 
 #[test]
 fn components_edited_by_hand_are_picked_up() {
-    let mut sim = Sim::new(&figure8(), DT);
-    sim.record(5.0);
-    let layout = sim.world.get::<NetworkLayout>(sim.root).unwrap().clone();
+    let mut sim = common::network_sim(&figure8(), DT);
+    common::record(&mut sim, 5.0);
+    let layout = sim.world().get::<NetworkLayout>(sim.network(0)).unwrap().clone();
     let mn = layout.units[0].motoneurons[1];
-    sim.world.get_mut::<DesiredOutput>(mn).unwrap().0.amplitude = 2.0 * FRAC_PI_6;
+    sim.world_mut().get_mut::<DesiredOutput>(mn).unwrap().0.amplitude = 2.0 * FRAC_PI_6;
     // A new coupling: unit 2's last PGL neuron now also hears unit 1's last.
     let (listener, source) = (layout.units[1].pattern[1], layout.units[0].pattern[1]);
-    sim.world.get_mut::<Couplings>(listener).unwrap().0.push(Coupling {
+    sim.world_mut().get_mut::<Couplings>(listener).unwrap().0.push(Coupling {
         source,
         weight: 1.0,
         phase_bias: 0.0,
     });
-    sim.record(15.0);
+    common::record(&mut sim, 15.0);
     let s = sim.snapshot();
     let y_des = 2.0 * FRAC_PI_6 * s.units[0].pattern_phases[1].sin();
     assert!((s.units[0].outputs[1] - y_des).abs() < 1e-6);
-    assert!(sim.world.resource::<CpgFault>().0.is_none());
+    assert!(sim.world().resource::<CpgFault>().0.is_none());
 }
 
 #[test]
@@ -267,7 +267,7 @@ fn initial_motoneuron_states_and_the_rhythm_frequency_alone() {
     };
     assert_eq!(read(&flat, spec.rhythm_index(0)), 0.7, "the RGL neuron moved");
     assert_eq!(read(&flat, spec.pattern_index(0, 0)), 0.3, "the PGL neurons did not");
-    let mut sim = Sim::new(&spec, DT);
+    let mut sim = common::network_sim(&spec, DT);
     let first = sim.snapshot();
     assert_eq!(first.units[0].outputs[1], 0.25, "the ECS starts from y(0) too");
 }
@@ -284,14 +284,14 @@ fn the_mask_follows_its_moving_steepness_and_midpoint() {
         .build()
         .unwrap();
     let mut flat = FlatCpg::new(&spec, DT);
-    let mut sim = Sim::new(&spec, DT);
+    let mut sim = common::network_sim(&spec, DT);
     let mu = |t: f64| {
         let s = ((t - 0.5) / 2.0).clamp(0.0, 1.0);
         1.0 + 2.0 * s * s * s * (10.0 + s * (6.0 * s - 15.0))
     };
     for n in 1..=(4.0 / DT) as usize {
         flat.step().unwrap();
-        sim.step();
+        sim.step().unwrap();
         let t = n as f64 * DT;
         let (y, _) = flat.cpg.motoneuron_state(0);
         let expected = y * serpens::model::mask::logistic(10.0 * (t - mu(t)));
@@ -303,4 +303,39 @@ fn the_mask_follows_its_moving_steepness_and_midpoint() {
         let ecs = sim.snapshot().units[0].commands[0];
         assert!((ecs - flat.commands()[0]).abs() < 1e-12, "ECS at {t}: {ecs}");
     }
+}
+
+#[test]
+fn the_index_read_off_the_layout_is_the_specs_graph_order() {
+    // Units of unequal length, so that every offset in the graph order matters.
+    let spec = NetworkBuilder::new("uneven")
+        .unit(UnitBuilder::new("neck", 1))
+        .unit(UnitBuilder::new("pitch", 3))
+        .unit(UnitBuilder::new("yaw", 2))
+        .rhythm_coupling("pitch", "yaw", 80.0, 0.8)
+        .build()
+        .unwrap();
+    let mut world = World::new();
+    let root = spawn_network(&mut world, &spec).unwrap();
+    let index = NetworkIndex::of(root, world.get::<NetworkLayout>(root).unwrap());
+    let graph = spec.graph();
+    assert_eq!(index.neurons.len(), graph.neurons.len());
+    for (node, &entity) in graph.neurons.iter().zip(&index.neurons) {
+        let role = match node.role {
+            serpens::model::network::NeuronRole::Rhythm { unit } => {
+                (unit, None, world.get::<RhythmNeuron>(entity).map(|r| (r.unit, None)))
+            }
+            serpens::model::network::NeuronRole::Pattern { unit, joint } => {
+                (unit, Some(joint), world.get::<PatternNeuron>(entity).map(|p| (p.unit, Some(p.joint))))
+            }
+        };
+        assert_eq!(Some((role.0, role.1)), role.2, "{:?}", node.role);
+    }
+    for (node, &entity) in graph.motoneurons.iter().zip(&index.motoneurons) {
+        let m = world.get::<Motoneuron>(entity).unwrap();
+        assert_eq!((m.unit, m.joint), (node.unit, node.joint));
+    }
+    // And a parameter resolves to the entity that holds it.
+    let (target, _) = index.resolve(ParameterRef::Frequency { neuron: spec.pattern_index(2, 1) });
+    assert_eq!(target, world.get::<NetworkLayout>(root).unwrap().pattern("yaw", 1).unwrap());
 }

@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
-use serpens::cli::Simulation;
 use serpens::cpg::{Couplings, CpgPlugin, IntrinsicFrequency, Phase, PhaseInput, spawn_network};
 use serpens::feedback::{
     BodySensors, FeedbackPlugin, FeedbackState, PhaseFeedback, PhaseFeedbackState, PhaseSensor,
@@ -14,6 +13,7 @@ use serpens::feedback::{
 use serpens::physics::JointState;
 use serpens::physics::{PhysicsPlugin, Placement, RobotMetrics, spawn_robot_at};
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 
 fn scene(name: &str) -> Scene {
     Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(format!("{name}.ron"))).unwrap()
@@ -171,8 +171,8 @@ fn two_snakes_feedback_loops_stay_independent() {
         let mut world = World::new();
         let mut schedule = Schedule::default();
         CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-        PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
-        FeedbackPlugin.add_to(&mut schedule);
+        PhysicsPlugin.add_to(&mut world, &mut schedule);
+        FeedbackPlugin.add_to(&mut world, &mut schedule);
         let robots: Vec<Entity> = placements
             .iter()
             .map(|p| {

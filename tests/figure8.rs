@@ -9,8 +9,8 @@ use serpens::model::network::figure8;
 
 #[test]
 fn figure8_locks_to_the_papers_phase_differences() {
-    let mut sim = Sim::new(&figure8(), 1.0 / 240.0);
-    let rec = sim.record(20.0);
+    let mut sim = common::network_sim(&figure8(), 1.0 / 240.0);
+    let rec = common::record(&mut sim, 20.0);
     let (_, last) = rec.last().unwrap();
     let (u1, u2) = (&last.units[0], &last.units[1]);
     let tol = 1e-6;
@@ -42,8 +42,8 @@ fn figure8_locks_to_the_papers_phase_differences() {
 
 #[test]
 fn startup_mask_holds_the_commands_back_during_locking() {
-    let mut sim = Sim::new(&figure8(), 1.0 / 240.0);
-    let rec = sim.record(2.0);
+    let mut sim = common::network_sim(&figure8(), 1.0 / 240.0);
+    let rec = common::record(&mut sim, 2.0);
     let at = |t: f64| &rec.iter().find(|(s, _)| *s >= t).unwrap().1;
     // σ(10·(0.2 − 1)) ≈ 3.4e-4: the commands are almost nothing at 0.2 s.
     let early = at(0.2);

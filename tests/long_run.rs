@@ -8,8 +8,8 @@
 
 use std::path::Path;
 
-use serpens::cli::Simulation;
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 use serpens::telemetry::{Recording, RecordingOptions, TelemetryPlugin};
 
 /// Resident set size now and at its peak (kB), from `/proc/self/status`.
@@ -38,7 +38,9 @@ fn record_an_hour(no_footer: bool) -> (Vec<u64>, u64) {
         no_footer,
         ..Default::default()
     };
-    sim.record_to(Recording::open(&options).unwrap(), TelemetryPlugin::new(100.0).with_flush_seconds(30.0));
+    sim.record_to(
+        TelemetryPlugin::new(Recording::open(&options).unwrap()).sample_hz(100.0).with_flush_seconds(30.0),
+    );
     let dt = scene.simulation().dt;
     let steps_per_minute = (60.0 / dt).round() as u64;
     let mut at = Vec::new();

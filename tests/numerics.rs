@@ -5,7 +5,6 @@ mod common;
 
 use std::f64::consts::FRAC_PI_3;
 
-use common::*;
 use serpens::model::network::figure8;
 use serpens::prelude::*;
 
@@ -45,7 +44,7 @@ fn wave(parameter: UnitParameter, shape: TransitionShape, to: f64) -> NetworkSpe
 /// Largest per-step change of `ÿ` (second difference of `y` over `dt²`) and
 /// of `y` itself, for joint 2, over `[3 s, 12 s]`.
 fn roughness(spec: &NetworkSpec) -> (f64, f64) {
-    let rec = Sim::new(spec, DT).record(12.0);
+    let rec = common::record(&mut common::network_sim(spec, DT), 12.0);
     let ys: Vec<(f64, f64)> = rec.iter().map(|(t, s)| (*t, s.units[0].outputs[2])).collect();
     let acc: Vec<f64> = ys.windows(3).map(|w| (w[2].1 - 2.0 * w[1].1 + w[0].1) / (DT * DT)).collect();
     let window = |i: usize| ys[i].0 >= 3.0;
@@ -106,16 +105,16 @@ fn a_step_too_large_for_the_coupling_is_refused() {
 #[test]
 fn a_diverging_network_stops_with_the_culprit() {
     let spec = NetworkBuilder::new("huge").unit(UnitBuilder::new("u", 2).amplitude(1e308)).build().unwrap();
-    let mut sim = Sim::new(&spec, DT);
-    let layout = sim.world.get::<NetworkLayout>(sim.root).unwrap().clone();
+    let mut sim = common::network_sim(&spec, DT);
+    let layout = sim.world().get::<NetworkLayout>(sim.network(0)).unwrap().clone();
     for _ in 0..2400 {
-        sim.schedule.run(&mut sim.world);
+        let _ = sim.step();
     }
-    let fault = sim.world.resource::<CpgFault>().0.clone().expect("divergence reported");
+    let fault = sim.world().resource::<CpgFault>().0.clone().expect("divergence reported");
     let CpgErrorKind::Diverged { entity } = fault.kind else { panic!("{fault}") };
     assert!(layout.units[0].motoneurons.contains(&entity));
     assert!(fault.to_string().contains("diverged"));
     // The last good state is kept: finite.
-    let state = sim.world.get::<MotoneuronState>(entity).unwrap();
+    let state = sim.world().get::<MotoneuronState>(entity).unwrap();
     assert!(state.y.is_finite() && state.z.is_finite());
 }

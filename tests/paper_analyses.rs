@@ -31,7 +31,7 @@ fn at_5s(to: f64) -> Transition {
 }
 
 fn run(spec: &NetworkSpec, seconds: f64) -> Vec<(f64, NetworkSnapshot)> {
-    Sim::new(spec, DT).record(seconds)
+    common::record(&mut common::network_sim(spec, DT), seconds)
 }
 
 fn at(rec: &[(f64, NetworkSnapshot)], t: f64) -> &NetworkSnapshot {

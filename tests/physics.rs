@@ -5,9 +5,9 @@ mod common;
 
 use std::path::Path;
 
-use serpens::cli::Simulation;
 use serpens::physics::{MetricsSummary, Physics, PhysicsFault};
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 
 const SECONDS: f64 = 16.0;
 
@@ -169,6 +169,13 @@ fn an_exploding_body_stops_the_run_with_time_and_link() {
     let robot = sim.robot().unwrap();
     common::fling(sim.world_mut(), robot, 4, 500.0);
     let err = sim.step().unwrap_err();
+    let serpens::sim::SimulationError::Physics { error, .. } = &err else { panic!("{err}") };
+    assert!(
+        matches!(error.failure, serpens::physics::LinkFailure::Exploded { speed } if speed > 50.0),
+        "{error:?}"
+    );
+    assert_eq!(error.robot, robot);
+    let err = err.to_string();
     // The fastest link is named.
     assert!(err.starts_with("physics stopped at t = 1.004167 s: link "), "{err}");
     assert!(err.contains(" exploded: speed ") && err.contains("(more than 50 m/s)"), "{err}");
@@ -224,7 +231,8 @@ fn the_motor_law_torque_matches_rapiers_impulse_on_a_held_joint() {
         );
         let scene = Scene::parse(&text, "held.ron").unwrap();
         let sim = run(&scene, 5.0);
-        let joint = sim.world().get::<serpens::physics::Robot>(sim.robot().unwrap()).unwrap().joints[0];
+        let joint =
+            sim.world().get::<serpens::physics::RobotJoints>(sim.robot().unwrap()).unwrap().entities()[0];
         let state = *sim.world().get::<serpens::physics::JointState>(joint).unwrap();
         assert!((state.angle - offset).abs() < 0.01, "held near {offset}: q = {}", state.angle);
         assert!(state.torque > 0.02, "the motor holds the link up: {} N·m", state.torque);
@@ -251,7 +259,8 @@ fn a_series_elastic_joint_applies_the_spring_law_and_sags_by_both_compliances() 
              body: (joints: Impulse, series_elastic: [{elastic}]))"
         );
         let sim = run(&Scene::parse(&text, "held.ron").unwrap(), 6.0);
-        let joint = sim.world().get::<serpens::physics::Robot>(sim.robot().unwrap()).unwrap().joints[0];
+        let joint =
+            sim.world().get::<serpens::physics::RobotJoints>(sim.robot().unwrap()).unwrap().entities()[0];
         let state = *sim.world().get::<serpens::physics::JointState>(joint).unwrap();
         let drive = sim.world().get::<serpens::physics::SeriesElasticDrive>(joint).copied();
         (state, drive, rapier_motor_torque(&sim, joint))

@@ -7,8 +7,8 @@ use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use serpens::cli::Simulation;
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 use serpens::telemetry::rerun::StoreKind;
 use serpens::telemetry::rerun::external::arrow::array::{
     Array as _, FixedSizeListArray, Float32Array, StringArray,
@@ -87,7 +87,7 @@ fn memory_run(name: &str, duration: f64, sample_hz: f64) -> Contents {
     let scene = Scene::load(scene(name)).unwrap();
     let mut sim = Simulation::new(&scene, scene.simulation().physics).unwrap();
     let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(recording, TelemetryPlugin::new(sample_hz));
+    sim.record_to(TelemetryPlugin::new(recording).sample_hz(sample_hz));
     let steps = (duration / scene.simulation().dt).round() as u64;
     for _ in 0..steps {
         sim.step().unwrap();
@@ -231,7 +231,7 @@ fn a_recording_without_its_footer_decodes_and_verifies() {
         no_footer: true,
         ..Default::default()
     };
-    sim.record_to(Recording::open(&options).unwrap(), TelemetryPlugin::new(50.0));
+    sim.record_to(TelemetryPlugin::new(Recording::open(&options).unwrap()).sample_hz(50.0));
     for _ in 0..(1.5 / scene.simulation().dt).round() as u64 {
         sim.step().unwrap();
     }
@@ -506,7 +506,7 @@ fn the_recording_holds_the_network_as_a_graph() {
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
     let mut sim = Simulation::new(&scene, true).unwrap();
     let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(recording, TelemetryPlugin::new(50.0));
+    sim.record_to(TelemetryPlugin::new(recording).sample_hz(50.0));
     sim.step().unwrap();
     let world = sim.world_mut();
     let neurons = world.query::<&serpens::cpg::Phase>().iter(world).count();
@@ -535,7 +535,7 @@ fn contacts_are_recorded_with_forces_that_carry_the_robot() {
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
     let mut sim = Simulation::new(&scene, true).unwrap();
     let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(recording, TelemetryPlugin::new(50.0).with_contacts(true));
+    sim.record_to(TelemetryPlugin::new(recording).sample_hz(50.0).with_contacts(true));
     for _ in 0..240 {
         sim.step().unwrap();
     }
@@ -584,7 +584,7 @@ fn a_network_of_thousands_of_neurons_is_recorded_without_a_graph() {
     let scene = Scene::parse(text, "long.ron").unwrap();
     let mut sim = Simulation::new(&scene, false).unwrap();
     let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(recording, TelemetryPlugin::new(50.0));
+    sim.record_to(TelemetryPlugin::new(recording).sample_hz(50.0));
     sim.step().unwrap();
     sim.finish_recording().unwrap();
     let c = contents(storage.take());

@@ -7,10 +7,10 @@ mod common;
 use std::path::Path;
 
 use bevy_ecs::prelude::*;
-use serpens::cli::Simulation;
 use serpens::cpg::{CpgPlugin, spawn_network};
-use serpens::physics::{LinkPose, PhysicsPlugin, Placement, Robot, RobotMetrics, spawn_robot_at};
+use serpens::physics::{LinkPose, PhysicsPlugin, Placement, RobotLinks, RobotMetrics, spawn_robot_at};
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 
 fn scene(name: &str) -> Scene {
     Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(format!("{name}.ron"))).unwrap()
@@ -22,7 +22,7 @@ fn run(snakes: &[(&Scene, Placement)], steps: usize) -> Vec<Vec<[f64; 3]>> {
     let mut world = World::new();
     let mut schedule = Schedule::default();
     CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-    PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
+    PhysicsPlugin.add_to(&mut world, &mut schedule);
     let robots: Vec<Entity> = snakes
         .iter()
         .map(|(scene, placement)| {
@@ -36,7 +36,7 @@ fn run(snakes: &[(&Scene, Placement)], steps: usize) -> Vec<Vec<[f64; 3]>> {
     robots
         .iter()
         .map(|&r| {
-            let links = world.get::<Robot>(r).unwrap().links.clone();
+            let links = world.get::<RobotLinks>(r).unwrap().entities().to_vec();
             links.iter().map(|&l| world.get::<LinkPose>(l).unwrap().translation).collect()
         })
         .collect()
@@ -145,6 +145,6 @@ fn a_robot_that_explodes_is_named() {
     // Fling the roller.
     let roller = sim.robots()[1].1.unwrap();
     common::fling(sim.world_mut(), roller, 4, 500.0);
-    let err = sim.step().unwrap_err();
+    let err = sim.step().unwrap_err().to_string();
     assert!(err.contains(" exploded: speed ") && err.ends_with("(robot `roller`)"), "{err}");
 }

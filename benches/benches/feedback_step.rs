@@ -13,9 +13,9 @@
 use std::path::Path;
 
 use divan::Bencher;
-use serpens::cli::Simulation;
 use serpens::feedback::GroundContact;
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 
 fn main() {
     divan::main();
@@ -28,10 +28,10 @@ fn warmed(name: &str, contacts: bool) -> Simulation {
     if contacts {
         let links = sim
             .world()
-            .get::<serpens::physics::Robot>(sim.robot().expect("robot"))
+            .get::<serpens::physics::RobotLinks>(sim.robot().expect("robot"))
             .expect("robot")
-            .links
-            .clone();
+            .entities()
+            .to_vec();
         for link in links {
             sim.world_mut().entity_mut(link).insert(GroundContact::default());
         }

@@ -14,8 +14,8 @@
 use std::path::Path;
 
 use divan::Bencher;
-use serpens::cli::Simulation;
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 
 fn main() {
     divan::main();

@@ -13,8 +13,8 @@
 use std::path::{Path, PathBuf};
 
 use divan::Bencher;
-use serpens::cli::Simulation;
 use serpens::scene::Scene;
+use serpens::sim::Simulation;
 use serpens::telemetry::{Recording, RecordingOptions, TelemetryPlugin};
 
 const SIMULATED: f64 = 20.0;
@@ -69,7 +69,7 @@ fn run(rrd: Option<&Path>) {
     if let Some(path) = rrd {
         let options =
             RecordingOptions { name: scene.name.clone(), file: Some(path.into()), ..Default::default() };
-        sim.record_to(Recording::open(&options).expect("file opens"), TelemetryPlugin::new(100.0));
+        sim.record_to(TelemetryPlugin::new(Recording::open(&options).expect("file opens")).sample_hz(100.0));
     }
     let steps = (SIMULATED / scene.simulation().dt).round() as u64;
     for _ in 0..steps {

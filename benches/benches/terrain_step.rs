@@ -9,7 +9,7 @@
 //! ```
 
 use divan::Bencher;
-use serpens::cli::Simulation;
+use serpens::sim::Simulation;
 
 fn main() {
     divan::main();

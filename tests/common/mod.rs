@@ -1,50 +1,23 @@
 //! Helpers shared by the integration tests: run a network in the ECS and
-//! record it.
+//! record it, read a trace, fling a robot.
 #![allow(dead_code)]
 
 use serpens::prelude::*;
 
-/// A network running in its own world.
-pub struct Sim {
-    pub world: World,
-    pub schedule: Schedule,
-    pub root: Entity,
+/// A network without a body in its own world (the library's stepping loop).
+pub fn network_sim(spec: &NetworkSpec, dt: f64) -> Simulation {
+    Simulation::from_network(spec, dt).expect("valid spec")
 }
 
-impl Sim {
-    pub fn new(spec: &NetworkSpec, dt: f64) -> Self {
-        let mut world = World::new();
-        let mut schedule = Schedule::default();
-        CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-        let root = spawn_network(&mut world, spec).expect("valid spec");
-        Self { world, schedule, root }
+/// Run until `t_end`, recording a snapshot after every step; a CPG fault panics.
+pub fn record(sim: &mut Simulation, t_end: f64) -> Vec<(f64, NetworkSnapshot)> {
+    let dt = sim.world().resource::<SimClock>().dt();
+    let mut out = Vec::new();
+    while sim.time() < t_end - 0.5 * dt {
+        sim.step().unwrap_or_else(|e| panic!("{e}"));
+        out.push((sim.time(), sim.snapshot()));
     }
-
-    pub fn time(&self) -> f64 {
-        self.world.resource::<SimClock>().time()
-    }
-
-    pub fn step(&mut self) {
-        self.schedule.run(&mut self.world);
-        if let Some(e) = &self.world.resource::<CpgFault>().0 {
-            panic!("CPG fault: {e}");
-        }
-    }
-
-    /// Run until `t_end`, recording a snapshot after every step.
-    pub fn record(&mut self, t_end: f64) -> Vec<(f64, NetworkSnapshot)> {
-        let dt = self.world.resource::<SimClock>().dt();
-        let mut out = Vec::new();
-        while self.time() < t_end - 0.5 * dt {
-            self.step();
-            out.push((self.time(), self.snapshot()));
-        }
-        out
-    }
-
-    pub fn snapshot(&mut self) -> NetworkSnapshot {
-        NetworkSnapshot::read(&mut self.world, self.root).expect("network exists")
-    }
+    out
 }
 
 /// Frequency (Hz) of a phase over the window `[t0, t1]` of a recording.
@@ -69,10 +42,11 @@ pub fn settle_time(trace: &[(f64, f64)], target: f64, tol: f64) -> f64 {
 /// multibody's root velocity (the links of a multibody move with it), or, for
 /// impulse joints, the velocity of its link `link`.
 pub fn fling(world: &mut World, robot: Entity, link: usize, speed: f32) {
-    use serpens::physics::{Joint, JointHandle, Link, Physics, Robot};
-    let robot = world.get::<Robot>(robot).expect("a robot").clone();
-    let joint = world.get::<Joint>(robot.joints[0]).expect("a joint").handle;
-    let body = world.get::<Link>(robot.links[link]).expect("a link").body;
+    use serpens::physics::{Joint, JointHandle, Link, Physics, RobotJoints, RobotLinks};
+    let joint = world.get::<RobotJoints>(robot).expect("a robot").entities()[0];
+    let joint = world.get::<Joint>(joint).expect("a joint").handle;
+    let link = world.get::<RobotLinks>(robot).expect("a robot").entities()[link];
+    let body = world.get::<Link>(link).expect("a link").body;
     let mut physics = world.resource_mut::<Physics>();
     match joint {
         JointHandle::Multibody(h) => {

@@ -1,30 +1,8 @@
-//! The `serpens` command line.
-//!
-//! - `serpens run SCENE [--duration S] [--csv FILE] [--sample-hz HZ] [--rrd FILE | --no-rrd]
-//!   [--connect [URL]] [--spawn] [--contacts] [--no-physics] [--no-footer] [--quiet] [--timing]`
-//! - `serpens check SCENE`
-//! - `serpens plot RUN.csv -o FIG.png|FIG.svg [--width W] [--height H] [--robot NAME]
-//!   [--panels layers,mnl,torques,phases,com] [--joints U.k,...] [--scene SCENE]`
-//! - `serpens sweep SWEEP [--csv FILE [--resume]] [--threads N] [--shard I/N] [--quiet]`
-//! - `serpens optimize OPT [--out DIR] [--resume] [--threads N] [--quiet]`
-//! - `serpens export-mjcf SCENE -o FILE`
-//! - `serpens list`
-//!
-//! SCENE (and SWEEP, OPT) is a file, or when no file exists at that path, the name
-//! of a preset compiled into serpens (`serpens run sidewinding`; `serpens list`
-//! prints them). `plot` takes a preset's name too: it runs the preset first.
-//!
-//! Exit codes: 0 success, 2 bad input (scene, arguments, output path), 1 a run
-//! that failed (the CPG diverged or could not step), 130 a run, sweep or
-//! optimization stopped by SIGINT, SIGTERM or SIGHUP (what it wrote is kept;
-//! a sweep or an optimization continues with `--resume`). Errors are one line per
-//! problem on stderr, starting with `error:`; nothing panics and no partial
-//! output file is left behind.
+#![doc = include_str!("../README.md")]
 
 pub mod mjcf;
 pub mod optimize;
 mod output;
-mod simulation;
 mod summary;
 pub mod sweep;
 
@@ -39,7 +17,8 @@ use serpens_model::network::TransitionTarget;
 use serpens_scene::Scene;
 use serpens_scene::presets::{PresetKind, Source};
 
-pub use simulation::Simulation;
+pub use serpens_sim::Simulation;
+use serpens_sim::step_count;
 pub use summary::Num;
 
 /// Simulate CPG-controlled snake robots described by RON scene files.
@@ -167,12 +146,12 @@ pub(crate) struct Failure {
     message: String,
 }
 
-pub(crate) fn bad_input(message: impl Into<String>) -> Failure {
-    Failure { code: 2, message: message.into() }
+pub(crate) fn bad_input(message: impl std::fmt::Display) -> Failure {
+    Failure { code: 2, message: message.to_string() }
 }
 
-pub(crate) fn run_failure(message: impl Into<String>) -> Failure {
-    Failure { code: 1, message: message.into() }
+pub(crate) fn run_failure(message: impl std::fmt::Display) -> Failure {
+    Failure { code: 1, message: message.to_string() }
 }
 
 /// Parse the command line, run it, and return the process exit code.
@@ -310,8 +289,8 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         // Long runs send longer batches: the file's manifest keeps ~1 kB per chunk.
         let flush = if duration > LONG_RUN { 30.0 } else { serpens_telemetry::FLUSH_SECONDS };
         sim.record_to(
-            recording,
-            serpens_telemetry::TelemetryPlugin::new(args.sample_hz)
+            serpens_telemetry::TelemetryPlugin::new(recording)
+                .sample_hz(args.sample_hz)
                 .with_flush_seconds(flush)
                 .with_contacts(args.contacts),
         );
@@ -384,7 +363,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     let wall = started.elapsed().as_secs_f64();
     warn(None, sim.telemetry_warnings());
-    let finished = sim.finish_recording().map_err(|e| run_failure(e.0))?;
+    let finished = sim.finish_recording().map_err(run_failure)?;
     warn(None, finished.warnings);
     let recorded = finished.file;
     if let Some(csv) = csv {
@@ -662,10 +641,6 @@ fn preset_csv(scene: &Scene, sample_hz: f64) -> Result<String, Failure> {
 }
 
 /// RK4 steps of `dt` that cover `duration` (at least one).
-fn step_count(duration: f64, dt: f64) -> u64 {
-    (duration / dt - 1e-9).ceil().max(1.0) as u64
-}
-
 fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), Failure> {
     refuse_overwriting_input("scene", path, &[("-o", output)])?;
     let scene = load(path, false)?;

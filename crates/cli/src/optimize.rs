@@ -76,7 +76,7 @@ pub fn evaluate(opt: &Optimization, values: &[f64], stop: &AtomicBool) -> Option
         let measured = opt.scene(k, values).and_then(|scene| {
             let sim = match simulate(&scene, opt.duration, true, stop) {
                 None => return Ok(None),
-                Some(sim) => sim?,
+                Some(sim) => sim.map_err(|e| e.to_string())?,
             };
             let frequency = scene.network().units.first().map_or(0.0, |u| u.frequency);
             let m = sim
@@ -381,7 +381,7 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
         &series,
         (1200, 700),
     )
-    .map_err(|e| run_failure(e.0))?;
+    .map_err(run_failure)?;
     write_file(&chart, &png)?;
     if !args.quiet {
         emit(&summary(

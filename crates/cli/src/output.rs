@@ -85,7 +85,7 @@ impl OutputFile {
         inner.flush().map_err(|e| format!("{}: write failed: {e}", self.target.display()))?;
         drop(inner);
         match self.partial.take() {
-            Some(partial) => partial.finish(),
+            Some(partial) => Ok(partial.finish()?),
             None => Ok(()),
         }
     }

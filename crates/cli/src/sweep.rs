@@ -10,6 +10,8 @@ use clap::Args;
 use rayon::prelude::*;
 use serpens_scene::sweep::Sweep;
 
+use serpens_sim::SimulationError;
+
 use crate::{Failure, Simulation, bad_input, emit, output::OutputFile, run_failure};
 
 /// `serpens sweep` arguments.
@@ -77,7 +79,8 @@ pub fn run_one(sweep: &Sweep, run: usize, stop: &AtomicBool) -> Option<RunResult
     };
     Some(
         simulate(&scene, sweep.duration, sweep.physics, stop)?
-            .map(|sim| (metrics_of(&sim, &scene), scene.warnings())),
+            .map(|sim| (metrics_of(&sim, &scene), scene.warnings()))
+            .map_err(|e| e.to_string()),
     )
 }
 
@@ -88,12 +91,12 @@ pub fn simulate(
     duration: f64,
     physics: bool,
     stop: &AtomicBool,
-) -> Option<Result<Simulation, String>> {
+) -> Option<Result<Simulation, SimulationError>> {
     let mut sim = match Simulation::new(scene, physics) {
         Ok(sim) => sim,
         Err(e) => return Some(Err(e)),
     };
-    let steps = (duration / scene.simulation().dt - 1e-9).ceil().max(1.0) as u64;
+    let steps = serpens_sim::step_count(duration, scene.simulation().dt);
     for _ in 0..steps {
         if stop.load(Ordering::Relaxed) {
             return None;

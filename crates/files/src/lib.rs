@@ -1,24 +1,48 @@
-//! Output files written atomically (see the crate README): [`PartialFile`]
-//! creates a hidden temporary file beside the resolved target and moves it
-//! into place on [`PartialFile::finish`]; dropped unfinished, it removes the
-//! temporary file. [`refuse_same_files`] checks a command's inputs and
-//! outputs before it writes anything.
+#![doc = include_str!("../README.md")]
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
+
+/// Why an output file cannot be written; the message names the path.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FileError {
+    /// The path cannot be created, written, or moved into place, or it is
+    /// not a regular file.
+    Unwritable(String),
+    /// An output that is one of the inputs, or another output.
+    SameFile(String),
+}
+
+impl std::fmt::Display for FileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FileError::Unwritable(m) | FileError::SameFile(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for FileError {}
+
+/// For callers that carry errors as text.
+impl From<FileError> for String {
+    fn from(e: FileError) -> String {
+        e.to_string()
+    }
+}
 
 /// How many symbolic links are followed before a path is refused (as the kernel's `ELOOP`).
 const MAX_LINKS: usize = 40;
 
 /// The file a write to `path` lands in: `path` itself, or the final target of
 /// the chain of symbolic links it names (a dangling link's target included).
-pub fn resolve_output(path: &Path) -> Result<PathBuf, String> {
+pub fn resolve_output(path: &Path) -> Result<PathBuf, FileError> {
     let mut current = path.to_path_buf();
     for _ in 0..MAX_LINKS {
         match std::fs::symlink_metadata(&current) {
             Ok(meta) if meta.file_type().is_symlink() => {
-                let link = std::fs::read_link(&current)
-                    .map_err(|e| format!("{}: cannot read the link: {e}", path.display()))?;
+                let link = std::fs::read_link(&current).map_err(|e| {
+                    FileError::Unwritable(format!("{}: cannot read the link: {e}", path.display()))
+                })?;
                 current = match current.parent() {
                     Some(dir) if link.is_relative() => dir.join(link),
                     _ => link,
@@ -27,7 +51,7 @@ pub fn resolve_output(path: &Path) -> Result<PathBuf, String> {
             _ => return Ok(current),
         }
     }
-    Err(format!("{}: too many levels of symbolic links", path.display()))
+    Err(FileError::Unwritable(format!("{}: too many levels of symbolic links", path.display())))
 }
 
 /// A file being written: the hidden temporary beside its target.
@@ -75,8 +99,8 @@ impl PartialFile {
     /// (through symbolic links), its directory existing (created first with
     /// `create_dirs`) — and create the temporary file, so an unwritable path
     /// fails before any work is done. Errors start with the path.
-    pub fn create(target: &Path, create_dirs: bool) -> Result<(Self, File), String> {
-        let fail = |why: String| format!("{}: {why}", target.display());
+    pub fn create(target: &Path, create_dirs: bool) -> Result<(Self, File), FileError> {
+        let fail = |why: String| FileError::Unwritable(format!("{}: {why}", target.display()));
         let resolved = resolve_output(target)?;
         let dir = match resolved.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -114,8 +138,9 @@ impl PartialFile {
     }
 
     /// Sync the temporary file and move it onto the target.
-    pub fn finish(mut self) -> Result<(), String> {
-        let fail = |e: std::io::Error| format!("{}: write failed: {e}", self.shown.display());
+    pub fn finish(mut self) -> Result<(), FileError> {
+        let fail =
+            |e: std::io::Error| FileError::Unwritable(format!("{}: write failed: {e}", self.shown.display()));
         File::open(&self.partial).and_then(|f| f.sync_all()).map_err(fail)?;
         std::fs::rename(&self.partial, &self.target).map_err(fail)?;
         self.finished = true;
@@ -162,24 +187,24 @@ fn file_id(path: &Path) -> FileId {
 /// Refuse, before anything is written, an output that is the same file as one
 /// of `inputs` or as another output. Each entry is `(what, path)`, e.g.
 /// `("--csv", path)`; the error names both, e.g. `--csv s.ron is the scene s.ron`.
-pub fn refuse_same_files(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<(), String> {
+pub fn refuse_same_files(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<(), FileError> {
     let inputs: Vec<_> = inputs.iter().map(|(what, p)| (*what, *p, file_id(p))).collect();
     let mut seen: Vec<(&str, &Path, FileId)> = Vec::new();
     for &(what, path) in outputs {
         let id = file_id(path);
         if let Some((input, input_path, _)) = inputs.iter().find(|(_, _, i)| *i == id) {
-            return Err(format!(
+            return Err(FileError::SameFile(format!(
                 "{what} {} is the {input} {}: refusing to overwrite an input",
                 path.display(),
                 input_path.display()
-            ));
+            )));
         }
         if let Some((other, other_path, _)) = seen.iter().find(|(_, _, i)| *i == id) {
-            return Err(format!(
+            return Err(FileError::SameFile(format!(
                 "{what} {} and {other} {} are the same file: give each output its own",
                 path.display(),
                 other_path.display()
-            ));
+            )));
         }
         seen.push((what, path, id));
     }
@@ -212,7 +237,7 @@ mod tests {
         dir
     }
 
-    fn write(target: &Path, text: &str) -> Result<(), String> {
+    fn write(target: &Path, text: &str) -> Result<(), FileError> {
         let (partial, mut file) = PartialFile::create(target, false)?;
         file.write_all(text.as_bytes()).unwrap();
         drop(file);
@@ -249,6 +274,8 @@ mod tests {
         let link = dir.join("out.csv");
         std::os::unix::fs::symlink("/dev/null", &link).unwrap();
         let err = PartialFile::create(&link, false).unwrap_err();
+        assert!(matches!(err, FileError::Unwritable(_)));
+        let err = err.to_string();
         assert!(err.contains("not a regular file"), "{err}");
         assert_eq!(std::fs::read_link(&link).unwrap(), Path::new("/dev/null"));
         std::fs::remove_dir_all(&dir).unwrap();
@@ -277,11 +304,15 @@ mod tests {
         std::os::unix::fs::symlink("s.ron", &alias).unwrap();
         let inputs = [("scene", scene.as_path())];
         let err = refuse_same_files(&inputs, &[("--csv", alias.as_path())]).unwrap_err();
+        assert!(matches!(err, FileError::SameFile(_)));
+        let err = err.to_string();
         assert!(err.contains("--csv") && err.contains("is the scene"), "{err}");
         // Two outputs that do not exist yet, named differently.
         let a = dir.join("x.out");
         let b = dir.join(".").join("x.out");
-        let err = refuse_same_files(&inputs, &[("--csv", a.as_path()), ("--rrd", b.as_path())]).unwrap_err();
+        let err = refuse_same_files(&inputs, &[("--csv", a.as_path()), ("--rrd", b.as_path())])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("same file"), "{err}");
         let c = dir.join("y.out");
         refuse_same_files(&inputs, &[("--csv", a.as_path()), ("--rrd", c.as_path())]).unwrap();

@@ -218,7 +218,104 @@ pub struct BodySpec {
     pub pgs_iterations: usize,
 }
 
+/// A pitch joint's axis in the link frame: the lateral `y`.
+pub const PITCH_AXIS: [f64; 3] = [0.0, 1.0, 0.0];
+/// A yaw joint's axis: the vertical `z`.
+pub const YAW_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
+
+/// The units of `joint_counts[u]` joints each, interleaved head to tail:
+/// joint 0 of every unit in unit order, then every joint 1, … (a unit
+/// with fewer joints drops out when it has none left).
+pub fn interleaved_units(joint_counts: &[usize]) -> Vec<usize> {
+    let most = joint_counts.iter().copied().max().unwrap_or(0);
+    (0..most).flat_map(|round| (0..joint_counts.len()).filter(move |&u| round < joint_counts[u])).collect()
+}
+
 impl BodySpec {
+    /// The standard robot with these joints: [`LinkSpec::default`] links,
+    /// [`MotorSpec::default`] motors, [`FrictionSpec::default`] friction,
+    /// a `±π/2` range, and a multibody chain with its converged solver settings.
+    ///
+    /// ```
+    /// use serpens_model::body::{BodySpec, JointModel, PITCH_AXIS, YAW_AXIS};
+    ///
+    /// // Unit 0 pitches, unit 1 yaws; their joints alternate along the body.
+    /// let body = BodySpec::interleaved(&[4, 4], &[PITCH_AXIS, YAW_AXIS]).with_joint_model(JointModel::Impulse);
+    /// assert_eq!(body.link_count(), 9);
+    /// assert_eq!((body.joints[1].unit, body.joints[1].index, body.joints[1].axis), (1, 0, YAW_AXIS));
+    /// assert_eq!(body.solver_iterations, JointModel::Impulse.default_solver_iterations());
+    /// ```
+    pub fn new(joints: Vec<BodyJoint>) -> Self {
+        let joint_model = JointModel::default();
+        Self {
+            joints,
+            link: LinkSpec::default(),
+            motor: MotorSpec::default(),
+            joint_limit: std::f64::consts::FRAC_PI_2,
+            friction: FrictionSpec::default(),
+            joint_model,
+            solver_iterations: joint_model.default_solver_iterations(),
+            pgs_iterations: joint_model.default_pgs_iterations(),
+        }
+    }
+
+    /// The standard robot whose units have `joint_counts[u]` joints turning
+    /// about `axes[u]` (unit vectors), interleaved ([`interleaved_units`]).
+    ///
+    /// # Panics
+    /// If `axes` is shorter than `joint_counts`.
+    pub fn interleaved(joint_counts: &[usize], axes: &[[f64; 3]]) -> Self {
+        let mut seen = vec![0; joint_counts.len()];
+        let joints = interleaved_units(joint_counts)
+            .into_iter()
+            .map(|unit| {
+                seen[unit] += 1;
+                BodyJoint { unit, index: seen[unit] - 1, axis: axes[unit], series_elastic: None }
+            })
+            .collect();
+        Self::new(joints)
+    }
+
+    /// [`Self::interleaved`] for the units of `network`: even units pitch,
+    /// odd units yaw (the paper's pitch–yaw snake).
+    pub fn alternating(network: &crate::network::NetworkSpec) -> Self {
+        let counts: Vec<usize> = network.units.iter().map(|u| u.joints.len()).collect();
+        let axes: Vec<[f64; 3]> = (0..counts.len()).map(|u| [PITCH_AXIS, YAW_AXIS][u % 2]).collect();
+        Self::interleaved(&counts, &axes)
+    }
+
+    /// Other links.
+    pub fn with_link(mut self, link: LinkSpec) -> Self {
+        self.link = link;
+        self
+    }
+
+    /// Other motors.
+    pub fn with_motor(mut self, motor: MotorSpec) -> Self {
+        self.motor = motor;
+        self
+    }
+
+    /// Other ground contact.
+    pub fn with_friction(mut self, friction: FrictionSpec) -> Self {
+        self.friction = friction;
+        self
+    }
+
+    /// Another joint range `±limit` (rad).
+    pub fn with_joint_limit(mut self, limit: f64) -> Self {
+        self.joint_limit = limit;
+        self
+    }
+
+    /// Another joint model, with its default solver settings.
+    pub fn with_joint_model(mut self, joint_model: JointModel) -> Self {
+        self.joint_model = joint_model;
+        self.solver_iterations = joint_model.default_solver_iterations();
+        self.pgs_iterations = joint_model.default_pgs_iterations();
+        self
+    }
+
     /// Number of links, `J + 1`.
     pub fn link_count(&self) -> usize {
         self.joints.len() + 1

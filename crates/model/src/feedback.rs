@@ -23,7 +23,7 @@
 //! term fades in; the phase stays continuous, and the joint command
 //! (the DMP's output) stays C¹.
 
-use crate::network::TransitionTarget;
+use crate::parameter::TransitionTarget;
 use crate::transition::{Transition, TransitionShape};
 
 /// What the controller measures, and so what its error is.

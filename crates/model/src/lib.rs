@@ -1,4 +1,6 @@
-//! The mathematics of the serpens triple-layered CPG.
+#![doc = include_str!("../README.md")]
+//!
+//! # In the code
 //!
 //! Three layers of neurons generate the joint commands of a snake robot:
 //!
@@ -19,6 +21,7 @@
 //! Everything is `f64`, time in seconds, angles in radians, frequencies in Hz.
 
 pub mod body;
+pub mod columns;
 pub mod dmp;
 pub mod feedback;
 pub mod flat;
@@ -26,6 +29,7 @@ pub mod kernel;
 pub mod kuramoto;
 pub mod mask;
 pub mod network;
+pub mod parameter;
 pub mod random;
 pub mod rk4;
 pub mod serpenoid;
@@ -68,8 +72,8 @@ pub mod prelude {
     pub use crate::kernel::{DenseCpg, KernelFault};
     pub use crate::mask::StartupMask;
     pub use crate::network::{
-        CouplingParameter, JointParameter, NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder,
-        UnitParameter,
+        CouplingParameter, JointParameter, MaskParameter, NamedParameter, NetworkBuilder, NetworkSpec,
+        TransitionTarget, UnitBuilder, UnitParameter,
     };
     pub use crate::serpenoid::{JointWave, SerpenoidShape};
     pub use crate::transition::{Transition, TransitionShape};

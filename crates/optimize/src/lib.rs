@@ -1,6 +1,6 @@
-//! CMA-ES: the covariance matrix adaptation evolution strategy (Hansen &
-//! Ostermeier 2001; the constants of Hansen's `purecma`), minimising a cost
-//! over `ℝⁿ` by ask/tell.
+#![doc = include_str!("../README.md")]
+//!
+//! # In the code
 //!
 //! Each generation samples `λ` candidates `xₖ = m + σ B D zₖ`, `zₖ ~ N(0, I)`,
 //! where `C = B D² Bᵀ` is the covariance; the caller evaluates them and

@@ -1,4 +1,6 @@
-//! Figures of a run from its CSV, without a viewer.
+#![doc = include_str!("../README.md")]
+//!
+//! # In the code
 //!
 //! [`RunTable::parse`] reads the CSV; a [`Figure`] draws a choice of panels —
 //! the paper's kinds of figure ([`PanelKind`]):
@@ -32,17 +34,31 @@ use std::ops::Range;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use serpens_model::columns::{self, JointColumn};
 
 /// The embedded font (DejaVu Sans), so figures look the same everywhere.
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-/// A plotting failure, saying where.
+/// A plotting failure; each kind's message says where.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct PlotError(pub String);
+pub enum PlotError {
+    /// The CSV is not a run's (line and column named).
+    Csv(String),
+    /// A panel list that names no panel, or something that is not one.
+    Panels(String),
+    /// A figure size out of range.
+    Size(String),
+    /// Drawing or encoding the figure failed.
+    Draw(String),
+}
 
 impl std::fmt::Display for PlotError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            PlotError::Csv(m) | PlotError::Panels(m) | PlotError::Size(m) | PlotError::Draw(m) => {
+                f.write_str(m)
+            }
+        }
     }
 }
 
@@ -62,10 +78,10 @@ impl RunTable {
     pub fn parse(text: &str) -> Result<Self, PlotError> {
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let (_, header) =
-            lines.next().ok_or_else(|| PlotError("empty file: expected a header row".into()))?;
+            lines.next().ok_or_else(|| PlotError::Csv("empty file: expected a header row".into()))?;
         let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
-        if columns.first().map(String::as_str) != Some("t") {
-            return Err(PlotError(format!(
+        if columns.first().map(String::as_str) != Some(columns::TIME) {
+            return Err(PlotError::Csv(format!(
                 "line 1: expected a serpens run CSV whose first column is `t`, found `{}`",
                 columns[0]
             )));
@@ -74,7 +90,7 @@ impl RunTable {
         for (i, line) in lines {
             let cells: Vec<&str> = line.split(',').collect();
             if cells.len() != columns.len() {
-                return Err(PlotError(format!(
+                return Err(PlotError::Csv(format!(
                     "line {}: {} values, the header has {} columns",
                     i + 1,
                     cells.len(),
@@ -83,7 +99,7 @@ impl RunTable {
             }
             for (c, cell) in cells.iter().enumerate() {
                 let v: f64 = cell.trim().parse().map_err(|_| {
-                    PlotError(format!(
+                    PlotError::Csv(format!(
                         "line {}, column {} (`{}`): `{cell}` is not a number",
                         i + 1,
                         c + 1,
@@ -94,7 +110,7 @@ impl RunTable {
             }
         }
         if values[0].len() < 2 {
-            return Err(PlotError("the CSV has fewer than two rows: nothing to plot".into()));
+            return Err(PlotError::Csv("the CSV has fewer than two rows: nothing to plot".into()));
         }
         Ok(Self { columns, values })
     }
@@ -114,8 +130,7 @@ impl RunTable {
     pub fn robots(&self) -> Vec<String> {
         let mut robots: Vec<String> = Vec::new();
         for c in &self.columns {
-            if let Some((robot, _)) =
-                c.split_once(".rgl.").filter(|(r, rest)| !r.is_empty() && rest.ends_with(".theta"))
+            if let Some(robot) = columns::robot_of_rhythm_phase(c)
                 && !robots.iter().any(|r| r == robot)
             {
                 robots.push(robot.to_string());
@@ -138,31 +153,23 @@ impl RunTable {
             .zip(&self.values)
             .filter_map(|(c, v)| c.strip_prefix(&prefix).map(|c| (c.to_string(), v.clone())))
             .unzip();
-        let columns = std::iter::once("t".to_string()).chain(columns).collect();
+        let columns = std::iter::once(columns::TIME.to_string()).chain(columns).collect();
         let values = std::iter::once(self.values[0].clone()).chain(values).collect();
         Some(RunTable { columns, values })
     }
 
     /// Unit names in file order (from the `rgl.U.theta` columns).
     pub fn units(&self) -> Vec<String> {
-        self.columns
-            .iter()
-            .filter_map(|c| c.strip_prefix("rgl.")?.strip_suffix(".theta").map(String::from))
-            .collect()
+        self.columns.iter().filter_map(|c| columns::rhythm_unit(c).map(String::from)).collect()
     }
 
-    /// Columns `prefix.U.k.suffix` of unit `unit`, in joint order.
-    fn joint_columns(&self, prefix: &str, unit: &str, suffix: &str) -> Vec<&[f64]> {
-        let head = format!("{prefix}.{unit}.");
-        let tail = format!(".{suffix}");
+    /// The `quantity` columns of unit `unit`, in joint order.
+    fn joint_columns(&self, quantity: JointColumn, unit: &str) -> Vec<&[f64]> {
         let mut found: Vec<(usize, &[f64])> = self
             .columns
             .iter()
             .enumerate()
-            .filter_map(|(i, c)| {
-                let k: usize = c.strip_prefix(&head)?.strip_suffix(&tail)?.parse().ok()?;
-                Some((k, self.values[i].as_slice()))
-            })
+            .filter_map(|(i, c)| Some((quantity.joint_of(c, unit)?, self.values[i].as_slice())))
             .collect();
         found.sort_by_key(|(k, _)| *k);
         found.into_iter().map(|(_, v)| v).collect()
@@ -211,13 +218,13 @@ impl PanelKind {
             .map(|name| {
                 Self::NAMES.iter().find(|(n, _)| *n == name).map(|(_, k)| *k).ok_or_else(|| {
                     let names: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();
-                    PlotError(format!("`{name}` is not a panel (choose from {})", names.join(", ")))
+                    PlotError::Panels(format!("`{name}` is not a panel (choose from {})", names.join(", ")))
                 })
             })
             .collect();
         let kinds = kinds?;
         if kinds.is_empty() {
-            return Err(PlotError("no panels given".into()));
+            return Err(PlotError::Panels("no panels given".into()));
         }
         Ok(kinds)
     }
@@ -280,13 +287,15 @@ impl Figure {
     fn check(&self) -> Result<(), PlotError> {
         // Registering twice is harmless; the font is valid (tested).
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-            .map_err(|_| PlotError("the embedded font is unreadable".into()))?;
+            .map_err(|_| PlotError::Draw("the embedded font is unreadable".into()))?;
         let (w, h) = (self.width, self.height);
         if !(200..=10_000).contains(&w) || !(200..=10_000).contains(&h) {
-            return Err(PlotError(format!("figure size {w}×{h}: each side must be 200 … 10000 pixels")));
+            return Err(PlotError::Size(format!(
+                "figure size {w}×{h}: each side must be 200 … 10000 pixels"
+            )));
         }
         if self.panels.is_empty() {
-            return Err(PlotError("no panels given".into()));
+            return Err(PlotError::Panels("no panels given".into()));
         }
         Ok(())
     }
@@ -345,7 +354,7 @@ impl Figure {
                     self.time_panel(area, &style, &ψ, t_range.clone())?;
                 }
                 PanelKind::Motoneurons => {
-                    let lines = self.joint_lines(table, "mnl", "y", None);
+                    let lines = self.joint_lines(table, JointColumn::Output, None);
                     let y = TimePanel {
                         title: "MNL outputs y",
                         x_label: "t (s)",
@@ -355,7 +364,7 @@ impl Figure {
                     self.time_panel(area, &style, &y, t_range.clone())?;
                 }
                 PanelKind::Torques => {
-                    let lines = self.joint_lines(table, "joint", "torque", self.joints.as_deref());
+                    let lines = self.joint_lines(table, JointColumn::Torque, self.joints.as_deref());
                     let torques = TimePanel {
                         title: "Joint torques",
                         x_label: "t (s)",
@@ -394,11 +403,12 @@ impl Figure {
         let thin = self.size(1.0, 1.0) as u32;
         for (u, name) in table.units().iter().enumerate() {
             let c = unit_colour(u);
-            for (k, theta) in table.joint_columns("pgl", name, "theta").into_iter().enumerate() {
-                let label = (k == 0).then(|| format!("pgl.{name}.* (thin)"));
+            for (k, theta) in table.joint_columns(JointColumn::PatternPhase, name).into_iter().enumerate() {
+                let label =
+                    (k == 0).then(|| format!("{} (thin)", JointColumn::PatternPhase.unit_label(name)));
                 lines.push(line(t, theta.iter().map(|v| v.sin()), lighter(c), thin, label));
             }
-            if let Some(theta) = table.column(&format!("rgl.{name}.theta")) {
+            if let Some(theta) = table.column(&columns::rhythm_phase(name)) {
                 let label = Some(format!("rgl.{name} (thick)"));
                 lines.push(line(t, theta.iter().map(|v| v.sin()), c, 3 * thin, label));
             }
@@ -410,19 +420,18 @@ impl Figure {
     fn joint_lines(
         &self,
         table: &RunTable,
-        prefix: &str,
-        suffix: &str,
+        quantity: JointColumn,
         only: Option<&[(String, usize)]>,
     ) -> Vec<Line> {
         let t = table.time();
         let width = self.size(1.0, 1.0) as u32;
         let mut lines = Vec::new();
         for (u, name) in table.units().iter().enumerate() {
-            for (k, v) in table.joint_columns(prefix, name, suffix).into_iter().enumerate() {
+            for (k, v) in table.joint_columns(quantity, name).into_iter().enumerate() {
                 let label = match only {
                     Some(joints) if !joints.iter().any(|(un, j)| un == name && *j == k) => continue,
                     Some(_) => Some(format!("{name}[{k}]")),
-                    None => (k == 0).then(|| format!("{prefix}.{name}.*")),
+                    None => (k == 0).then(|| quantity.unit_label(name)),
                 };
                 let colour = if only.is_some() { unit_colour(lines.len()) } else { unit_colour(u) };
                 lines.push(line(
@@ -454,8 +463,8 @@ impl Figure {
         let mut lines = Vec::new();
         for (i, pair) in pairs.iter().enumerate() {
             let (Some(a), Some(b)) = (
-                table.column(&format!("rgl.{}.theta", pair.a)),
-                table.column(&format!("rgl.{}.theta", pair.b)),
+                table.column(&columns::rhythm_phase(&pair.a)),
+                table.column(&columns::rhythm_phase(&pair.b)),
             ) else {
                 continue;
             };
@@ -565,7 +574,7 @@ impl Figure {
         table: &RunTable,
     ) -> Result<(), PlotError> {
         let title = "COM trajectory (top view)";
-        let path = match (table.column("com.x"), table.column("com.y")) {
+        let path = match (table.column(columns::COM[0]), table.column(columns::COM[1])) {
             (Some(x), Some(y)) => {
                 line(x, y.iter().copied(), RGBColor(60, 60, 60), self.size(2.0, 1.0) as u32, None)
             }
@@ -824,7 +833,7 @@ fn span(values: impl Iterator<Item = f64>) -> Range<f64> {
 }
 
 fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {
-    PlotError(format!("drawing failed: {e:?}"))
+    PlotError::Draw(format!("drawing failed: {e:?}"))
 }
 
 /// RGB8 pixels as a PNG file.
@@ -833,7 +842,7 @@ fn encode_png(pixels: &[u8], width: u32, height: u32) -> Result<Vec<u8>, PlotErr
     let mut encoder = png::Encoder::new(&mut out, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
-    let fail = |e: png::EncodingError| PlotError(format!("PNG encoding failed: {e}"));
+    let fail = |e: png::EncodingError| PlotError::Draw(format!("PNG encoding failed: {e}"));
     let mut writer = encoder.write_header().map_err(fail)?;
     writer.write_image_data(pixels).map_err(fail)?;
     writer.finish().map_err(fail)?;
@@ -946,7 +955,7 @@ mod tests {
     #[test]
     fn panel_lists_name_the_bad_entry() {
         assert_eq!(PanelKind::parse_list("layers, com").unwrap(), [PanelKind::Layers, PanelKind::Com]);
-        let e = PanelKind::parse_list("layers,torque").unwrap_err().0;
+        let e = PanelKind::parse_list("layers,torque").unwrap_err().to_string();
         assert_eq!(e, "`torque` is not a panel (choose from layers, mnl, torques, phases, com)");
         assert!(PanelKind::parse_list(" , ").is_err());
     }
@@ -969,20 +978,23 @@ mod tests {
 
     #[test]
     fn malformed_csv_errors_name_the_line_and_column() {
-        assert_eq!(RunTable::parse("").unwrap_err().0, "empty file: expected a header row");
-        assert!(RunTable::parse("x,y\n1,2\n").unwrap_err().0.contains("first column is `t`"));
-        let e = RunTable::parse("t,rgl.a.theta\n0,0\n1,abc\n").unwrap_err().0;
+        assert_eq!(
+            RunTable::parse("").unwrap_err(),
+            PlotError::Csv("empty file: expected a header row".into())
+        );
+        assert!(RunTable::parse("x,y\n1,2\n").unwrap_err().to_string().contains("first column is `t`"));
+        let e = RunTable::parse("t,rgl.a.theta\n0,0\n1,abc\n").unwrap_err().to_string();
         assert_eq!(e, "line 3, column 2 (`rgl.a.theta`): `abc` is not a number");
-        let e = RunTable::parse("t,rgl.a.theta\n0,0\n1\n").unwrap_err().0;
+        let e = RunTable::parse("t,rgl.a.theta\n0,0\n1\n").unwrap_err().to_string();
         assert_eq!(e, "line 3: 1 values, the header has 2 columns");
-        assert!(RunTable::parse("t\n0\n").unwrap_err().0.contains("fewer than two rows"));
+        assert!(RunTable::parse("t\n0\n").unwrap_err().to_string().contains("fewer than two rows"));
     }
 
     #[test]
     fn joint_columns_come_in_joint_order() {
         let t =
             RunTable::parse("t,mnl.a.1.y,mnl.a.0.y,mnl.ab.0.y,rgl.a.theta\n0,1,0,5,0\n1,1,0,5,0\n").unwrap();
-        let cols = t.joint_columns("mnl", "a", "y");
+        let cols = t.joint_columns(JointColumn::Output, "a");
         assert_eq!(cols.len(), 2, "mnl.ab.* is another unit");
         assert_eq!((cols[0][0], cols[1][0]), (0.0, 1.0));
         assert_eq!(t.units(), ["a"]);

@@ -1,4 +1,6 @@
-//! The serpens scene format.
+#![doc = include_str!("../README.md")]
+//!
+//! # In the code
 //!
 //! A scene is a RON file: simulation settings, functional units, RGL
 //! couplings, the robot body and a schedule of transitions. [`Scene::load`]
@@ -32,6 +34,7 @@ use std::path::Path;
 use serpens_model::body::{BodyJoint, BodySpec, SeriesElastic};
 use serpens_model::dmp::{DesiredFunction, Harmonic};
 use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PiLaw};
+pub use serpens_model::network::SpecError;
 use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
 use serpens_model::random::SplitMix64;
 use serpens_model::serpenoid::SerpenoidShape;
@@ -85,13 +88,10 @@ pub enum SceneError {
         /// What was expected.
         message: String,
     },
-    /// A value that parses but makes no sense.
-    Semantic {
-        /// Field path, e.g. `units[1].overrides[3].amplitude`.
-        path: String,
-        /// What is wrong.
-        message: String,
-    },
+    /// A value that parses but makes no sense, at a field path such as
+    /// `units[1].overrides[3].amplitude` (the same field-path error as a
+    /// network spec's, [`SpecError`]).
+    Semantic(SpecError),
 }
 
 /// Every problem found in one scene.
@@ -115,7 +115,9 @@ impl fmt::Display for SceneErrors {
                 SceneError::Syntax { line, column, message } => {
                     format!("{}:{line}:{column}: {message}", self.origin)
                 }
-                SceneError::Semantic { path, message } => format!("{}: {path}: {message}", self.origin),
+                SceneError::Semantic(SpecError { path, message }) => {
+                    format!("{}: {path}: {message}", self.origin)
+                }
             };
             for c in line.chars() {
                 match c {
@@ -195,25 +197,20 @@ impl Scene {
         let dt = file.simulation.dt;
         let unstable = |path: String, network: &NetworkSpec| {
             let max_dt = network.max_stable_dt();
-            (dt > max_dt).then(|| SceneError::Semantic {
+            (dt > max_dt).then(|| SceneError::Semantic(SpecError {
                 path,
                 message: format!(
                     "{} s is unstable for these couplings and gains: RK4 needs dt ≤ {} s (lower dt or the weights)",
                     serpens_model::readable(dt),
                     serpens_model::readable(max_dt)
                 ),
-            })
+            }))
         };
         let own = if file.units.is_empty() {
             None
         } else {
-            let network = build_network(&file, &name).map_err(|e| {
-                fail(
-                    e.0.into_iter()
-                        .map(|e| SceneError::Semantic { path: e.path, message: e.message })
-                        .collect(),
-                )
-            })?;
+            let network = build_network(&file, &name)
+                .map_err(|e| fail(e.0.into_iter().map(SceneError::Semantic).collect()))?;
             if let Some(e) = unstable("simulation.dt".into(), &network) {
                 return Err(fail(vec![e]));
             }
@@ -264,7 +261,10 @@ impl Scene {
         let mut scene = Scene { name, origin: origin.to_string(), file, robots, terrain };
         for (i, p) in parameters.iter().enumerate() {
             let at = |field: &str, message: String| {
-                fail(vec![SceneError::Semantic { path: format!("parameters[{i}].{field}"), message }])
+                fail(vec![SceneError::Semantic(SpecError {
+                    path: format!("parameters[{i}].{field}"),
+                    message,
+                })])
             };
             let Some(target) = resolve_target(&scene.file, &p.target) else {
                 return Err(at("target", format!("{:?} names nothing in this scene", p.target)));
@@ -503,7 +503,8 @@ fn read_heights(
     cell: f64,
     scale: f64,
 ) -> Result<Heightfield, SceneError> {
-    let semantic = |message: String| SceneError::Semantic { path: "ground.surface.file".into(), message };
+    let semantic =
+        |message: String| SceneError::Semantic(SpecError { path: "ground.surface.file".into(), message });
     let References::Beside(base) = references else {
         return Err(semantic(format!("{file}: a preset reads no files (use `Rough` noise)")));
     };
@@ -616,7 +617,8 @@ impl References {
         match self {
             References::Beside(base) => robot_of(&base.join(reference), at),
             References::Presets => {
-                let semantic = |message: String| SceneError::Semantic { path: at.to_string(), message };
+                let semantic =
+                    |message: String| SceneError::Semantic(SpecError { path: at.to_string(), message });
                 match presets::referenced(reference) {
                     Some(preset) => robot_of_scene(Scene::from_preset(preset), preset.file, &semantic),
                     None => Err(vec![semantic(format!("{reference}: names no preset scene"))]),
@@ -653,7 +655,7 @@ impl Drop for Loading {
 /// so is a file that is not a `.ron` scene (its content is never echoed) or
 /// that is already being loaded (a cycle, named file by file).
 fn robot_of(path: &Path, at: &str) -> Result<(NetworkSpec, BodySpec), Vec<SceneError>> {
-    let semantic = |message: String| SceneError::Semantic { path: at.to_string(), message };
+    let semantic = |message: String| SceneError::Semantic(SpecError { path: at.to_string(), message });
     if path.extension().is_none_or(|e| e != "ron") {
         return Err(vec![semantic(format!("{}: must name a `.ron` scene file", path.display()))]);
     }
@@ -765,23 +767,23 @@ fn fraction_for_integer(text: &str, line: usize, column: usize) -> Option<String
 }
 
 /// The network parameter a target names, if it exists in `file`.
-pub(crate) fn resolve_target(file: &SceneFile, target: &TargetSettings) -> Option<TransitionTarget> {
+pub(crate) fn resolve_target(file: &SceneFile, target: &NamedParameter) -> Option<TransitionTarget> {
     let unit = |name: &str| file.units.iter().position(|u| u.name == name);
     Some(match target {
-        TargetSettings::Unit(u, parameter) => {
+        NamedParameter::Unit(u, parameter) => {
             TransitionTarget::Unit { unit: unit(u)?, parameter: *parameter }
         }
-        TargetSettings::Joint(u, joint, parameter) => {
+        NamedParameter::Joint(u, joint, parameter) => {
             let unit = unit(u)?;
             (*joint < file.units[unit].joints).then_some(())?;
             TransitionTarget::Joint { unit, joint: *joint, parameter: *parameter }
         }
-        TargetSettings::Coupling(a, b, parameter) => {
+        NamedParameter::Coupling(a, b, parameter) => {
             let coupling =
                 validate::couplings(file).iter().position(|c| (&c.between.0, &c.between.1) == (a, b))?;
             TransitionTarget::Coupling { coupling, parameter: *parameter }
         }
-        TargetSettings::Mask(parameter) => TransitionTarget::Mask { parameter: *parameter },
+        NamedParameter::Mask(parameter) => TransitionTarget::Mask { parameter: *parameter },
     })
 }
 
@@ -862,10 +864,10 @@ fn build_network(file: &SceneFile, name: &str) -> Result<NetworkSpec, serpens_mo
             to: t.to,
         };
         builder = match &t.target {
-            TargetSettings::Unit(u, p) => builder.unit_transition(u, *p, transition),
-            TargetSettings::Joint(u, k, p) => builder.joint_transition(u, *k, *p, transition),
-            TargetSettings::Coupling(a, b, p) => builder.coupling_transition(a, b, *p, transition),
-            TargetSettings::Mask(p) => builder.mask_transition(*p, transition),
+            NamedParameter::Unit(u, p) => builder.unit_transition(u, *p, transition),
+            NamedParameter::Joint(u, k, p) => builder.joint_transition(u, *k, *p, transition),
+            NamedParameter::Coupling(a, b, p) => builder.coupling_transition(a, b, *p, transition),
+            NamedParameter::Mask(p) => builder.mask_transition(*p, transition),
         };
     }
     let (controllers, phase) = resolve_feedback(file);
@@ -937,8 +939,8 @@ fn resolve_body(file: &SceneFile) -> BodySpec {
             let index = seen[unit];
             seen[unit] += 1;
             let axis = match file.units[unit].axis {
-                JointAxis::Pitch => [0.0, 1.0, 0.0],
-                JointAxis::Yaw => [0.0, 0.0, 1.0],
+                JointAxis::Pitch => serpens_model::body::PITCH_AXIS,
+                JointAxis::Yaw => serpens_model::body::YAW_AXIS,
                 JointAxis::Vector(x, y, z) => {
                     let n = (x * x + y * y + z * z).sqrt();
                     [x / n, y / n, z / n]

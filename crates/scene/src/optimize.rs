@@ -25,10 +25,11 @@
 use std::path::Path;
 
 use serde::Deserialize;
+use serpens_model::network::SpecError;
 use serpens_model::network::TransitionTarget;
 
 use crate::sweep::label;
-use crate::{ParameterSettings, Scene, SceneError, SceneErrors, TargetSettings, parse_ron, resolve_target};
+use crate::{NamedParameter, ParameterSettings, Scene, SceneError, SceneErrors, parse_ron, resolve_target};
 
 /// Most evaluations (generations × population × scenes) an optimization may ask for.
 pub const MAX_EVALUATIONS: usize = 1_000_000;
@@ -73,7 +74,7 @@ fn default_sigma() -> f64 {
 #[serde(deny_unknown_fields)]
 pub struct SearchAxisSettings {
     /// The parameter, as in a transition's `target`.
-    pub target: TargetSettings,
+    pub target: NamedParameter,
     /// The values it may take, `(lo, hi)`.
     pub range: (f64, f64),
 }
@@ -111,7 +112,7 @@ pub struct SearchAxis {
     /// Column label (`yaw.Amplitude`).
     pub label: String,
     /// As written in the file.
-    pub target: TargetSettings,
+    pub target: NamedParameter,
     /// The parameter in each scene, in the order of [`Optimization::scenes`].
     pub targets: Vec<TransitionTarget>,
     /// `(lo, hi)`, `lo < hi`.
@@ -157,10 +158,10 @@ impl Optimization {
         for (i, name) in file.scenes.iter().enumerate() {
             let scene_path = beside.join(name);
             if scene_path.extension().is_none_or(|e| e != "ron") {
-                return Err(fail(vec![SceneError::Semantic {
+                return Err(fail(vec![SceneError::Semantic(SpecError {
                     path: format!("scenes[{i}]"),
                     message: format!("{}: must name a `.ron` scene file", scene_path.display()),
-                }]));
+                })]));
             }
             scenes.push(Scene::load(scene_path)?);
         }
@@ -176,10 +177,10 @@ impl Optimization {
         let mut scenes = Vec::new();
         for (i, name) in file.scenes.iter().enumerate() {
             let Some(scene) = crate::presets::referenced(name) else {
-                return Err(fail(vec![SceneError::Semantic {
+                return Err(fail(vec![SceneError::Semantic(SpecError {
                     path: format!("scenes[{i}]"),
                     message: format!("{name}: names no preset scene"),
-                }]));
+                })]));
             };
             scenes.push(Scene::from_preset(scene)?);
         }
@@ -200,7 +201,8 @@ impl Optimization {
         origin: &str,
     ) -> Result<Optimization, SceneErrors> {
         let mut errors = Vec::new();
-        let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
+        let mut err =
+            |path: String, message: String| errors.push(SceneError::Semantic(SpecError { path, message }));
         if scenes.is_empty() {
             err("scenes".into(), "an optimization needs at least one scene".into());
         }

@@ -6,7 +6,6 @@ use serpens_model::body::{FrictionSpec, JointModel, LinkSpec, MotorSpec};
 use serpens_model::dmp::{DmpGains, DmpMode};
 pub use serpens_model::feedback::PhaseSignal;
 use serpens_model::mask::StartupMask;
-use serpens_model::network::{CouplingParameter, JointParameter, MaskParameter, UnitParameter};
 
 /// A whole scene file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -62,7 +61,7 @@ pub struct SceneFile {
 #[serde(deny_unknown_fields)]
 pub struct ParameterSettings {
     /// The parameter, as in a transition's `target`.
-    pub target: TargetSettings,
+    pub target: NamedParameter,
     /// Its value for the whole run.
     pub value: f64,
 }
@@ -280,7 +279,7 @@ pub struct FeedbackSettings {
     /// What it measures.
     pub signal: SignalSettings,
     /// The parameter it moves, named like a transition's target.
-    pub output: TargetSettings,
+    pub output: NamedParameter,
     /// Proportional gain (parameter units per rad of error).
     pub kp: f64,
     /// Integral gain (per rad·s). Default 0.
@@ -597,18 +596,12 @@ impl Default for BodySettings {
     }
 }
 
-/// What a transition moves.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-pub enum TargetSettings {
-    /// `Unit("yaw", Amplitude)`.
-    Unit(String, UnitParameter),
-    /// `Joint("yaw", 3, Amplitude)`.
-    Joint(String, usize, JointParameter),
-    /// `Coupling("pitch", "yaw", PhaseBias)`: the coupling `between: ("pitch", "yaw")`.
-    Coupling(String, String, CouplingParameter),
-    /// `Mask(Steepness)` or `Mask(Midpoint)`: the start-up mask's `κ` or `μ`.
-    Mask(MaskParameter),
-}
+/// What a transition moves: a parameter named by its units' names.
+pub use serpens_model::parameter::NamedParameter;
+
+/// The name [`NamedParameter`] had in the scene schema.
+#[deprecated(since = "0.2.0", note = "the scene schema uses `NamedParameter`")]
+pub type TargetSettings = NamedParameter;
 
 /// Shape of a transition.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
@@ -627,7 +620,7 @@ pub enum ShapeSettings {
 #[serde(deny_unknown_fields)]
 pub struct TransitionSettings {
     /// What moves.
-    pub target: TargetSettings,
+    pub target: NamedParameter,
     /// Target value.
     pub to: f64,
     /// `t1` (s).

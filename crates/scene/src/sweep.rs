@@ -20,11 +20,12 @@
 use std::path::Path;
 
 use serde::Deserialize;
+use serpens_model::network::SpecError;
 use serpens_model::network::TransitionTarget;
 
 use serpens_model::random::SplitMix64;
 
-use crate::{Scene, SceneError, SceneErrors, TargetSettings, parse_ron, resolve_target};
+use crate::{NamedParameter, Scene, SceneError, SceneErrors, parse_ron, resolve_target};
 
 /// Most runs a sweep may have (grid or samples).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -56,7 +57,7 @@ pub struct SweepFile {
 #[serde(deny_unknown_fields)]
 pub struct AxisSettings {
     /// The parameter, as in a transition's `target`.
-    pub target: TargetSettings,
+    pub target: NamedParameter,
     /// Grid values.
     #[serde(default)]
     pub values: Vec<f64>,
@@ -81,12 +82,12 @@ pub struct Sweep {
 }
 
 /// A target's column label: `yaw.Amplitude`, `yaw.2.Offset`, `pitch-yaw.PhaseBias`, `mask.Midpoint`.
-pub(crate) fn label(target: &TargetSettings) -> String {
+pub(crate) fn label(target: &NamedParameter) -> String {
     match target {
-        TargetSettings::Unit(u, p) => format!("{u}.{p:?}"),
-        TargetSettings::Joint(u, k, p) => format!("{u}.{k}.{p:?}"),
-        TargetSettings::Coupling(a, b, p) => format!("{a}-{b}.{p:?}"),
-        TargetSettings::Mask(p) => format!("mask.{p:?}"),
+        NamedParameter::Unit(u, p) => format!("{u}.{p:?}"),
+        NamedParameter::Joint(u, k, p) => format!("{u}.{k}.{p:?}"),
+        NamedParameter::Coupling(a, b, p) => format!("{a}-{b}.{p:?}"),
+        NamedParameter::Mask(p) => format!("mask.{p:?}"),
     }
 }
 
@@ -100,10 +101,10 @@ impl Sweep {
         let file: SweepFile = parse_ron(&text).map_err(|e| fail(vec![e]))?;
         let scene_path = path.parent().unwrap_or(Path::new(".")).join(&file.scene);
         if scene_path.extension().is_none_or(|e| e != "ron") {
-            return Err(fail(vec![SceneError::Semantic {
+            return Err(fail(vec![SceneError::Semantic(SpecError {
                 path: "scene".into(),
                 message: format!("{}: must name a `.ron` scene file", scene_path.display()),
-            }]));
+            })]));
         }
         Self::from_file(file, Scene::load(scene_path)?, &origin)
     }
@@ -115,10 +116,10 @@ impl Sweep {
         let fail = |errors| SceneErrors { origin: origin.clone(), errors };
         let file: SweepFile = parse_ron(preset.text).map_err(|e| fail(vec![e]))?;
         let Some(scene) = crate::presets::referenced(&file.scene) else {
-            return Err(fail(vec![SceneError::Semantic {
+            return Err(fail(vec![SceneError::Semantic(SpecError {
                 path: "scene".into(),
                 message: format!("{}: names no preset scene", file.scene),
-            }]));
+            })]));
         };
         Self::from_file(file, Scene::from_preset(scene)?, &origin)
     }
@@ -135,7 +136,8 @@ impl Sweep {
     fn from_file(file: SweepFile, base: Scene, origin: &str) -> Result<Sweep, SceneErrors> {
         let fail = |errors| SceneErrors { origin: origin.to_string(), errors };
         let mut errors = Vec::new();
-        let mut err = |path: String, message: String| errors.push(SceneError::Semantic { path, message });
+        let mut err =
+            |path: String, message: String| errors.push(SceneError::Semantic(SpecError { path, message }));
         if base.robots().len() > 1 {
             err("scene".into(), base.several_robots("a sweep varies a scene of one robot"));
         }

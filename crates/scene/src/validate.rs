@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use serpens_model::network::SpecError;
 use serpens_model::network::{JointParameter, UnitParameter};
 
 use crate::SceneError;
@@ -30,7 +31,7 @@ struct Problems(Vec<SceneError>);
 
 impl Problems {
     fn add(&mut self, path: impl Into<String>, message: impl Into<String>) {
-        self.0.push(SceneError::Semantic { path: path.into(), message: message.into() });
+        self.0.push(SceneError::Semantic(SpecError { path: path.into(), message: message.into() }));
     }
 
     fn finite(&mut self, path: impl Into<String>, value: f64) -> bool {
@@ -99,13 +100,8 @@ pub(crate) fn joint_order(file: &SceneFile) -> Vec<usize> {
     match &file.body.order {
         Some(names) => names.iter().filter_map(|n| file.units.iter().position(|u| &u.name == n)).collect(),
         None => {
-            let most = file.units.iter().map(|u| u.joints).max().unwrap_or(0);
-            (0..most)
-                .flat_map(|round| (0..file.units.len()).filter(move |&u| round < file.units[u].joints))
-                .collect::<Vec<_>>()
-                .into_iter()
-                .filter(|&u| file.units[u].joints > 0)
-                .collect()
+            let counts: Vec<usize> = file.units.iter().map(|u| u.joints).collect();
+            serpens_model::body::interleaved_units(&counts)
         }
     }
 }
@@ -407,7 +403,7 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         .transitions
         .iter()
         .map(|t| match &t.target {
-            TargetSettings::Unit(name, _) => {
+            NamedParameter::Unit(name, _) => {
                 file.units.iter().find(|u| &u.name == name).map_or(1, |u| u.joints.saturating_add(1))
             }
             _ => 1,
@@ -536,19 +532,19 @@ pub(crate) fn feedback_names(file: &SceneFile) -> Vec<(String, String)> {
 fn check_target(
     p: &mut Problems,
     field: &str,
-    target: &TargetSettings,
+    target: &NamedParameter,
     file: &SceneFile,
     unit_index: &BTreeMap<&str, usize>,
     couplings: &[CouplingSettings],
 ) -> (bool, bool) {
     let known = |name: &str| unit_index.contains_key(name);
     match target {
-        TargetSettings::Unit(name, _) => {
+        NamedParameter::Unit(name, _) => {
             if !known(name) {
                 p.add(field.to_string(), format!("unknown unit `{name}`"));
             }
         }
-        TargetSettings::Joint(name, k, parameter) => {
+        NamedParameter::Joint(name, k, parameter) => {
             match unit_index.get(name.as_str()) {
                 None => p.add(field.to_string(), format!("unknown unit `{name}`")),
                 Some(&u) if *k >= file.units[u].joints => p.add(
@@ -564,7 +560,7 @@ fn check_target(
                 );
             }
         }
-        TargetSettings::Coupling(a, b, _) => {
+        NamedParameter::Coupling(a, b, _) => {
             let exists = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (a, b));
             if !exists {
                 let reversed = couplings.iter().any(|c| (&c.between.0, &c.between.1) == (b, a));
@@ -576,7 +572,7 @@ fn check_target(
                 p.add(field.to_string(), format!("no coupling between (\"{a}\", \"{b}\"){hint}"));
             }
         }
-        TargetSettings::Mask(_) => {}
+        NamedParameter::Mask(_) => {}
     }
     value_bounds(target)
 }
@@ -584,10 +580,10 @@ fn check_target(
 /// Whether a target's values must be `> 0` (τ, α, the mask's steepness) and
 /// whether `≥ 0` (frequencies, weights), for transitions, controllers and
 /// sweep axes alike.
-pub(crate) fn value_bounds(target: &TargetSettings) -> (bool, bool) {
+pub(crate) fn value_bounds(target: &NamedParameter) -> (bool, bool) {
     use serpens_model::network::{CouplingParameter, MaskParameter};
     match target {
-        TargetSettings::Unit(_, parameter) => (
+        NamedParameter::Unit(_, parameter) => (
             matches!(parameter, UnitParameter::TimeConstant | UnitParameter::Gain),
             matches!(
                 parameter,
@@ -597,18 +593,18 @@ pub(crate) fn value_bounds(target: &TargetSettings) -> (bool, bool) {
                     | UnitParameter::DriveWeight
             ),
         ),
-        TargetSettings::Joint(_, _, parameter) => (
+        NamedParameter::Joint(_, _, parameter) => (
             matches!(parameter, JointParameter::TimeConstant | JointParameter::Gain),
             matches!(parameter, JointParameter::Frequency | JointParameter::Weight),
         ),
-        TargetSettings::Coupling(_, _, parameter) => (false, *parameter == CouplingParameter::Weight),
-        TargetSettings::Mask(parameter) => (*parameter == MaskParameter::Steepness, false),
+        NamedParameter::Coupling(_, _, parameter) => (false, *parameter == CouplingParameter::Weight),
+        NamedParameter::Mask(parameter) => (*parameter == MaskParameter::Steepness, false),
     }
 }
 
 /// What is wrong with `v` as a value of `target` (a scene's own check of
 /// that field), if anything.
-pub(crate) fn value_problem(target: &TargetSettings, v: f64) -> Option<String> {
+pub(crate) fn value_problem(target: &NamedParameter, v: f64) -> Option<String> {
     let (positive, non_negative) = value_bounds(target);
     if !v.is_finite() {
         Some(format!("must be a finite number, got {v}"))

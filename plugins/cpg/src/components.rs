@@ -2,7 +2,7 @@
 //!
 //! | entity | components |
 //! |---|---|
-//! | network root | [`CpgNetwork`], [`NetworkMask`], [`NetworkLayout`], [`NetworkIndex`], [`NetworkMembers`] |
+//! | network root | [`CpgNetwork`], [`NetworkMask`], [`NetworkLayout`], [`NetworkMembers`], [`SpawnedFrom`](crate::SpawnedFrom) |
 //! | RGL interneuron | [`RhythmNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`] |
 //! | PGL interneuron | [`PatternNeuron`], [`Phase`], [`IntrinsicFrequency`], [`Couplings`], [`InNetwork`], optionally [`PhaseInput`] |
 //! | MNL motoneuron | [`Motoneuron`], [`DrivenBy`], [`DesiredOutput`], [`MotoneuronGains`], [`MotoneuronState`], [`MotorCommand`], [`InNetwork`] |
@@ -41,10 +41,34 @@ pub struct NetworkLayout {
     pub units: Vec<UnitLayout>,
 }
 
+impl NetworkLayout {
+    /// The unit of this name.
+    pub fn unit(&self, name: &str) -> Option<&UnitLayout> {
+        self.units.iter().find(|u| u.name == name)
+    }
+
+    /// The RGL neuron of unit `unit`.
+    pub fn rhythm(&self, unit: &str) -> Option<Entity> {
+        self.unit(unit).map(|u| u.rhythm)
+    }
+
+    /// The PGL neuron of joint `k` (from the head) of unit `unit`.
+    pub fn pattern(&self, unit: &str, k: usize) -> Option<Entity> {
+        self.unit(unit)?.pattern.get(k).copied()
+    }
+
+    /// The motoneuron of joint `k` of unit `unit`: its [`MotorCommand`] is
+    /// that joint's command.
+    pub fn motoneuron(&self, unit: &str, k: usize) -> Option<Entity> {
+        self.unit(unit)?.motoneurons.get(k).copied()
+    }
+}
+
 /// The entities of a network in its spec's graph order: how a
 /// [`ParameterRef`](serpens_model::network::ParameterRef) of that spec names
-/// an entity (see [`NetworkIndex::resolve`](crate::transitions)).
-#[derive(Component, Clone, Debug, PartialEq)]
+/// an entity (see [`NetworkIndex::resolve`](crate::transitions)). Not a
+/// component: [`NetworkIndex::of`] reads it off the [`NetworkLayout`].
+#[derive(Clone, Debug, PartialEq)]
 pub struct NetworkIndex {
     /// The network's root entity (it holds the [`NetworkMask`]).
     pub network: Entity,
@@ -54,9 +78,16 @@ pub struct NetworkIndex {
     pub motoneurons: Vec<Entity>,
 }
 
-impl Default for NetworkIndex {
-    fn default() -> Self {
-        Self { network: Entity::PLACEHOLDER, neurons: Vec::new(), motoneurons: Vec::new() }
+impl NetworkIndex {
+    /// The graph order of the network at `network` with this layout: the RGL
+    /// neurons by unit, then every unit's PGL neurons in body order; the
+    /// motoneurons unit by unit.
+    pub fn of(network: Entity, layout: &NetworkLayout) -> Self {
+        let units = &layout.units;
+        let neurons =
+            units.iter().map(|u| u.rhythm).chain(units.iter().flat_map(|u| u.pattern.iter().copied()));
+        let motoneurons = units.iter().flat_map(|u| u.motoneurons.iter().copied()).collect();
+        Self { network, neurons: neurons.collect(), motoneurons }
     }
 }
 
@@ -185,7 +216,27 @@ pub struct MotoneuronState {
 }
 
 /// The masked joint command `u = y·σ(κ(t − μ))` and its rate `u̇`, ready for
-/// a joint motor (position target and velocity feed-forward).
+/// a joint motor (position target and velocity feed-forward). Final after
+/// `CpgSystems::Mask`: read it in `CpgSystems::Actuate`.
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use serpens_cpg::prelude::*;
+///
+/// /// An actuator of our own: print joint 1 of `unit2`'s command.
+/// fn actuate(motoneurons: Query<(&Motoneuron, &MotorCommand)>) {
+///     for (m, command) in &motoneurons {
+///         if (m.unit, m.joint) == (1, 1) {
+///             assert!(command.position.abs() < 1.0);
+///         }
+///     }
+/// }
+/// let (mut world, mut schedule) = (World::new(), Schedule::default());
+/// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+/// schedule.add_systems(actuate.in_set(CpgSystems::Actuate));
+/// spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+/// schedule.run(&mut world);
+/// ```
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct MotorCommand {
     /// `u` (rad).

@@ -1,7 +1,7 @@
 //! Integration of every CPG in the world: a dense index over the entities,
 //! rebuilt on topology change, and one RK4 step per schedule run.
 //!
-//! [`integrate_cpg`] (in [`crate::CpgSet::Integrate`]):
+//! [`integrate_cpg`] (in [`crate::CpgSystems::Integrate`]):
 //!
 //! 1. **rebuild** the [`CpgKernel`] when interneurons or motoneurons were
 //!    spawned or despawned (component hooks mark it stale), or a coupling or
@@ -24,194 +24,18 @@
 //! stops the integration and is reported in [`CpgFault`]; the world keeps the
 //! last good state.
 
-use std::fmt;
-
 use bevy_ecs::entity::EntityHashMap;
 use bevy_ecs::prelude::*;
 use serpens_model::dmp::Moving;
-use serpens_model::kernel::{DenseCpg, KernelFault, KernelMotoneuron, KernelNeuron, ParameterSlot, StateRef};
+use serpens_model::kernel::{DenseCpg, KernelFault, KernelMotoneuron, KernelNeuron, ParameterSlot};
 use serpens_model::mask::StartupMask;
 use serpens_model::network::CouplingEdge;
 
 use crate::clock::SimClock;
 use crate::components::*;
-use crate::transitions::{NeuronParameter, TransitionSchedules};
-
-/// The dense kernel and its entity ↔ slot maps.
-#[derive(Resource, Default)]
-pub struct CpgKernel {
-    /// Kernel state and parameters (slot order).
-    pub cpg: DenseCpg,
-    neurons: Vec<Entity>,
-    motoneurons: Vec<Entity>,
-    neuron_slots: EntityHashMap<u32>,
-    /// Network of each motoneuron slot (index into `masks`), if any.
-    motoneuron_network: Vec<Option<u32>>,
-    /// Start-up mask and spawn time of each network.
-    masks: Vec<(StartupMask, f64)>,
-    /// The root entity of each network, as `masks`.
-    mask_networks: Vec<Entity>,
-    /// The index no longer matches the entities (set by component hooks).
-    stale: bool,
-    built: bool,
-    rebuilds: u64,
-}
-
-impl CpgKernel {
-    /// Interneuron entities in slot order.
-    pub fn neurons(&self) -> &[Entity] {
-        &self.neurons
-    }
-
-    /// Motoneuron entities in slot order.
-    pub fn motoneurons(&self) -> &[Entity] {
-        &self.motoneurons
-    }
-
-    /// Rebuild the index before the next step.
-    pub fn mark_topology_changed(&mut self) {
-        self.stale = true;
-    }
-
-    /// How many times the index was rebuilt (once per topology change).
-    pub fn rebuilds(&self) -> u64 {
-        self.rebuilds
-    }
-
-    /// The mask factors `(m, ṁ)` of every network at time `t`.
-    /// `(m, ṁ)` of every network's mask at time `t`, with `κ` and `μ` on their
-    /// running schedules where they are in transition.
-    pub(crate) fn mask_factors(&self, t: f64, schedules: &TransitionSchedules) -> Vec<(f64, f64)> {
-        self.masks
-            .iter()
-            .zip(&self.mask_networks)
-            .map(|((mask, spawned), &network)| {
-                let moving = |parameter| schedules.running_of(network, parameter).map(|s| s.at(t));
-                mask.factors_moving(
-                    t - spawned,
-                    moving(NeuronParameter::MaskSteepness),
-                    moving(NeuronParameter::MaskMidpoint),
-                )
-            })
-            .collect()
-    }
-
-    /// Which network (index into [`Self::mask_factors`]) a motoneuron slot belongs to.
-    pub(crate) fn network_of(&self, motoneuron: usize) -> Option<u32> {
-        self.motoneuron_network[motoneuron]
-    }
-
-    fn entity_of(&self, at: StateRef) -> Entity {
-        match at {
-            StateRef::Phase(i) => self.neurons[i],
-            StateRef::Output(j) | StateRef::Velocity(j) => self.motoneurons[j],
-        }
-    }
-
-    fn slot_of(
-        &self,
-        entity: Entity,
-        parameter: NeuronParameter,
-        motoneurons: &EntityHashMap<u32>,
-    ) -> Option<ParameterSlot> {
-        let neuron = || self.neuron_slots.get(&entity).map(|&s| s as usize);
-        let motoneuron = || motoneurons.get(&entity).map(|&s| s as usize);
-        let system = &self.cpg.system;
-        Some(match parameter {
-            NeuronParameter::Frequency => ParameterSlot::Frequency(neuron()?),
-            NeuronParameter::CouplingWeight { source } => ParameterSlot::Weight(
-                system.edge_index(neuron()?, *self.neuron_slots.get(&source)? as usize)?,
-            ),
-            NeuronParameter::CouplingPhaseBias { source } => ParameterSlot::PhaseBias(
-                system.edge_index(neuron()?, *self.neuron_slots.get(&source)? as usize)?,
-            ),
-            NeuronParameter::Amplitude => ParameterSlot::Amplitude(motoneuron()?),
-            NeuronParameter::Offset => ParameterSlot::Offset(motoneuron()?),
-            NeuronParameter::TimeConstant => ParameterSlot::TimeConstant(motoneuron()?),
-            NeuronParameter::Gain => ParameterSlot::Gain(motoneuron()?),
-            NeuronParameter::HarmonicSin { order } => {
-                let j = motoneuron()?;
-                ParameterSlot::HarmonicSin(j, system.harmonics(j).iter().position(|h| h.order == order)?)
-            }
-            NeuronParameter::HarmonicCos { order } => {
-                let j = motoneuron()?;
-                ParameterSlot::HarmonicCos(j, system.harmonics(j).iter().position(|h| h.order == order)?)
-            }
-            // The mask acts on the commands, after the kernel (`apply_startup_mask`).
-            NeuronParameter::MaskSteepness | NeuronParameter::MaskMidpoint => return None,
-        })
-    }
-}
-
-/// What stopped the CPG.
-#[derive(Clone, Debug, PartialEq)]
-pub enum CpgErrorKind {
-    /// `dt` is beyond RK4's stability limit for the couplings and gains.
-    StepTooLarge {
-        /// The step (s).
-        dt: f64,
-        /// The largest stable step (s).
-        max_dt: f64,
-        /// The stiffest neuron or motoneuron.
-        entity: Entity,
-    },
-    /// A phase or motoneuron state became NaN or infinite.
-    Diverged {
-        /// The neuron or motoneuron.
-        entity: Entity,
-    },
-    /// A coupling names an entity that is not an interneuron.
-    DanglingCoupling {
-        /// The receiving neuron.
-        neuron: Entity,
-        /// The missing source.
-        source: Entity,
-    },
-    /// A motoneuron is driven by an entity that is not an interneuron.
-    DanglingDriver {
-        /// The motoneuron.
-        motoneuron: Entity,
-        /// The missing driver.
-        driver: Entity,
-    },
-}
-
-/// An error that stopped the CPG at simulation time `time`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CpgError {
-    /// Simulation time of the step that failed (s).
-    pub time: f64,
-    /// What happened.
-    pub kind: CpgErrorKind,
-}
-
-impl fmt::Display for CpgError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "at t = {} s: ", self.time)?;
-        match &self.kind {
-            CpgErrorKind::StepTooLarge { dt, max_dt, entity } => write!(
-                f,
-                "dt = {dt} s is too large for the couplings and gains of neuron {entity} (RK4 is stable up to {max_dt:.6} s)"
-            ),
-            CpgErrorKind::Diverged { entity } => {
-                write!(f, "the CPG diverged: the state of {entity} is not finite")
-            }
-            CpgErrorKind::DanglingCoupling { neuron, source } => {
-                write!(f, "neuron {neuron} is coupled to {source}, which is not an interneuron")
-            }
-            CpgErrorKind::DanglingDriver { motoneuron, driver } => {
-                write!(f, "motoneuron {motoneuron} is driven by {driver}, which is not an interneuron")
-            }
-        }
-    }
-}
-
-impl std::error::Error for CpgError {}
-
-/// The first error that stopped the CPG, if any. While it is set the CPG does
-/// not integrate and the clock does not advance.
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
-pub struct CpgFault(pub Option<CpgError>);
+use crate::fault::{CpgError, CpgErrorKind, CpgFault};
+use crate::kernel::CpgKernel;
+use crate::transitions::TransitionSchedules;
 
 type InterneuronQuery<'w, 's> = Query<
     'w,
@@ -379,7 +203,6 @@ pub fn integrate_cpg(
     schedules: Res<TransitionSchedules>,
     changed_masks: Query<(Entity, &NetworkMask), Changed<NetworkMask>>,
     phase_inputs: Query<(Entity, Ref<PhaseInput>)>,
-    mut motor_slots: Local<EntityHashMap<u32>>,
 ) {
     if fault.0.is_some() {
         return;
@@ -396,14 +219,14 @@ pub fn integrate_cpg(
     }
     if !kernel.built || kernel.stale {
         match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
-            Ok(slots) => *motor_slots = slots,
+            Ok(slots) => kernel.motoneuron_slots = slots,
             Err(kind) => return fault.0 = fail(kind),
         }
         fresh = true;
     }
     if !fresh && !gather(kernel, &mut interneurons, &mut motoneurons) {
         match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
-            Ok(slots) => *motor_slots = slots,
+            Ok(slots) => kernel.motoneuron_slots = slots,
             Err(kind) => return fault.0 = fail(kind),
         }
         fresh = true;
@@ -419,7 +242,7 @@ pub fn integrate_cpg(
     let drivers: Vec<_> = schedules
         .running()
         .filter_map(|(target, parameter, schedule)| {
-            Some((kernel.slot_of(target, parameter, &motor_slots)?, schedule.clone()))
+            Some((kernel.slot_of(target, parameter)?, schedule.clone()))
         })
         .collect();
     kernel.cpg.system.set_drivers(drivers);
@@ -446,7 +269,7 @@ pub fn integrate_cpg(
 }
 
 /// Joint commands `u = y·σ(κ(t − t_spawn − μ))`, `u̇ = ẏ·m + y·ṁ` (in
-/// [`crate::CpgSet::Mask`]). A motoneuron outside any network is not masked.
+/// [`crate::CpgSystems::Mask`]). A motoneuron outside any network is not masked.
 pub fn apply_startup_mask(
     kernel: Res<CpgKernel>,
     clock: Res<SimClock>,

@@ -30,6 +30,23 @@ pub struct NetworkSnapshot {
 
 impl NetworkSnapshot {
     /// Read the network rooted at `root`; `None` if it is not a network.
+    ///
+    /// ```
+    /// use bevy_ecs::prelude::*;
+    /// use serpens_cpg::prelude::*;
+    ///
+    /// let (mut world, mut schedule) = (World::new(), Schedule::default());
+    /// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+    /// let root = spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+    /// for _ in 0..(20 * 240) {
+    ///     schedule.run(&mut world);
+    /// }
+    /// let s = NetworkSnapshot::read(&mut world, root).unwrap();
+    /// // The paper's Figure 8: unit 2's RGL neuron leads unit 1's by π/4 once locked.
+    /// let lead = s.units[1].rhythm_phase - s.units[0].rhythm_phase;
+    /// assert!((lead - std::f64::consts::FRAC_PI_4).abs() < 1e-6);
+    /// assert_eq!(s.units[0].commands.len(), 2, "one command per joint");
+    /// ```
     pub fn read(world: &mut World, root: Entity) -> Option<Self> {
         let name = world.get::<CpgNetwork>(root)?.name.clone();
         let layout = world.get::<NetworkLayout>(root)?.clone();

@@ -19,19 +19,40 @@
 use bevy_ecs::prelude::*;
 use serpens_model::network::{NetworkSpec, NeuronRole, SpecErrors};
 
+use bevy_ecs::system::EntityCommand;
+
 use crate::clock::SimClock;
 use crate::components::*;
-use crate::transitions::ParameterTransition;
+use crate::control::{SpawnedFrom, transitions};
 
 /// Spawn every neuron, motoneuron and transition of `spec` under a new
 /// network root, and return the root. The network's start-up mask and its
 /// transition times count from the current [`SimClock`] time.
+///
+/// From a system: [`SpawnNetworkExt::spawn_network`] on `Commands`.
 pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, SpecErrors> {
+    let root = world.spawn_empty().id();
+    match spawn_network_at(world, root, spec) {
+        Ok(()) => Ok(root),
+        Err(errors) => {
+            world.despawn(root);
+            Err(errors)
+        }
+    }
+}
+
+/// [`spawn_network`] with `root` as the network's root: an existing entity
+/// (e.g. reserved by `Commands`) that gets the root's components. An
+/// invalid spec changes nothing.
+pub fn spawn_network_at(world: &mut World, root: Entity, spec: &NetworkSpec) -> Result<(), SpecErrors> {
     spec.validate()?;
     let now = world.get_resource::<SimClock>().map_or(0.0, SimClock::time);
     let graph = spec.graph();
-    let root =
-        world.spawn((CpgNetwork { name: spec.name.clone(), spawned_at: now }, NetworkMask(spec.mask))).id();
+    world.entity_mut(root).insert((
+        CpgNetwork { name: spec.name.clone(), spawned_at: now },
+        NetworkMask(spec.mask),
+        SpawnedFrom(spec.clone()),
+    ));
     let neurons: Vec<Entity> = graph
         .neurons
         .iter()
@@ -70,11 +91,12 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
         })
         .collect();
     let index = NetworkIndex { network: root, neurons, motoneurons };
+    // The spec's transition times count from the spawn.
     for scheduled in &spec.transitions {
-        for (parameter, mut transition) in spec.expand_transition(scheduled) {
-            transition.start += now;
-            let (target, parameter) = index.resolve(parameter);
-            world.spawn((ParameterTransition::new(target, parameter, transition), InNetwork(root)));
+        let mut scheduled = *scheduled;
+        scheduled.transition.start += now;
+        for transition in transitions(spec, &index, &scheduled) {
+            world.spawn((transition, InNetwork(root)));
         }
     }
     let (neurons, motoneurons) = (&index.neurons, &index.motoneurons);
@@ -89,19 +111,56 @@ pub fn spawn_network(world: &mut World, spec: &NetworkSpec) -> Result<Entity, Sp
             motoneurons: (0..unit.joints.len()).map(|k| motoneurons[spec.motoneuron_index(u, k)]).collect(),
         })
         .collect();
-    world.entity_mut(root).insert((NetworkLayout { units }, index));
-    Ok(root)
+    world.entity_mut(root).insert(NetworkLayout { units });
+    Ok(())
 }
 
-/// A [`Command`] that spawns a network; an invalid spec spawns nothing and
-/// goes to the world's error handler.
+/// An [`EntityCommand`] that makes its entity the root of a network
+/// ([`spawn_network_at`]); with an invalid spec it despawns the entity and
+/// the error goes to the world's error handler.
 pub struct SpawnNetwork(pub NetworkSpec);
 
-impl Command for SpawnNetwork {
+impl EntityCommand for SpawnNetwork {
     type Out = Result<(), SpecErrors>;
 
-    fn apply(self, world: &mut World) -> Self::Out {
-        spawn_network(world, &self.0).map(|_| ())
+    fn apply(self, entity: EntityWorldMut) -> Self::Out {
+        let root = entity.id();
+        let world = entity.into_world_mut();
+        let spawned = spawn_network_at(world, root, &self.0);
+        if spawned.is_err() {
+            world.despawn(root);
+        }
+        spawned
+    }
+}
+
+/// Spawning networks from a system.
+pub trait SpawnNetworkExt {
+    /// Queue the spawn of `spec` and return its root entity now (spawned
+    /// when the commands apply).
+    ///
+    /// ```
+    /// use bevy_ecs::prelude::*;
+    /// use bevy_ecs::system::RunSystemOnce;
+    /// use serpens_cpg::prelude::*;
+    ///
+    /// fn spawn_snake(mut commands: Commands) {
+    ///     let root = commands.spawn_network(serpens_model::network::figure8());
+    ///     commands.entity(root).insert(Name::new("figure 8"));
+    /// }
+    /// let mut world = World::new();
+    /// world.run_system_once(spawn_snake).unwrap();
+    /// let mut roots = world.query_filtered::<&NetworkLayout, With<Name>>();
+    /// assert_eq!(roots.single(&world).unwrap().units.len(), 2);
+    /// ```
+    fn spawn_network(&mut self, spec: NetworkSpec) -> Entity;
+}
+
+impl SpawnNetworkExt for Commands<'_, '_> {
+    fn spawn_network(&mut self, spec: NetworkSpec) -> Entity {
+        let mut root = self.spawn_empty();
+        root.queue(SpawnNetwork(spec));
+        root.id()
     }
 }
 

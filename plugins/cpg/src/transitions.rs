@@ -10,7 +10,7 @@
 //! overtaken reaches its `p1`. A `Step` acts from the first step boundary at or
 //! after its `t1`.
 //!
-//! Each step, in [`crate::CpgSet::Transitions`], [`advance_transitions`]:
+//! Each step, in [`crate::CpgSystems::Transitions`], [`advance_transitions`]:
 //!
 //! 1. adds every new transition to its parameter's schedule
 //!    ([`TransitionSchedules`]);
@@ -35,6 +35,7 @@ use bevy_ecs::prelude::*;
 use serpens_model::transition::{Advance, ParameterSchedule, Schedule, Transition, TransitionCurve};
 
 use crate::clock::SimClock;
+use crate::messages::{TransitionEnded, TransitionStarted};
 use serpens_model::network::ParameterRef;
 
 use crate::components::{
@@ -160,7 +161,27 @@ pub struct ParameterTransition {
 }
 
 impl ParameterTransition {
-    /// A transition that has not started yet.
+    /// A transition that has not started yet; `transition.start` is absolute
+    /// simulation time. (To change a parameter by name, with the start
+    /// relative or absolute, use [`ChangeParameter`](crate::ChangeParameter).)
+    ///
+    /// ```
+    /// use bevy_ecs::prelude::*;
+    /// use serpens_cpg::prelude::*;
+    /// use serpens_model::prelude::*;
+    ///
+    /// let (mut world, mut schedule) = (World::new(), Schedule::default());
+    /// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+    /// let root = spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+    /// let rgl = world.get::<NetworkLayout>(root).unwrap().rhythm("unit1").unwrap();
+    /// // Only this neuron: 0.3 → 0.5 Hz from t = 1 s over 1 s.
+    /// let to = Transition { shape: TransitionShape::Smootherstep, start: 1.0, duration: 1.0, to: 0.5 };
+    /// world.spawn((ParameterTransition::new(rgl, NeuronParameter::Frequency, to), InNetwork(root)));
+    /// for _ in 0..(3 * 240) {
+    ///     schedule.run(&mut world);
+    /// }
+    /// assert_eq!(world.get::<IntrinsicFrequency>(rgl).unwrap().0, 0.5);
+    /// ```
     pub fn new(target: Entity, parameter: NeuronParameter, transition: Transition) -> Self {
         Self { target, parameter, transition, state: TransitionState::Pending }
     }
@@ -283,8 +304,11 @@ fn access(
 }
 
 /// Schedule, start, apply and retire transitions (see the module docs).
+#[allow(clippy::too_many_arguments)]
 pub fn advance_transitions(
     mut commands: Commands,
+    mut started: MessageWriter<TransitionStarted>,
+    mut ended: MessageWriter<TransitionEnded>,
     clock: Res<SimClock>,
     mut book: ResMut<TransitionSchedules>,
     mut transitions: Query<(Entity, &mut ParameterTransition)>,
@@ -385,6 +409,15 @@ pub fn advance_transitions(
                 };
                 // Marked changed only when the state differs.
                 if tr.state != state {
+                    if tr.state == TransitionState::Pending {
+                        started.write(TransitionStarted {
+                            transition: *entity,
+                            target,
+                            parameter,
+                            time: t,
+                            to: transition.to,
+                        });
+                    }
                     tr.state = state;
                 }
             }
@@ -398,6 +431,12 @@ pub fn advance_transitions(
     for entity in retired {
         if let Ok((_, mut tr)) = transitions.get_mut(entity) {
             tr.state = TransitionState::Done;
+            ended.write(TransitionEnded {
+                transition: entity,
+                target: tr.target,
+                parameter: tr.parameter,
+                time: t,
+            });
             commands.entity(entity).despawn();
         }
     }

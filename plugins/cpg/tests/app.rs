@@ -1,5 +1,4 @@
 //! `CpgPlugin` as a `bevy_app::Plugin`: one `App::update` is one step.
-#![cfg(feature = "bevy_app")]
 
 use bevy_app::App;
 use serpens_cpg::prelude::*;

@@ -50,13 +50,41 @@ pub struct FeedbackState {
     pub next_update: Option<f64>,
 }
 
-/// Why a controller cannot be spawned.
+/// Why a controller or a phase feedback cannot be spawned.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct FeedbackError(pub String);
+pub struct FeedbackError {
+    /// `"feedback"` (a controller) or `"phase feedback"`.
+    pub what: &'static str,
+    /// Its name in the spec.
+    pub name: String,
+    /// What is wrong.
+    pub problem: FeedbackProblem,
+}
+
+/// What is wrong with a feedback.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FeedbackProblem {
+    /// The network root it belongs to is not spawned.
+    NoNetwork,
+    /// The robot whose sensors it reads is not spawned.
+    NoRobot,
+    /// A value out of range (the message names it and what it must be).
+    Invalid(String),
+    /// Its output names no parameter of the network.
+    NoOutput,
+    /// It names a unit or joint the network or its robot does not have.
+    Missing(String),
+}
 
 impl std::fmt::Display for FeedbackError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        write!(f, "{} `{}`: ", self.what, self.name)?;
+        match &self.problem {
+            FeedbackProblem::NoNetwork => f.write_str("its network is not spawned"),
+            FeedbackProblem::NoRobot => f.write_str("its robot is not spawned"),
+            FeedbackProblem::NoOutput => f.write_str("its output moves no parameter"),
+            FeedbackProblem::Invalid(message) | FeedbackProblem::Missing(message) => f.write_str(message),
+        }
     }
 }
 
@@ -72,13 +100,14 @@ pub fn spawn_controller(
     robot: Entity,
     spec: &FeedbackSpec,
 ) -> Result<Entity, FeedbackError> {
-    let fail = |why: &str| FeedbackError(format!("feedback `{}`: {why}", spec.name));
-    let index = world.get::<NetworkIndex>(root).ok_or_else(|| fail("its network is not spawned"))?.clone();
+    let fail = |problem| FeedbackError { what: "feedback", name: spec.name.clone(), problem };
+    let layout = world.get::<NetworkLayout>(root).ok_or_else(|| fail(FeedbackProblem::NoNetwork))?;
+    let index = NetworkIndex::of(root, layout);
     if world.get::<serpens_physics::Robot>(robot).is_none() {
-        return Err(fail("its robot is not spawned"));
+        return Err(fail(FeedbackProblem::NoRobot));
     }
     if !(spec.period > 0.0 && spec.period.is_finite()) {
-        return Err(fail("period must be > 0 s"));
+        return Err(fail(FeedbackProblem::Invalid("period must be > 0 s".into())));
     }
     let unit_probe = ScheduledTransition { target: spec.output, transition: spec.transition(0.0, 1.0) };
     let outputs: Vec<(Entity, NeuronParameter, f64)> = network
@@ -90,7 +119,7 @@ pub fn spawn_controller(
         })
         .collect();
     if outputs.is_empty() {
-        return Err(fail("its output moves no parameter"));
+        return Err(fail(FeedbackProblem::NoOutput));
     }
     if world.get::<BodySensors>(robot).is_none() {
         let frequency = network.units.first().map_or(1.0, |u| u.frequency);

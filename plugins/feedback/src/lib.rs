@@ -1,15 +1,14 @@
-//! Sensory feedback around the CPG: sensors as components, controllers as
-//! entities that move network parameters through the transition machinery.
+#![doc = include_str!("../README.md")]
 //!
 //! # Schedule
 //!
 //! | set | after | systems |
 //! |---|---|---|
-//! | [`FeedbackSet::Sense`] | `PhysicsSet::Metrics` | [`sense_bodies`], [`sense_contacts`] |
-//! | [`FeedbackSet::Control`] | [`FeedbackSet::Sense`] | [`run_controllers`], [`run_phase_feedback`] |
+//! | [`FeedbackSystems::Sense`] | `PhysicsSystems::Metrics` | [`sense_bodies`], [`sense_contacts`] |
+//! | [`FeedbackSystems::Control`] | [`FeedbackSystems::Sense`] | [`run_controllers`], [`run_phase_feedback`] |
 //!
 //! The transitions a controller spawns at the end of step `n` start at the
-//! beginning of step `n + 1` (`CpgSet::Transitions`), from the current value;
+//! beginning of step `n + 1` (`CpgSystems::Transitions`), from the current value;
 //! the [`PhaseInput`](serpens_cpg::PhaseInput)s a phase feedback writes
 //! enter the RK4 step of step `n + 1`.
 //!
@@ -30,7 +29,7 @@
 //! use bevy_ecs::prelude::*;
 //! use serpens_cpg::prelude::*;
 //! use serpens_feedback::{FeedbackPlugin, FeedbackState, PhaseFeedbackState, spawn_feedback};
-//! use serpens_model::body::{BodyJoint, BodySpec, FrictionSpec, JointModel, LinkSpec, MotorSpec};
+//! use serpens_model::body::BodySpec;
 //! use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PhaseSignal, PiLaw};
 //! use serpens_model::network::{TransitionTarget, UnitParameter};
 //! use serpens_model::prelude::*;
@@ -60,23 +59,11 @@
 //!     .unwrap();
 //! let (mut world, mut schedule, dt) = (World::new(), Schedule::default(), 1.0 / 240.0);
 //! CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-//! PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
-//! FeedbackPlugin.add_to(&mut schedule);
+//! PhysicsPlugin.add_to(&mut world, &mut schedule);
+//! FeedbackPlugin.add_to(&mut world, &mut schedule);
 //! let root = spawn_network(&mut world, &spec).unwrap();
 //! // Pitch and yaw joints alternate along the body.
-//! let joints = (0..6)
-//!     .map(|i| BodyJoint { unit: i % 2, index: i / 2, axis: [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][i % 2], series_elastic: None })
-//!     .collect();
-//! let body = BodySpec {
-//!     joints,
-//!     link: LinkSpec::default(),
-//!     motor: MotorSpec::default(),
-//!     joint_limit: 1.57,
-//!     friction: FrictionSpec::default(),
-//!     joint_model: JointModel::Multibody,
-//!     solver_iterations: JointModel::Multibody.default_solver_iterations(),
-//!     pgs_iterations: JointModel::Multibody.default_pgs_iterations(),
-//! };
+//! let body = BodySpec::alternating(&spec);
 //! let robot = serpens_physics::spawn_robot(&mut world, root, &body);
 //! let spawned = spawn_feedback(&mut world, root, &spec, robot).unwrap();
 //! assert_eq!(spawned.len(), 1 + 3, "one controller, one phase feedback per yaw joint");
@@ -93,36 +80,52 @@ pub mod controller;
 pub mod phase;
 pub mod sensors;
 
+use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use serpens_physics::PhysicsSet;
+use serpens_cpg::in_sim_schedule;
+use serpens_physics::PhysicsSystems;
 
-pub use controller::{FeedbackController, FeedbackError, FeedbackState, run_controllers, spawn_controller};
+pub use controller::{
+    FeedbackController, FeedbackError, FeedbackProblem, FeedbackState, run_controllers, spawn_controller,
+};
 pub use phase::{PhaseFeedback, PhaseFeedbackState, PhaseSensor, run_phase_feedback, spawn_phase_feedback};
 pub use sensors::{BodySensors, GroundContact, sense_bodies, sense_contacts};
 use serpens_model::network::NetworkSpec;
 
-/// The feedback sets, in this order after `PhysicsSet::Metrics`.
+/// The feedback sets, in this order after `PhysicsSystems::Metrics`.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum FeedbackSet {
+pub enum FeedbackSystems {
     /// Sensors read the state the physics wrote back.
     Sense,
     /// Controllers update and spawn their transitions.
     Control,
 }
 
-/// Adds the sensors and the controllers.
+/// The sets' name before they followed Bevy's `*Systems` naming.
+#[deprecated(since = "0.2.0", note = "renamed `FeedbackSystems`")]
+pub type FeedbackSet = FeedbackSystems;
+
+/// The sensors and the controllers, after the physics (add it after
+/// [`serpens_physics::PhysicsPlugin`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FeedbackPlugin;
 
 impl FeedbackPlugin {
-    /// Add the systems to a plain schedule (after the physics plugin's).
-    pub fn add_to(&self, schedule: &mut Schedule) {
-        schedule
-            .configure_sets((FeedbackSet::Sense, FeedbackSet::Control).chain().after(PhysicsSet::Metrics));
+    /// Add the systems to a plain `World` + `Schedule` that has the physics.
+    pub fn add_to(&self, _world: &mut World, schedule: &mut Schedule) {
+        schedule.configure_sets(
+            (FeedbackSystems::Sense, FeedbackSystems::Control).chain().after(PhysicsSystems::Metrics),
+        );
         schedule.add_systems((
-            (sense_bodies, sense_contacts).in_set(FeedbackSet::Sense),
-            (run_controllers, run_phase_feedback).in_set(FeedbackSet::Control),
+            (sense_bodies, sense_contacts).in_set(FeedbackSystems::Sense),
+            (run_controllers, run_phase_feedback).in_set(FeedbackSystems::Control),
         ));
+    }
+}
+
+impl Plugin for FeedbackPlugin {
+    fn build(&self, app: &mut App) {
+        in_sim_schedule(app, "FeedbackPlugin", |world, schedule| self.add_to(world, schedule));
     }
 }
 

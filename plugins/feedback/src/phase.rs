@@ -11,9 +11,9 @@ use bevy_ecs::entity::EntityHashMap;
 use bevy_ecs::prelude::*;
 use serpens_cpg::prelude::*;
 use serpens_model::feedback::{PhaseFeedbackSpec, PhaseSignal, low_pass_gain};
-use serpens_physics::{Actuates, Joint, JointState, Robot};
+use serpens_physics::{Actuates, Joint, JointState, Robot, RobotLinks};
 
-use crate::controller::FeedbackError;
+use crate::controller::{FeedbackError, FeedbackProblem};
 use crate::sensors::GroundContact;
 
 /// Where a phase feedback reads its signal.
@@ -65,32 +65,42 @@ pub fn spawn_phase_feedback(
     robot: Entity,
     spec: &PhaseFeedbackSpec,
 ) -> Result<Vec<Entity>, FeedbackError> {
-    let fail = |why: String| FeedbackError(format!("phase feedback `{}`: {why}", spec.name));
-    let layout = world.get::<NetworkLayout>(root).ok_or_else(|| fail("its network is not spawned".into()))?;
+    let fail = |problem| FeedbackError { what: "phase feedback", name: spec.name.clone(), problem };
+    let layout = world.get::<NetworkLayout>(root).ok_or_else(|| fail(FeedbackProblem::NoNetwork))?;
     let layout = layout.clone();
-    let links =
-        world.get::<Robot>(robot).ok_or_else(|| fail("its robot is not spawned".into()))?.links.clone();
+    if world.get::<Robot>(robot).is_none() {
+        return Err(fail(FeedbackProblem::NoRobot));
+    }
+    let links = world.get::<RobotLinks>(robot).map_or_else(Vec::new, |l| l.entities().to_vec());
     if !(spec.time_constant > 0.0 && spec.time_constant.is_finite()) {
-        return Err(fail(format!("time_constant must be > 0 s, got {}", spec.time_constant)));
+        return Err(fail(FeedbackProblem::Invalid(format!(
+            "time_constant must be > 0 s, got {}",
+            spec.time_constant
+        ))));
     }
     if !spec.sigma.is_finite() {
-        return Err(fail(format!("sigma must be finite, got {}", spec.sigma)));
+        return Err(fail(FeedbackProblem::Invalid(format!("sigma must be finite, got {}", spec.sigma))));
     }
     let units: Vec<usize> =
         if spec.units.is_empty() { (0..layout.units.len()).collect() } else { spec.units.clone() };
     let now = world.get_resource::<SimClock>().map_or(0.0, SimClock::time);
     let mut spawned = Vec::new();
     for u in units {
-        let unit = layout.units.get(u).ok_or_else(|| fail(format!("the network has no unit {u}")))?;
+        let unit = layout
+            .units
+            .get(u)
+            .ok_or_else(|| fail(FeedbackProblem::Missing(format!("the network has no unit {u}"))))?;
         for (k, (&neuron, &motoneuron)) in unit.pattern.iter().zip(&unit.motoneurons).enumerate() {
-            let joint = world
-                .get::<Actuates>(motoneuron)
-                .map(|a| a.0)
-                .ok_or_else(|| fail(format!("joint {k} of unit `{}` drives no robot joint", unit.name)))?;
+            let joint = world.get::<Actuates>(motoneuron).map(|a| a.0).ok_or_else(|| {
+                fail(FeedbackProblem::Missing(format!(
+                    "joint {k} of unit `{}` drives no robot joint",
+                    unit.name
+                )))
+            })?;
             let index = world
                 .get::<Joint>(joint)
                 .map(|j| j.index)
-                .ok_or_else(|| fail("a joint is missing".into()))?;
+                .ok_or_else(|| fail(FeedbackProblem::Missing("a joint is missing".into())))?;
             let sensor = match spec.signal {
                 PhaseSignal::JointTorque => PhaseSensor::JointTorque(joint),
                 PhaseSignal::GroundContact => {

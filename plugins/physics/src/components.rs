@@ -2,12 +2,19 @@
 //!
 //! | entity | components |
 //! |---|---|
-//! | robot | [`Robot`], [`RobotMetrics`] |
-//! | link | [`Link`], [`LinkPose`] |
-//! | joint | [`Joint`], [`JointState`] (+ [`SeriesElasticDrive`] if series-elastic) |
+//! | robot | [`Robot`], [`RobotMetrics`], [`RobotLinks`], [`RobotJoints`], [`ControlledBy`] |
+//! | link | [`Link`], [`LinkOf`], [`LinkPose`] |
+//! | joint | [`Joint`], [`JointOf`], [`JointState`] (+ [`SeriesElasticDrive`] if series-elastic) |
+//! | network root (from the CPG) | + [`Controls`] |
 //! | motoneuron (from the CPG) | + [`Actuates`] |
+//!
+//! Links, joints and the network are bevy relationships of their robot:
+//! despawning the robot despawns them, and a despawned link takes its rapier
+//! body, collider and joints out of the [`Physics`](crate::Physics) world.
 
+use bevy_ecs::lifecycle::HookContext;
 use bevy_ecs::prelude::*;
+use bevy_ecs::world::DeferredWorld;
 use rapier3d::prelude::{
     ColliderHandle, GenericJoint, ImpulseJointHandle, MultibodyJointHandle, RigidBodyHandle,
 };
@@ -23,17 +30,64 @@ pub struct Robot {
     pub network: Entity,
     /// Its body, as built.
     pub body: BodySpec,
-    /// Links, head to tail.
-    pub links: Vec<Entity>,
-    /// Joints, head to tail.
-    pub joints: Vec<Entity>,
 }
 
-/// One rigid link.
+/// The robot a link belongs to.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+#[relationship(relationship_target = RobotLinks)]
+pub struct LinkOf(pub Entity);
+
+/// A robot's links, head to tail; they despawn with it.
+#[derive(Component, Debug, Default, PartialEq, Eq)]
+#[relationship_target(relationship = LinkOf, linked_spawn)]
+pub struct RobotLinks(Vec<Entity>);
+
+impl RobotLinks {
+    /// The link entities, head to tail.
+    pub fn entities(&self) -> &[Entity] {
+        &self.0
+    }
+}
+
+/// The robot a joint belongs to.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+#[relationship(relationship_target = RobotJoints)]
+pub struct JointOf(pub Entity);
+
+/// A robot's joints, head to tail; they despawn with it.
+#[derive(Component, Debug, Default, PartialEq, Eq)]
+#[relationship_target(relationship = JointOf, linked_spawn)]
+pub struct RobotJoints(Vec<Entity>);
+
+impl RobotJoints {
+    /// The joint entities, head to tail.
+    pub fn entities(&self) -> &[Entity] {
+        &self.0
+    }
+}
+
+/// On a network root: the robot it drives.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+#[relationship(relationship_target = ControlledBy)]
+pub struct Controls(pub Entity);
+
+/// On a robot: the network that drives it; it despawns with the robot.
+#[derive(Component, Debug, PartialEq, Eq)]
+#[relationship_target(relationship = Controls, linked_spawn)]
+pub struct ControlledBy(Entity);
+
+impl ControlledBy {
+    /// The network root.
+    pub fn network(&self) -> Entity {
+        self.0
+    }
+}
+
+/// One rigid link. Removing it (or despawning its entity) removes its
+/// rapier body, collider and joints from the [`Physics`](crate::Physics) world.
 #[derive(Component, Clone, Copy, Debug)]
+#[component(on_remove = link_removed)]
 pub struct Link {
-    /// Its robot.
-    pub robot: Entity,
     /// Index from the head (0).
     pub index: usize,
     /// The rapier body.
@@ -67,8 +121,6 @@ pub enum JointHandle {
 /// One revolute joint between link `index` and `index + 1`.
 #[derive(Component, Clone, Debug)]
 pub struct Joint {
-    /// Its robot.
-    pub robot: Entity,
     /// Index from the head.
     pub index: usize,
     /// The rapier joint.
@@ -110,3 +162,11 @@ pub struct SeriesElasticDrive {
 /// The joint a motoneuron drives.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Actuates(pub Entity);
+
+/// Hook of [`Link`]: its rapier body (with its collider and joints) leaves the world.
+fn link_removed(mut world: DeferredWorld, context: HookContext) {
+    let Some(&Link { body, .. }) = world.get::<Link>(context.entity) else { return };
+    if let Some(mut physics) = world.get_resource_mut::<crate::Physics>() {
+        physics.world.remove_body(body);
+    }
+}

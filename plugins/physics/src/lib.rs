@@ -1,23 +1,37 @@
-//! The snake robot in `rapier3d`, driven by the CPG's motoneurons.
+#![doc = include_str!("../README.md")]
 //!
-//! [`spawn_robot`] builds a [`BodySpec`](serpens_model::body::BodySpec) as
-//! rapier bodies and joints, with an entity per link and joint; each
-//! motoneuron gets [`Actuates`] naming its joint. [`PhysicsPlugin`] adds the
-//! systems after the CPG's sets (see [`systems`] for the order): motor
-//! targets, friction, the rapier step, writeback and metrics.
+//! # Example: a robot built in code, stepped on a plain `World`
 //!
-//! # Physics
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use serpens_cpg::prelude::*;
+//! use serpens_model::body::BodySpec;
+//! use serpens_model::prelude::*;
+//! use serpens_physics::{PhysicsPlugin, RobotMetrics, spawn_robot};
 //!
-//! World frame z up, gravity −9.81 m/s², ground plane z = 0. One rapier step
-//! per schedule run at the CPG's `dt` (rapier's own solver iterations inside).
-//! Position motors are force-based: the torque is `k·(u − q) + d·(u̇ − q̇)`
-//! clamped to the torque limit, with the motoneuron's `u̇` as velocity
-//! feed-forward; the torque reported in [`JointState`] is that motor law on the
-//! measured `q`, `q̇`. Anisotropic friction replaces the contact friction by
-//! directional Coulomb forces per link ([`systems::apply_anisotropic_friction`]).
+//! let spec = NetworkBuilder::new("snake")
+//!     .unit(UnitBuilder::new("pitch", 3).amplitude(0.3).lag(1.0))
+//!     .unit(UnitBuilder::new("yaw", 3).amplitude(0.6).lag(1.0))
+//!     .rhythm_coupling("pitch", "yaw", 80.0, 0.8)
+//!     .build()
+//!     .unwrap();
+//! let (mut world, mut schedule) = (World::new(), Schedule::default());
+//! CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+//! PhysicsPlugin.add_to(&mut world, &mut schedule);
+//! let network = spawn_network(&mut world, &spec).unwrap();
+//! // Pitch and yaw joints alternating along the body, the standard modules.
+//! let robot = spawn_robot(&mut world, network, &BodySpec::alternating(&spec));
+//! for _ in 0..480 {
+//!     schedule.run(&mut world);
+//!     world.clear_trackers();
+//! }
+//! let com = world.get::<RobotMetrics>(robot).unwrap().com;
+//! assert!(com[2] > 0.0 && com[2] < 0.05, "resting on the ground");
+//! ```
 
 pub mod components;
 pub mod contacts;
+pub mod lookup;
 
 /// The `rapier3d` this plugin is built on (and its glam types).
 pub use rapier3d as rapier;
@@ -27,22 +41,25 @@ pub mod systems;
 pub mod terrain;
 pub mod world;
 
+use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use serpens_cpg::CpgSet;
+use serpens_cpg::{CpgSystems, announce_fault, in_sim_schedule, register_message, sim_dt};
 
 pub use components::*;
 pub use contacts::{PressingContact, pressing_contacts};
+pub use lookup::{JointLookup, joint_of};
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER, SlipSums};
-pub use robot::{Placement, link_centre, spawn_robot, spawn_robot_at, start_clearance};
+pub use robot::{Placement, build_robot, link_centre, spawn_robot, spawn_robot_at, start_clearance};
 pub use systems::{
     MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, link_pose, revolute_angle, step_physics,
     update_metrics, write_back,
 };
-pub use world::{Physics, PhysicsError, PhysicsFault};
+pub use world::{LinkFailure, Physics, PhysicsError, PhysicsFault, PhysicsFaulted};
 
-/// The physics sets, run in this order after `CpgSet::MotorTargets`.
+/// The physics sets, run in this order after `CpgSystems::Actuate` (where
+/// [`drive_joint_motors`] runs).
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PhysicsSet {
+pub enum PhysicsSystems {
     /// Directional friction forces.
     Friction,
     /// The rapier step.
@@ -53,34 +70,49 @@ pub enum PhysicsSet {
     Metrics,
 }
 
-/// Adds the physics world and systems (after [`serpens_cpg::CpgPlugin`]'s).
-#[derive(Clone, Debug)]
-pub struct PhysicsPlugin {
-    /// Step (s); must equal the CPG's.
-    pub dt: f64,
-}
+/// The sets' name before they followed Bevy's `*Systems` naming.
+#[deprecated(since = "0.2.0", note = "renamed `PhysicsSystems`")]
+pub type PhysicsSet = PhysicsSystems;
+
+/// The rapier world ([`Physics`], stepping the CPG's `dt`), [`PhysicsFault`]
+/// and its message [`PhysicsFaulted`], and the systems: the joint motors in
+/// `CpgSystems::Actuate`, then [`PhysicsSystems`]. Add it after
+/// [`serpens_cpg::CpgPlugin`], whose step and schedule it takes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhysicsPlugin;
 
 impl PhysicsPlugin {
-    /// Physics stepping `dt` seconds per schedule run.
-    pub fn new(dt: f64) -> Self {
-        Self { dt }
-    }
-
-    /// Insert the resources and add the systems to a plain schedule.
+    /// Add the physics to a plain `World` + `Schedule` that has the CPG.
+    ///
+    /// # Panics
+    /// Without the CPG's clock (add [`serpens_cpg::CpgPlugin`] first).
     pub fn add_to(&self, world: &mut World, schedule: &mut Schedule) {
-        world.insert_resource(Physics::new(self.dt));
+        let dt = sim_dt(world, "PhysicsPlugin");
+        world.insert_resource(Physics::new(dt));
         world.init_resource::<PhysicsFault>();
+        register_message::<PhysicsFaulted>(world);
         schedule.configure_sets(
-            (PhysicsSet::Friction, PhysicsSet::Step, PhysicsSet::Writeback, PhysicsSet::Metrics)
+            (
+                PhysicsSystems::Friction,
+                PhysicsSystems::Step,
+                PhysicsSystems::Writeback,
+                PhysicsSystems::Metrics,
+            )
                 .chain()
-                .after(CpgSet::MotorTargets),
+                .after(CpgSystems::Actuate),
         );
         schedule.add_systems((
-            drive_joint_motors.in_set(CpgSet::MotorTargets),
-            apply_anisotropic_friction.in_set(PhysicsSet::Friction),
-            step_physics.in_set(PhysicsSet::Step),
-            write_back.in_set(PhysicsSet::Writeback),
-            update_metrics.in_set(PhysicsSet::Metrics),
+            drive_joint_motors.in_set(CpgSystems::Actuate),
+            apply_anisotropic_friction.in_set(PhysicsSystems::Friction),
+            step_physics.in_set(PhysicsSystems::Step),
+            (write_back, announce_fault::<PhysicsFault>).chain().in_set(PhysicsSystems::Writeback),
+            update_metrics.in_set(PhysicsSystems::Metrics),
         ));
+    }
+}
+
+impl Plugin for PhysicsPlugin {
+    fn build(&self, app: &mut App) {
+        in_sim_schedule(app, "PhysicsPlugin", |world, schedule| self.add_to(world, schedule));
     }
 }

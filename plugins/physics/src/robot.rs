@@ -64,8 +64,36 @@ pub fn spawn_robot(world: &mut World, network: Entity, body: &BodySpec) -> Entit
 /// index) gets [`Actuates`]. Several robots may share a world; they collide
 /// with each other like any bodies unless [`Physics::robot_collisions`] is
 /// off. Returns the robot entity.
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use serpens_cpg::prelude::*;
+/// use serpens_model::body::{BodySpec, YAW_AXIS};
+/// use serpens_model::prelude::*;
+/// use serpens_physics::{Physics, PhysicsPlugin, Placement, RobotLinks, spawn_robot_at};
+///
+/// let spec = NetworkBuilder::new("snake").unit(UnitBuilder::new("yaw", 4).amplitude(0.5)).build().unwrap();
+/// let (mut world, mut schedule) = (World::new(), Schedule::default());
+/// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+/// PhysicsPlugin.add_to(&mut world, &mut schedule);
+/// let network = spawn_network(&mut world, &spec).unwrap();
+/// let body = BodySpec::interleaved(&[4], &[YAW_AXIS]); // four yaw joints
+/// let robot = spawn_robot_at(&mut world, network, &body, Placement { origin: [1.0, 2.0], heading: 0.5 });
+/// assert_eq!(world.get::<RobotLinks>(robot).unwrap().entities().len(), 5);
+/// // Despawning the robot takes its links, joints, network and rapier bodies with it.
+/// world.despawn(robot);
+/// assert_eq!(world.resource::<Physics>().world.bodies.len(), 0);
+/// assert!(world.get_entity(network).is_err());
+/// ```
 pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, placement: Placement) -> Entity {
     let robot = world.spawn_empty().id();
+    build_robot(world, robot, network, body, placement);
+    robot
+}
+
+/// [`spawn_robot_at`] on an existing entity `robot` (e.g. reserved by
+/// `Commands`), which gets the robot's components.
+pub fn build_robot(world: &mut World, robot: Entity, network: Entity, body: &BodySpec, placement: Placement) {
     let (links, joints) = {
         let mut physics = world.resource_mut::<Physics>();
         let p = &mut *physics;
@@ -149,14 +177,9 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
         let bodies = &world.resource::<Physics>().world.bodies;
         links.iter().map(|&(body, _)| bodies.get(body).map(link_pose).unwrap_or_default()).collect()
     };
-    let link_entities: Vec<Entity> = links
-        .iter()
-        .zip(&poses)
-        .enumerate()
-        .map(|(index, (&(body, collider), &pose))| {
-            world.spawn((Link { robot, index, body, collider }, pose)).id()
-        })
-        .collect();
+    for (index, (&(body, collider), &pose)) in links.iter().zip(&poses).enumerate() {
+        world.spawn((Link { index, body, collider }, LinkOf(robot), pose));
+    }
     if let (Some(head), Some(tail)) = (poses.first(), poses.last()) {
         let com = crate::metrics::centroid(poses.iter().map(|p| p.translation), poses.len());
         let heading = crate::metrics::unwrapped_heading(head.translation, tail.translation, 0.0);
@@ -171,7 +194,7 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
         .enumerate()
         .map(|(index, (handle, data, bodies))| {
             let mut joint =
-                world.spawn((Joint { robot, index, handle, data, bodies }, JointState::default()));
+                world.spawn((Joint { index, handle, data, bodies }, JointOf(robot), JointState::default()));
             if let Some(spring) = body.joints[index].series_elastic {
                 joint.insert(SeriesElasticDrive { spring, angle: 0.0, rate: 0.0 });
             }
@@ -187,11 +210,8 @@ pub fn spawn_robot_at(world: &mut World, network: Entity, body: &BodySpec, place
             }
         }
     }
-    world.entity_mut(robot).insert(Robot {
-        network,
-        body: body.clone(),
-        links: link_entities,
-        joints: joint_entities,
-    });
-    robot
+    world.entity_mut(robot).insert(Robot { network, body: body.clone() });
+    if world.get_entity(network).is_ok() {
+        world.entity_mut(network).insert(Controls(robot));
+    }
 }

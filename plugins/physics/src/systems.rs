@@ -2,16 +2,16 @@
 //!
 //! | set | system | does |
 //! |---|---|---|
-//! | `CpgSet::MotorTargets` | [`drive_joint_motors`] | each joint motor tracks its motoneuron's `u`, `u̇` |
-//! | [`PhysicsSet::Friction`] | [`apply_anisotropic_friction`] | directional ground friction forces per link |
-//! | [`PhysicsSet::Step`] | [`step_physics`] | one rapier step of `dt` |
-//! | [`PhysicsSet::Writeback`] | [`write_back`] | link poses; joint angle, rate and torque (motor law, or spring law if series-elastic); divergence guard |
-//! | [`PhysicsSet::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy, progress, slip |
+//! | `CpgSystems::Actuate` | [`drive_joint_motors`] | each joint motor tracks its motoneuron's `u`, `u̇` |
+//! | [`PhysicsSystems::Friction`] | [`apply_anisotropic_friction`] | directional ground friction forces per link |
+//! | [`PhysicsSystems::Step`] | [`step_physics`] | one rapier step of `dt` |
+//! | [`PhysicsSystems::Writeback`] | [`write_back`] | link poses; joint angle, rate and torque (motor law, or spring law if series-elastic); divergence guard |
+//! | [`PhysicsSystems::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy, progress, slip |
 //!
-//! [`PhysicsSet::Friction`]: crate::PhysicsSet::Friction
-//! [`PhysicsSet::Step`]: crate::PhysicsSet::Step
-//! [`PhysicsSet::Writeback`]: crate::PhysicsSet::Writeback
-//! [`PhysicsSet::Metrics`]: crate::PhysicsSet::Metrics
+//! [`PhysicsSystems::Friction`]: crate::PhysicsSystems::Friction
+//! [`PhysicsSystems::Step`]: crate::PhysicsSystems::Step
+//! [`PhysicsSystems::Writeback`]: crate::PhysicsSystems::Writeback
+//! [`PhysicsSystems::Metrics`]: crate::PhysicsSystems::Metrics
 
 use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
@@ -20,7 +20,7 @@ use serpens_cpg::{CpgFault, IntrinsicFrequency, MotorCommand, NetworkLayout, Sim
 use crate::components::*;
 use crate::contacts::pressing_contacts;
 use crate::metrics::{RobotMetrics, SlipSums};
-use crate::world::{Physics, PhysicsError, PhysicsFault};
+use crate::world::{LinkFailure, Physics, PhysicsError, PhysicsFault};
 
 /// A link moving faster than this (m/s) has exploded.
 pub const MAX_LINK_SPEED: f64 = 50.0;
@@ -69,12 +69,12 @@ pub fn drive_joint_motors(
     mut physics: ResMut<Physics>,
     clock: Res<SimClock>,
     motoneurons: Query<(&MotorCommand, &Actuates)>,
-    mut joints: Query<(&Joint, &mut JointState, Option<&mut SeriesElasticDrive>)>,
+    mut joints: Query<(&Joint, &JointOf, &mut JointState, Option<&mut SeriesElasticDrive>)>,
     robots: Query<&Robot>,
 ) {
     for (command, actuates) in &motoneurons {
-        let Ok((joint, mut state, elastic)) = joints.get_mut(actuates.0) else { continue };
-        let Ok(robot) = robots.get(joint.robot) else { continue };
+        let Ok((joint, owner, mut state, elastic)) = joints.get_mut(actuates.0) else { continue };
+        let Ok(robot) = robots.get(owner.0) else { continue };
         state.target = command.position;
         state.target_velocity = command.velocity;
         let motor = robot.body.motor;
@@ -103,15 +103,15 @@ pub fn drive_joint_motors(
 pub fn apply_anisotropic_friction(
     mut physics: ResMut<Physics>,
     clock: Res<SimClock>,
-    robots: Query<&Robot>,
+    robots: Query<(&Robot, &RobotLinks)>,
     links: Query<&Link>,
 ) {
     let dt = clock.dt();
     let p = &mut *physics;
-    for robot in &robots {
+    for (robot, robot_links) in &robots {
         let Some(aniso) = robot.body.friction.anisotropic else { continue };
         let mass = robot.body.link.mass;
-        for &entity in &robot.links {
+        for &entity in robot_links.entities() {
             let Ok(link) = links.get(entity) else { continue };
             let normal_impulse: f32 = p
                 .world
@@ -166,36 +166,32 @@ pub fn write_back(
     clock: Res<SimClock>,
     mut fault: ResMut<PhysicsFault>,
     robots: Query<&Robot>,
-    mut links: Query<(&Link, &mut LinkPose)>,
-    mut joints: Query<(&Joint, &mut JointState, Option<&SeriesElasticDrive>)>,
+    mut links: Query<(&Link, &LinkOf, &mut LinkPose)>,
+    mut joints: Query<(&Joint, &JointOf, &mut JointState, Option<&SeriesElasticDrive>)>,
 ) {
     if fault.0.is_some() {
         return;
     }
     let bodies = &physics.world.bodies;
     let mut worst: Option<(f64, Entity, usize, bool)> = None;
-    for (link, mut pose) in &mut links {
+    for (link, owner, mut pose) in &mut links {
         let Some(rb) = bodies.get(link.body) else { continue };
         *pose = link_pose(rb);
         let v = rb.linvel();
         let finite = pose.translation.iter().chain(&pose.linear_velocity).all(|x| x.is_finite());
         let speed = if finite { v.length() as f64 } else { f64::INFINITY };
         if speed > MAX_LINK_SPEED && worst.is_none_or(|(s, ..)| speed > s) {
-            worst = Some((speed, link.robot, link.index, finite));
+            worst = Some((speed, owner.0, link.index, finite));
         }
     }
     if let Some((speed, robot, link, finite)) = worst {
-        let message = if finite {
-            format!("exploded: speed {speed:.1} m/s (more than {MAX_LINK_SPEED} m/s)")
-        } else {
-            "diverged: its state is not finite".to_string()
-        };
-        fault.0 = Some(PhysicsError { time: clock.time(), robot, link, message });
+        let failure = if finite { LinkFailure::Exploded { speed } } else { LinkFailure::Diverged };
+        fault.0 = Some(PhysicsError { time: clock.time(), robot, link, failure });
         return;
     }
-    for (joint, mut state, elastic) in &mut joints {
+    for (joint, owner, mut state, elastic) in &mut joints {
         let (Some(b1), Some(b2)) = (bodies.get(joint.bodies.0), bodies.get(joint.bodies.1)) else { continue };
-        let Ok(robot) = robots.get(joint.robot) else { continue };
+        let Ok(robot) = robots.get(owner.0) else { continue };
         let frame1 = *b1.rotation() * joint.data.local_frame1.rotation;
         let axis = frame1 * Vector::X;
         state.angle = revolute_angle(&joint.data, b1.rotation(), b2.rotation());
@@ -227,24 +223,26 @@ fn slip_of(physics: &Physics, links: impl Iterator<Item = Link>) -> SlipSums {
 }
 
 /// Accumulate every robot's [`RobotMetrics`].
+#[allow(clippy::too_many_arguments)]
 pub fn update_metrics(
     clock: Res<SimClock>,
     physics: Res<Physics>,
-    mut robots: Query<(&Robot, &mut RobotMetrics)>,
-    robot_links: Query<&Link>,
+    mut robots: Query<(&Robot, &RobotLinks, &RobotJoints, &mut RobotMetrics)>,
+    link_bodies: Query<&Link>,
     links: Query<&LinkPose>,
     joints: Query<&JointState>,
     layouts: Query<&NetworkLayout>,
     frequencies: Query<&IntrinsicFrequency>,
 ) {
-    for (robot, mut metrics) in &mut robots {
+    for (robot, robot_links, robot_joints, mut metrics) in &mut robots {
+        let robot_links = robot_links.entities();
         let translation = |e: &Entity| links.get(*e).ok().map(|p| p.translation);
         let (Some(head), Some(tail)) =
-            (robot.links.first().and_then(translation), robot.links.last().and_then(translation))
+            (robot_links.first().and_then(translation), robot_links.last().and_then(translation))
         else {
             continue;
         };
-        let com = crate::metrics::centroid(robot.links.iter().filter_map(translation), robot.links.len());
+        let com = crate::metrics::centroid(robot_links.iter().filter_map(translation), robot_links.len());
         let frequency = layouts
             .get(robot.network)
             .ok()
@@ -252,7 +250,7 @@ pub fn update_metrics(
             .and_then(|u| frequencies.get(u.rhythm).ok())
             .map_or(0.0, |f| f.0);
         let cycle = if frequency > 0.0 { 1.0 / frequency } else { 1.0 };
-        let states = robot.joints.iter().map(|&e| joints.get(e).copied().unwrap_or_default());
+        let states = robot_joints.entities().iter().map(|&e| joints.get(e).copied().unwrap_or_default());
         metrics.record(
             clock.time(),
             clock.dt(),
@@ -264,7 +262,7 @@ pub fn update_metrics(
         );
         if metrics.is_steady() {
             let step =
-                slip_of(&physics, robot.links.iter().filter_map(|&e| robot_links.get(e).ok().copied()));
+                slip_of(&physics, robot_links.iter().filter_map(|&e| link_bodies.get(e).ok().copied()));
             metrics.record_slip(step);
         }
     }

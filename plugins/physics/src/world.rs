@@ -84,6 +84,18 @@ impl Physics {
     }
 }
 
+/// What went wrong with a link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LinkFailure {
+    /// It moved faster than [`MAX_LINK_SPEED`](crate::MAX_LINK_SPEED) (m/s).
+    Exploded {
+        /// Its speed (m/s).
+        speed: f64,
+    },
+    /// Its position or velocity is no longer finite.
+    Diverged,
+}
+
 /// Why the physics stopped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhysicsError {
@@ -94,12 +106,18 @@ pub struct PhysicsError {
     /// Link index from the head.
     pub link: usize,
     /// What happened.
-    pub message: String,
+    pub failure: LinkFailure,
 }
 
 impl std::fmt::Display for PhysicsError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "at t = {:.6} s: link {} {}", self.time, self.link, self.message)
+        write!(f, "at t = {:.6} s: link {} ", self.time, self.link)?;
+        match self.failure {
+            LinkFailure::Exploded { speed } => {
+                write!(f, "exploded: speed {speed:.1} m/s (more than {} m/s)", crate::MAX_LINK_SPEED)
+            }
+            LinkFailure::Diverged => f.write_str("diverged: its state is not finite"),
+        }
     }
 }
 
@@ -108,3 +126,14 @@ impl std::error::Error for PhysicsError {}
 /// The first error that stopped the physics, if any; while set nothing steps.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct PhysicsFault(pub Option<PhysicsError>);
+
+/// The physics stopped (written once, in the step that failed; [`PhysicsFault`] keeps the error).
+#[derive(Message, Clone, Debug, PartialEq)]
+pub struct PhysicsFaulted(pub PhysicsError);
+
+impl serpens_cpg::Fault for PhysicsFault {
+    type Message = PhysicsFaulted;
+    fn announcement(&self) -> Option<PhysicsFaulted> {
+        self.0.clone().map(PhysicsFaulted)
+    }
+}

@@ -1,43 +1,15 @@
-//! Telemetry of a serpens run for the [Rerun](https://rerun.io) viewer.
-//!
-//! [`TelemetryPlugin`] adds one exclusive system, [`record_telemetry`], in
-//! [`TelemetrySet::Record`] after the CPG's and the physics' sets: it samples
-//! every network (phases, outputs, commands), its robot (link poses, COM,
-//! joint angles and torques) and the metrics on the `sim_time` timeline,
-//! logs a line when a transition starts or ends, and sends the columns in
-//! batches. The entity paths are in [`paths`]; where the recording goes (an
-//! `.rrd` file, a live viewer, memory) is a [`Recording`].
+#![doc = include_str!("../README.md")]
 //!
 //! # Schedule
 //!
-//! | set | after | system |
+//! | set | when | system |
 //! |---|---|---|
-//! | [`TelemetrySet::Record`] | `CpgSet::MotorTargets`, `PhysicsSet::Metrics` | [`record_telemetry`] |
+//! | [`TelemetrySystems::First`] | before `CpgSystems::Transitions`, until the first sample | [`record_telemetry`] |
+//! | [`TelemetrySystems::Record`] | after `CpgSystems::Actuate`, `PhysicsSystems::Metrics`, `FeedbackSystems::Control` | [`record_telemetry`] |
 //!
-//! # Example
-//!
-//! ```
-//! use bevy_ecs::prelude::*;
-//! use serpens_cpg::prelude::*;
-//! use serpens_telemetry::{Recording, TelemetryPlugin, finish_telemetry, record_telemetry};
-//!
-//! let mut world = World::new();
-//! let mut schedule = Schedule::default();
-//! let dt = 1.0 / 240.0;
-//! CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-//! let (recording, storage) = Recording::memory("figure 8").unwrap();
-//! TelemetryPlugin::new(100.0).add_to(&mut world, &mut schedule, recording);
-//! spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
-//! record_telemetry(&mut world); // t = 0
-//! for _ in 0..240 {
-//!     schedule.run(&mut world);
-//! }
-//! finish_telemetry(&mut world).unwrap();
-//! assert!(storage.num_msgs() > 0);
-//! ```
-//!
-//! Logging cost per step is a few pushes onto columns; a batch goes out every
-//! [`FLUSH_SECONDS`] of simulated time (`TelemetryPlugin::with_flush_seconds`).
+//! An example is on [`TelemetryPlugin`]. Logging cost per step is a few
+//! pushes onto columns; a batch goes out every [`FLUSH_SECONDS`] of
+//! simulated time (`TelemetryPlugin::with_flush_seconds`).
 
 mod blueprint;
 mod graph;
@@ -47,10 +19,13 @@ mod record;
 mod recording;
 mod terrain;
 
+use std::sync::Mutex;
+
+use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use serpens_cpg::CpgSet;
-use serpens_feedback::FeedbackSet;
-use serpens_physics::PhysicsSet;
+use serpens_cpg::{CpgSystems, in_sim_schedule};
+use serpens_feedback::FeedbackSystems;
+use serpens_physics::PhysicsSystems;
 
 pub use record::{FLUSH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry, finish_telemetry, record_telemetry};
 pub use recording::{
@@ -59,28 +34,87 @@ pub use recording::{
 /// The Rerun SDK this plugin logs with.
 pub use rerun;
 
-/// The telemetry set, after everything that changes the state of a step.
+/// The telemetry sets: the first sample before the first step, then one
+/// after everything that changes the state of a step.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum TelemetrySet {
+pub enum TelemetrySystems {
+    /// `t = 0` (or the instant recording starts): before `CpgSystems::Transitions`, until the first sample.
+    First,
     /// Sample, log transitions, send full batches.
     Record,
 }
 
-/// Adds telemetry to a world and schedule.
-#[derive(Clone, Debug)]
+/// The set's name before it followed Bevy's `*Systems` naming.
+#[deprecated(since = "0.2.0", note = "renamed `TelemetrySystems`")]
+pub type TelemetrySet = TelemetrySystems;
+
+/// Telemetry of every network and robot in the world, to one [`Recording`].
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use serpens_cpg::prelude::*;
+/// use serpens_telemetry::{Recording, TelemetryPlugin, finish_telemetry};
+///
+/// let (mut world, mut schedule) = (World::new(), Schedule::default());
+/// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+/// let (recording, storage) = Recording::memory("figure 8").unwrap();
+/// TelemetryPlugin::new(recording).sample_hz(100.0).add_to(&mut world, &mut schedule);
+/// spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+/// for _ in 0..240 {
+///     schedule.run(&mut world);
+/// }
+/// finish_telemetry(&mut world).unwrap();
+/// assert!(storage.num_msgs() > 0);
+/// ```
 pub struct TelemetryPlugin {
-    /// Samples per simulated second.
+    /// Samples per simulated second (default 100).
     pub sample_hz: f64,
     /// Simulated seconds between two sends (default [`FLUSH_SECONDS`]).
     pub flush_seconds: f64,
     /// Also record every link's contact points and forces (`robot/contacts`).
     pub contacts: bool,
+    /// Where the recording goes, until the plugin is added (a recording goes to one world).
+    target: Mutex<Option<Target>>,
+}
+
+/// A recording, or how to open one when the plugin is added.
+enum Target {
+    Open(Recording),
+    Options(RecordingOptions),
+}
+
+impl Default for TelemetryPlugin {
+    /// 100 Hz to a live viewer at [`DEFAULT_VIEWER_URL`] (start one with
+    /// `rerun`), connected when the plugin is added; without a viewer, a
+    /// warning and nothing recorded.
+    fn default() -> Self {
+        Self::with_target(Target::Options(RecordingOptions {
+            name: "serpens".into(),
+            connect: Some(DEFAULT_VIEWER_URL.into()),
+            ..RecordingOptions::default()
+        }))
+    }
 }
 
 impl TelemetryPlugin {
-    /// Telemetry at `sample_hz` samples per simulated second (`> 0`).
-    pub fn new(sample_hz: f64) -> Self {
-        Self { sample_hz, flush_seconds: FLUSH_SECONDS, contacts: false }
+    /// Telemetry at 100 samples per simulated second to `recording`.
+    pub fn new(recording: Recording) -> Self {
+        Self::with_target(Target::Open(recording))
+    }
+
+    fn with_target(target: Target) -> Self {
+        Self {
+            sample_hz: 100.0,
+            flush_seconds: FLUSH_SECONDS,
+            contacts: false,
+            target: Mutex::new(Some(target)),
+        }
+    }
+
+    /// Record at `hz` samples per simulated second (`> 0`).
+    pub fn sample_hz(mut self, hz: f64) -> Self {
+        self.sample_hz = hz;
+        self
     }
 
     /// Also record the contact points of every link and the force on the
@@ -97,18 +131,50 @@ impl TelemetryPlugin {
         self
     }
 
-    /// Insert the [`Telemetry`] resource recording to `recording` and add
-    /// [`record_telemetry`] after the CPG and physics sets.
-    pub fn add_to(&self, world: &mut World, schedule: &mut Schedule, recording: Recording) {
+    /// Insert the [`Telemetry`] resource and add [`record_telemetry`] in
+    /// [`TelemetrySystems`] to a plain `World` + `Schedule`. End the run with
+    /// [`finish_telemetry`], which sends the rest and closes the recording.
+    ///
+    /// # Panics
+    /// If this plugin's recording went to a world already.
+    pub fn add_to(&self, world: &mut World, schedule: &mut Schedule) {
+        let target = self.target.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take();
+        let recording = match target {
+            Some(Target::Open(recording)) => recording,
+            // Only a viewer URL: valid by construction, so opening cannot fail.
+            Some(Target::Options(options)) => Recording::open(&options).unwrap_or_else(|e| panic!("{e}")),
+            None => panic!("a TelemetryPlugin's recording goes to one world only"),
+        };
         world.insert_resource(
             Telemetry::new(recording, self.sample_hz, self.flush_seconds).with_contacts(self.contacts),
         );
-        schedule.configure_sets(
-            TelemetrySet::Record
-                .after(CpgSet::MotorTargets)
-                .after(PhysicsSet::Metrics)
-                .after(FeedbackSet::Control),
-        );
-        schedule.add_systems(record_telemetry.in_set(TelemetrySet::Record));
+        schedule.configure_sets((
+            TelemetrySystems::First.before(CpgSystems::Transitions),
+            TelemetrySystems::Record
+                .after(CpgSystems::Actuate)
+                .after(PhysicsSystems::Metrics)
+                .after(FeedbackSystems::Control),
+        ));
+        schedule.add_systems((
+            record_telemetry.run_if(not_sampled_yet).in_set(TelemetrySystems::First),
+            record_telemetry.in_set(TelemetrySystems::Record),
+        ));
+    }
+}
+
+/// Whether the recording has no sample yet.
+fn not_sampled_yet(telemetry: Option<Res<Telemetry>>) -> bool {
+    telemetry.is_some_and(|t| t.samples() == 0)
+}
+
+impl Plugin for TelemetryPlugin {
+    /// Adds it to the app's serpens schedule; the recording's warnings (no
+    /// viewer listening) go to stderr.
+    fn build(&self, app: &mut App) {
+        in_sim_schedule(app, "TelemetryPlugin", |world, schedule| self.add_to(world, schedule));
+        let mut telemetry = app.world_mut().resource_mut::<Telemetry>();
+        for warning in telemetry.recording_mut().take_warnings() {
+            eprintln!("warning: {warning}");
+        }
     }
 }

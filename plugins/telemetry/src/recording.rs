@@ -30,13 +30,25 @@ const CONNECT_PROBE: Duration = Duration::from_millis(500);
 /// How long a spawned viewer may take to start listening.
 const SPAWN_WAIT: Duration = Duration::from_secs(5);
 
-/// A telemetry failure: the path or endpoint and what went wrong.
+/// A telemetry failure; each kind's message names the path or endpoint and
+/// what went wrong.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct TelemetryError(pub String);
+pub enum TelemetryError {
+    /// A viewer URL that is not one.
+    ViewerUrl(String),
+    /// An output file that cannot be created, written or moved into place.
+    File(String),
+    /// The Rerun SDK could not start the recording or log to it.
+    Rerun(String),
+}
 
 impl std::fmt::Display for TelemetryError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            TelemetryError::ViewerUrl(m) | TelemetryError::File(m) | TelemetryError::Rerun(m) => {
+                f.write_str(m)
+            }
+        }
     }
 }
 
@@ -110,7 +122,9 @@ impl LogSink for WatchedViewerSink {
 
 /// `host:port` of a `rerun+http://host:port/proxy` URL.
 fn socket_of(url: &str) -> Result<String, TelemetryError> {
-    let bad = || TelemetryError(format!("{url}: not a viewer URL (expected rerun+http://HOST:PORT/proxy)"));
+    let bad = || {
+        TelemetryError::ViewerUrl(format!("{url}: not a viewer URL (expected rerun+http://HOST:PORT/proxy)"))
+    };
     let rest = url
         .strip_prefix("rerun+http://")
         .or_else(|| url.strip_prefix("rerun+https://"))
@@ -158,12 +172,16 @@ impl Recording {
             }
         }
         let file = match (&options.file, &viewer, &options.fallback_file) {
-            (Some(path), _, _) => {
-                Some(PartialFile::create(path, options.create_dirs).map_err(TelemetryError)?.0)
-            }
-            (None, None, Some(fallback)) => {
-                Some(PartialFile::create(fallback, options.create_dirs).map_err(TelemetryError)?.0)
-            }
+            (Some(path), _, _) => Some(
+                PartialFile::create(path, options.create_dirs)
+                    .map_err(|e| TelemetryError::File(e.to_string()))?
+                    .0,
+            ),
+            (None, None, Some(fallback)) => Some(
+                PartialFile::create(fallback, options.create_dirs)
+                    .map_err(|e| TelemetryError::File(e.to_string()))?
+                    .0,
+            ),
             _ => None,
         };
         if viewer.is_none() && options.file.is_none() && (options.connect.is_some() || options.spawn) {
@@ -176,7 +194,7 @@ impl Recording {
         let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
         let mut viewer_lost = None;
         if let Some(url) = &viewer {
-            let uri = url.parse().map_err(|e| TelemetryError(format!("{url}: {e}")))?;
+            let uri = url.parse().map_err(|e| TelemetryError::ViewerUrl(format!("{url}: {e}")))?;
             let lost = Arc::new(AtomicBool::new(false));
             sinks.push(Box::new(WatchedViewerSink { inner: GrpcSink::new(uri), lost: lost.clone() }));
             viewer_lost = Some(lost);
@@ -184,7 +202,7 @@ impl Recording {
         if let Some(f) = &file {
             let sink_options = rerun::sink::FileSinkOptions { write_footer: !options.no_footer };
             let sink = rerun::sink::FileSink::with_options(f.partial_path(), sink_options)
-                .map_err(|e| TelemetryError(format!("{}: {e}", f.path().display())))?;
+                .map_err(|e| TelemetryError::File(format!("{}: {e}", f.path().display())))?;
             sinks.push(Box::new(sink));
         }
         let stream = match sinks.len() {
@@ -244,8 +262,8 @@ impl Recording {
         drop(stream);
         let Some(file) = file else { return Ok(FinishedRecording { file: None, warnings }) };
         let target = file.path().to_path_buf();
-        flushed.map_err(|e| TelemetryError(format!("{}: write failed: {e}", target.display())))?;
-        file.finish().map_err(TelemetryError)?;
+        flushed.map_err(|e| TelemetryError::File(format!("{}: write failed: {e}", target.display())))?;
+        file.finish().map_err(|e| TelemetryError::File(e.to_string()))?;
         Ok(FinishedRecording { file: Some(target), warnings })
     }
 }
@@ -265,7 +283,7 @@ fn builder(name: &str) -> RecordingStreamBuilder {
 }
 
 fn cannot_start(e: rerun::RecordingStreamError) -> TelemetryError {
-    TelemetryError(format!("cannot start the recording: {e}"))
+    TelemetryError::Rerun(format!("cannot start the recording: {e}"))
 }
 
 /// Start `rerun` in the background and wait until it listens at `socket`.
@@ -301,7 +319,7 @@ mod tests {
         assert_eq!(socket_of("rerun+http://127.0.0.1:9876/proxy").unwrap(), "127.0.0.1:9876");
         assert_eq!(socket_of("rerun+http://viewer.lab/proxy").unwrap(), "viewer.lab:9876");
         let e = socket_of("http://127.0.0.1:9876").unwrap_err();
-        assert!(e.0.contains("not a viewer URL"), "{e}");
+        assert!(matches!(&e, TelemetryError::ViewerUrl(m) if m.contains("not a viewer URL")), "{e}");
         assert!(socket_of("rerun+http://127.0.0.1:9876/other").is_err());
     }
 
@@ -330,12 +348,12 @@ mod tests {
     #[test]
     fn bad_file_targets_are_refused_before_anything_is_written() {
         let e = Recording::open(&RecordingOptions { file: Some(".".into()), ..Default::default() }).err();
-        assert_eq!(e.unwrap().0, ".: is a directory");
+        assert_eq!(e.unwrap(), TelemetryError::File(".: is a directory".into()));
         let e = Recording::open(&RecordingOptions {
             file: Some("/nonexistent-dir/run.rrd".into()),
             ..Default::default()
         })
         .err();
-        assert!(e.unwrap().0.starts_with("/nonexistent-dir/run.rrd: cannot write"));
+        assert!(e.unwrap().to_string().starts_with("/nonexistent-dir/run.rrd: cannot write"));
     }
 }

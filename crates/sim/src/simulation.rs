@@ -1,15 +1,28 @@
-//! One scene running in its own world: the CPG plugin's schedule stepped at
-//! the scene's `dt`, read out row by row for the CSV and the summary.
+//! One scene (or one network) in its own world: the plugins' plain form on
+//! a `World` + `Schedule` stepped at the scene's `dt`, read out row by row
+//! for the CSV and the summary.
 
 use bevy_ecs::prelude::*;
 use serpens_cpg::CpgErrorKind;
 use serpens_cpg::prelude::*;
+use serpens_feedback::FeedbackPlugin;
+use serpens_model::columns::{self, JointColumn};
+use serpens_model::network::{NetworkSpec, SpecErrors};
 use serpens_physics::{
-    Actuates, JointState, MetricsSummary, Physics, PhysicsFault, PhysicsPlugin, Placement, RobotMetrics,
-    SeriesElasticDrive,
+    JointState, MetricsSummary, PhysicsError, PhysicsFault, PhysicsPlugin, RobotMetrics, SeriesElasticDrive,
 };
 use serpens_scene::Scene;
-use serpens_telemetry::{FinishedRecording, Recording, Telemetry, TelemetryError, TelemetryPlugin};
+#[cfg(feature = "telemetry")]
+use serpens_telemetry::{FinishedRecording, Telemetry, TelemetryError, TelemetryPlugin};
+
+use crate::spawn::{SpawnError, spawn_scene};
+
+/// The steps a run of `duration` seconds takes at `dt`: `⌈duration/dt⌉`
+/// (a `duration` within `10⁻⁹` steps of a whole number of steps is that
+/// number), at least one.
+pub fn step_count(duration: f64, dt: f64) -> u64 {
+    (duration / dt - 1e-9).ceil().max(1.0) as u64
+}
 
 /// A scene's world and schedule.
 pub struct Simulation {
@@ -29,57 +42,94 @@ struct Member {
     robot: Option<(Entity, Vec<Vec<Entity>>)>,
 }
 
+/// Why a simulation cannot start or go on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimulationError {
+    /// The scene's robots could not be spawned.
+    Spawn(SpawnError),
+    /// The CPG stopped; `message` names the neuron (`pgl.yaw.3`).
+    Cpg {
+        /// The error.
+        error: CpgError,
+        /// It, in the network's names: `at t = … s: …`.
+        message: String,
+    },
+    /// The physics stopped; `message` names the robot when there are several.
+    Physics {
+        /// The error.
+        error: PhysicsError,
+        /// It, with the robot's name: `physics stopped at t = … s: …`.
+        message: String,
+    },
+}
+
+impl std::fmt::Display for SimulationError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimulationError::Spawn(e) => write!(f, "{e}"),
+            SimulationError::Cpg { message, .. } | SimulationError::Physics { message, .. } => {
+                f.write_str(message)
+            }
+        }
+    }
+}
+
+impl std::error::Error for SimulationError {}
+
+impl From<SpawnError> for SimulationError {
+    fn from(e: SpawnError) -> Self {
+        SimulationError::Spawn(e)
+    }
+}
+
 impl Simulation {
     /// Spawn every robot's network (and, with `physics`, its body, its
-    /// feedback controllers and its phase feedback) in a new world.
-    pub fn new(scene: &Scene, physics: bool) -> Result<Self, String> {
-        let mut world = World::new();
-        let mut schedule = Schedule::default();
-        let dt = scene.simulation().dt;
-        CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
-        if physics {
-            PhysicsPlugin::new(dt).add_to(&mut world, &mut schedule);
-            serpens_feedback::FeedbackPlugin.add_to(&mut schedule);
-            let mut p = world.resource_mut::<Physics>();
-            p.robot_collisions = scene.simulation().robot_collisions;
-            p.set_terrain(scene.terrain().clone());
-        }
-        let mut robots = Vec::new();
-        for r in scene.robots() {
-            let root = spawn_network(&mut world, &r.network).map_err(|e| e.to_string())?;
-            let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
-            let robot = physics.then(|| {
-                let placement = Placement { origin: r.origin, heading: r.heading };
-                let robot = serpens_physics::spawn_robot_at(&mut world, root, &r.body, placement);
-                if let Some(mut metrics) = world.get_mut::<RobotMetrics>(robot) {
-                    metrics.course = scene.course();
-                }
-                let joints = layout
-                    .units
-                    .iter()
-                    .map(|u| {
-                        u.motoneurons.iter().filter_map(|&m| world.get::<Actuates>(m).map(|a| a.0)).collect()
-                    })
-                    .collect();
-                (robot, joints)
-            });
-            if let Some((robot, _)) = &robot {
-                serpens_feedback::spawn_feedback(&mut world, root, &r.network, *robot)
-                    .map_err(|e| e.to_string())?;
-            }
-            robots.push(Member { name: r.name.clone(), root, layout, robot });
-        }
+    /// feedback controllers and its phase feedback: [`spawn_scene`]) in a
+    /// new world with the CPG (and the physics and feedback) plugins.
+    pub fn new(scene: &Scene, physics: bool) -> Result<Self, SimulationError> {
+        let (mut world, schedule) = Self::plugged_world(scene.simulation().dt, physics);
+        let spawned = spawn_scene(&mut world, scene)?;
+        let robots =
+            spawned.robots.into_iter().map(|r| Member::new(&world, r.name, r.network, r.robot)).collect();
         Ok(Self { world, schedule, robots })
     }
 
-    /// Record telemetry to `recording` as `plugin` says (sample rate, batch
+    /// One network without a body, stepping `dt` seconds.
+    pub fn from_network(network: &NetworkSpec, dt: f64) -> Result<Self, SpecErrors> {
+        let (mut world, schedule) = Self::plugged_world(dt, false);
+        let root = spawn_network(&mut world, network)?;
+        let robots = vec![Member::new(&world, network.name.clone(), root, None)];
+        Ok(Self { world, schedule, robots })
+    }
+
+    /// A world with the CPG (and, with `physics`, the physics and feedback) plugins.
+    fn plugged_world(dt: f64, physics: bool) -> (World, Schedule) {
+        let mut world = World::new();
+        let mut schedule = Schedule::default();
+        CpgPlugin::new(dt).add_to(&mut world, &mut schedule);
+        if physics {
+            PhysicsPlugin.add_to(&mut world, &mut schedule);
+            FeedbackPlugin.add_to(&mut world, &mut schedule);
+        }
+        (world, schedule)
+    }
+
+    /// Record telemetry with `plugin` (its recording, sample rate, batch
     /// length) from now on; the current instant is the first sample.
-    pub fn record_to(&mut self, recording: Recording, plugin: TelemetryPlugin) {
-        plugin.add_to(&mut self.world, &mut self.schedule, recording);
+    #[cfg(feature = "telemetry")]
+    pub fn record_to(&mut self, plugin: TelemetryPlugin) {
+        plugin.add_to(&mut self.world, &mut self.schedule);
         serpens_telemetry::record_telemetry(&mut self.world);
     }
 
+    /// Add systems of your own to the schedule (e.g. a system that reads
+    /// the joint commands in `CpgSystems::Actuate`).
+    pub fn schedule_mut(&mut self) -> &mut Schedule {
+        &mut self.schedule
+    }
+
     /// Telemetry warnings not yet reported (a viewer that is missing or went away).
+    #[cfg(feature = "telemetry")]
     pub fn telemetry_warnings(&mut self) -> Vec<String> {
         self.world
             .get_resource_mut::<Telemetry>()
@@ -88,8 +138,14 @@ impl Simulation {
 
     /// Send the rest of the recording and close it: the `.rrd` written, if
     /// any, and warnings not reported yet.
+    #[cfg(feature = "telemetry")]
     pub fn finish_recording(&mut self) -> Result<FinishedRecording, TelemetryError> {
         serpens_telemetry::finish_telemetry(&mut self.world)
+    }
+
+    /// The network root of robot `index` (in the scene's order).
+    pub fn network(&self, index: usize) -> Entity {
+        self.robots[index].root
     }
 
     /// The (first) robot's network: its units and their entities.
@@ -139,27 +195,39 @@ impl Simulation {
         self.world.resource::<SimClock>().time()
     }
 
-    /// One step; the error says when and where the CPG stopped.
-    pub fn step(&mut self) -> Result<(), String> {
+    /// One step; the error says when and where the CPG or the physics stopped.
+    pub fn step(&mut self) -> Result<(), SimulationError> {
         self.schedule.run(&mut self.world);
         // As bevy_app does after each update: drop the removal messages of
         // the step before last (retired transitions, a resource taken out by
         // `resource_scope`), which would otherwise pile up over a long run.
         self.world.clear_trackers();
-        if let Some(e) = &self.world.resource::<CpgFault>().0 {
-            return Err(self.describe_error(e));
+        if let Some(error) = &self.world.resource::<CpgFault>().0 {
+            return Err(SimulationError::Cpg { error: error.clone(), message: self.describe_error(error) });
         }
         match self.world.get_resource::<PhysicsFault>().and_then(|f| f.0.as_ref()) {
-            Some(e) => {
-                let robot = self.robots.iter().find(|m| m.robot.as_ref().is_some_and(|(r, _)| *r == e.robot));
+            Some(error) => {
+                let robot =
+                    self.robots.iter().find(|m| m.robot.as_ref().is_some_and(|(r, _)| *r == error.robot));
                 let which = match robot {
                     Some(m) if self.robots.len() > 1 => format!(" (robot `{}`)", m.name),
                     _ => String::new(),
                 };
-                Err(format!("physics stopped {e}{which}"))
+                Err(SimulationError::Physics {
+                    error: error.clone(),
+                    message: format!("physics stopped {error}{which}"),
+                })
             }
             None => Ok(()),
         }
+    }
+
+    /// Run for `duration` seconds ([`step_count`] steps), or to the first error.
+    pub fn run(&mut self, duration: f64) -> Result<(), SimulationError> {
+        for _ in 0..step_count(duration, self.world.resource::<SimClock>().dt()) {
+            self.step()?;
+        }
+        Ok(())
     }
 
     /// Column names of the CSV: `t`, the CPG's, then with
@@ -168,10 +236,10 @@ impl Simulation {
     /// several robots, each robot's columns in turn, prefixed `<robot>.`.
     pub fn columns(&self) -> Vec<String> {
         let several = self.robots.len() > 1;
-        let mut cols = vec!["t".to_string()];
+        let mut cols = vec![columns::TIME.to_string()];
         for m in &self.robots {
-            let prefix = if several { format!("{}.", m.name) } else { String::new() };
-            cols.extend(m.columns(&self.world).into_iter().map(|c| format!("{prefix}{c}")));
+            let named = |c: String| if several { columns::of_robot(&m.name, &c) } else { c };
+            cols.extend(m.columns(&self.world).into_iter().map(named));
         }
         cols
     }
@@ -266,32 +334,48 @@ impl Simulation {
 }
 
 impl Member {
+    /// The member for network `root` and, with physics, `robot`.
+    fn new(world: &World, name: String, root: Entity, robot: Option<Entity>) -> Self {
+        let layout = world.get::<NetworkLayout>(root).cloned().unwrap_or_default();
+        let robot = robot.map(|robot| {
+            let joints = layout
+                .units
+                .iter()
+                .map(|u| {
+                    u.motoneurons
+                        .iter()
+                        .filter_map(|&m| world.get::<serpens_physics::Actuates>(m).map(|a| a.0))
+                        .collect()
+                })
+                .collect();
+            (robot, joints)
+        });
+        Self { name, root, layout, robot }
+    }
+
     /// This robot's CSV columns, without `t` and without its prefix.
     fn columns(&self, world: &World) -> Vec<String> {
         let mut cols: Vec<String> =
-            self.layout.units.iter().map(|u| format!("rgl.{}.theta", u.name)).collect();
+            self.layout.units.iter().map(|u| columns::rhythm_phase(&u.name)).collect();
         for u in &self.layout.units {
             for k in 0..u.pattern.len() {
-                cols.extend([
-                    format!("pgl.{}.{k}.theta", u.name),
-                    format!("mnl.{}.{k}.y", u.name),
-                    format!("out.{}.{k}", u.name),
-                ]);
+                cols.extend(
+                    [JointColumn::PatternPhase, JointColumn::Output, JointColumn::Command]
+                        .map(|c| c.name(&u.name, k)),
+                );
             }
         }
         if let Some((_, joints)) = &self.robot {
             for (u, unit) in self.layout.units.iter().zip(joints) {
                 for (k, &joint) in unit.iter().enumerate() {
-                    cols.extend([
-                        format!("joint.{}.{k}.angle", u.name),
-                        format!("joint.{}.{k}.torque", u.name),
-                    ]);
+                    cols.extend([JointColumn::Angle, JointColumn::Torque].map(|c| c.name(&u.name, k)));
                     if world.get::<SeriesElasticDrive>(joint).is_some() {
-                        cols.push(format!("joint.{}.{k}.motor", u.name));
+                        cols.push(JointColumn::MotorAngle.name(&u.name, k));
                     }
                 }
             }
-            cols.extend(["com.x", "com.y", "com.z", "heading"].map(String::from));
+            cols.extend(columns::COM.map(String::from));
+            cols.push(columns::HEADING.to_string());
         }
         cols
     }

@@ -1,11 +1,6 @@
-//! Sampling the world into columns and sending them to the recording.
-//!
-//! Each sample (the [`Sampler`] at the plugin's rate, on the `sim_time`
-//! timeline) appends one value per series to in-memory columns; every
-//! `flush_every` samples the columns go out as one chunk per entity path
-//! (`send_columns`), so the per-step cost is a few pushes, not a log call
-//! per scalar. Static data — link boxes, the ground, the view's up axis,
-//! series names, the blueprint — is logged once, when a network is first seen.
+//! What is recorded of one network and its robot: a series per scalar
+//! (phases, outputs, commands, joints, metrics), link poses, the COM trail,
+//! contacts, the network graph's colours, and the ground under the robots.
 
 use std::collections::HashMap;
 
@@ -13,21 +8,12 @@ use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
 use serpens_cpg::prelude::*;
 use serpens_feedback::{BodySensors, FeedbackController, FeedbackState, PhaseFeedback, PhaseFeedbackState};
-use serpens_physics::{JointState, LinkPose, Robot, RobotMetrics};
+use serpens_physics::{JointState, LinkPose, Robot, RobotLinks, RobotMetrics};
 
 use crate::graph::NetworkGraph;
 use crate::paths;
-use crate::recording::{FinishedRecording, Recording, TelemetryError};
 
-/// The timeline every sample is on (seconds of simulated time).
-pub const TIMELINE: &str = "sim_time";
-
-/// Columns are sent every this many simulated seconds by default (at 30×
-/// real time, about every 150 ms of wall time: still live in the viewer).
-/// Each chunk costs tens of microseconds whatever its length, and about 1 kB
-/// of the file writer's memory for the footer's manifest until the recording
-/// ends, so fewer, longer chunks keep both small.
-pub const FLUSH_SECONDS: f64 = 5.0;
+use super::TIMELINE;
 
 /// COM trail: at most this many points (the most recent), so that a long
 /// run's trail costs the same per batch as a short one's.
@@ -35,47 +21,6 @@ const TRAIL_POINTS: usize = 2000;
 
 /// COM trail: one point every this many samples.
 const TRAIL_STRIDE: usize = 5;
-
-/// The filter that finds network roots.
-type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
-
-/// The recording and the columns not yet sent.
-#[derive(Resource)]
-pub struct Telemetry {
-    recording: Recording,
-    sampler: Sampler,
-    flush_every: usize,
-    blueprint_sent: bool,
-    send_blueprint: bool,
-    sample_hz: f64,
-    contacts: bool,
-    networks: Vec<NetworkRecorder>,
-    /// The ground grid's extent so far: `[x0, y0, x1, y1]` (m).
-    ground: Option<[f32; 4]>,
-    /// Whether the ground is the flat plane (drawn as the grid; else the terrain's surface is drawn).
-    flat_ground: bool,
-    /// Scheduled transitions: entity → its description.
-    running: HashMap<Entity, TransitionLabel>,
-    error: Option<TelemetryError>,
-    samples: u64,
-    /// Cached queries (made on first use): no per-step query building.
-    roots: Option<QueryState<Entity, NetworkRoots>>,
-    scheduled: Option<QueryState<(Entity, &'static ParameterTransition)>>,
-}
-
-/// What a transition moves, for its log line.
-#[derive(Clone, Debug, PartialEq)]
-struct TransitionLabel {
-    prefix: Vec<String>,
-    unit: String,
-    neuron: String,
-    parameter: String,
-    to: f64,
-    /// Nominal duration `D` (0 for a step).
-    duration: f64,
-    /// Nominal start `t1` (s).
-    start: f64,
-}
 
 /// Where a scalar series reads its value.
 #[derive(Clone, Copy, Debug)]
@@ -163,7 +108,7 @@ impl ContactSeries {
     /// Append the contacts of the colliders `links` now: each point that
     /// presses on the link, at its world position, with the force on the
     /// link there (`n·λ/dt`, `n` pushing the link away).
-    fn sample(&mut self, world: &World, links: &[LinkSeries], dt: f64) {
+    pub(crate) fn sample(&mut self, world: &World, links: &[LinkSeries], dt: f64) {
         let Some(physics) = world.get_resource::<serpens_physics::Physics>() else {
             self.counts.push(0);
             return;
@@ -185,14 +130,14 @@ impl ContactSeries {
 
 /// Everything recorded of one network.
 pub(crate) struct NetworkRecorder {
-    root: Entity,
+    pub(crate) root: Entity,
     pub(crate) prefix: Vec<String>,
     /// Its units' names, in layout order, and their joint counts.
     pub(crate) units: Vec<String>,
     joint_counts: Vec<usize>,
     /// Neuron or motoneuron → (unit name, its name for log lines).
-    names: HashMap<Entity, (String, String)>,
-    times: Vec<f64>,
+    pub(crate) names: HashMap<Entity, (String, String)>,
+    pub(crate) times: Vec<f64>,
     pub(crate) scalars: Vec<Series>,
     /// Per unit: the transition window series and its unsent values
     /// ([`WINDOW_LEVEL`] while a transition acts on the unit, else NaN: no line).
@@ -211,208 +156,14 @@ pub(crate) fn ramp(s: f64) -> rerun::Color {
     rerun::Color::from_rgb(mix(0), mix(1), mix(2))
 }
 
-/// Networks with more neurons than this are not drawn as a graph (a viewer
 /// lays out a few thousand nodes; beyond, the graph is unreadable anyway).
 pub const MAX_GRAPH_NEURONS: usize = 2000;
 
-/// Where the transition window bar is drawn (just above `ψ = 1`).
 const WINDOW_LEVEL: f64 = 1.15;
-
-impl Telemetry {
-    /// Record to `recording`, sampling `sample_hz` times per simulated second,
-    /// sending every `flush_seconds` simulated seconds.
-    pub fn new(recording: Recording, sample_hz: f64, flush_seconds: f64) -> Self {
-        Self {
-            recording,
-            sampler: Sampler::new(sample_hz),
-            flush_every: ((sample_hz * flush_seconds).round() as usize).clamp(1, 100_000),
-            blueprint_sent: false,
-            send_blueprint: true,
-            sample_hz,
-            contacts: false,
-            networks: Vec::new(),
-            ground: None,
-            flat_ground: true,
-            running: HashMap::new(),
-            error: None,
-            samples: 0,
-            roots: None,
-            scheduled: None,
-        }
-    }
-
-    /// Whether to record contact points and forces (see [`crate::TelemetryPlugin::with_contacts`]).
-    pub fn with_contacts(mut self, contacts: bool) -> Self {
-        self.contacts = contacts;
-        self
-    }
-
-    /// Whether to send the default blueprint (3D view beside the time series).
-    pub fn with_blueprint(mut self, send: bool) -> Self {
-        self.send_blueprint = send;
-        self
-    }
-
-    /// The recording (its file, its viewer, its warnings).
-    pub fn recording_mut(&mut self) -> &mut Recording {
-        &mut self.recording
-    }
-
-    /// Samples taken so far.
-    pub fn samples(&self) -> u64 {
-        self.samples
-    }
-
-    /// The first error sending the recording hit, if any (the run goes on).
-    pub fn error(&self) -> Option<&TelemetryError> {
-        self.error.as_ref()
-    }
-
-    fn note<E: std::fmt::Display>(&mut self, result: Result<(), E>) {
-        if let Err(e) = result
-            && self.error.is_none()
-        {
-            self.error = Some(TelemetryError(format!("telemetry: {e}")));
-        }
-    }
-
-    /// Send every buffered column now.
-    pub fn flush(&mut self) {
-        let stream = self.recording.stream().clone();
-        let mut results = Vec::new();
-        for network in &mut self.networks {
-            results.push(network.flush(&stream));
-        }
-        for r in results {
-            self.note(r);
-        }
-    }
-
-    /// Log the transitions whose nominal start `t1` or end `t1 + D` falls in
-    /// the step ending at `t` (the sigmoid moves its parameter, by less than
-    /// 1e-15 of the change, somewhat before and after: the scene's times are
-    /// the ones a reader looks for).
-    fn log_transitions(&mut self, world: &mut World, t: f64, dt: f64) {
-        let query = self.scheduled.get_or_insert_with(|| world.query::<(Entity, &ParameterTransition)>());
-        for (entity, transition) in query.iter(world) {
-            if self.running.contains_key(&entity) {
-                continue;
-            }
-            let Some(network) = self.networks.iter().find(|n| n.names.contains_key(&transition.target))
-            else {
-                continue;
-            };
-            let (unit, neuron) = network.names[&transition.target].clone();
-            let tr = &transition.transition;
-            let instant = matches!(tr.shape, serpens_model::transition::TransitionShape::Step);
-            let label = TransitionLabel {
-                prefix: network.prefix.clone(),
-                unit,
-                neuron,
-                parameter: parameter_name(transition.parameter, &network.names),
-                to: tr.to,
-                duration: if instant { 0.0 } else { tr.duration },
-                start: tr.start,
-            };
-            self.running.insert(entity, label);
-        }
-        let crossed = |instant: f64| t - dt < instant - 1e-9 * dt && instant <= t + 1e-9 * dt;
-        if !self.running.values().any(|l| crossed(l.start) || crossed(l.start + l.duration)) {
-            return;
-        }
-        let started: Vec<&TransitionLabel> = self.running.values().filter(|l| crossed(l.start)).collect();
-        let ended: Vec<&TransitionLabel> =
-            self.running.values().filter(|l| crossed(l.start + l.duration)).collect();
-        let lines: Vec<(Vec<String>, String, rerun::TextLogLevel)> = group_lines(&started, "starts")
-            .into_iter()
-            .map(|(p, l)| (p, l, rerun::TextLogLevel::INFO.into()))
-            .chain(
-                group_lines(&ended, "ends")
-                    .into_iter()
-                    .map(|(p, l)| (p, l, rerun::TextLogLevel::INFO.into())),
-            )
-            .collect();
-        if lines.is_empty() {
-            return;
-        }
-        let stream = self.recording.stream().clone();
-        stream.set_duration_secs(TIMELINE, t);
-        for (prefix, line, level) in lines {
-            let r = stream.log(paths::transitions(&prefix), &rerun::TextLog::new(line).with_level(level));
-            self.note(r);
-        }
-    }
-}
-
-impl Drop for Telemetry {
-    /// Columns still buffered when the world goes away are sent, not lost.
-    fn drop(&mut self) {
-        self.flush();
-    }
-}
-
-/// `"amplitude"`, `"coupling weight from pgl.yaw.2"`, …
-fn parameter_name(parameter: NeuronParameter, names: &HashMap<Entity, (String, String)>) -> String {
-    let source = |e: &Entity| names.get(e).map_or_else(|| format!("{e}"), |(_, n)| n.clone());
-    match parameter {
-        NeuronParameter::Frequency => "frequency".into(),
-        NeuronParameter::CouplingWeight { source: s } => format!("coupling weight from {}", source(&s)),
-        NeuronParameter::CouplingPhaseBias { source: s } => format!("phase bias from {}", source(&s)),
-        NeuronParameter::Amplitude => "amplitude".into(),
-        NeuronParameter::Offset => "offset".into(),
-        NeuronParameter::TimeConstant => "time constant".into(),
-        NeuronParameter::Gain => "gain".into(),
-        NeuronParameter::HarmonicSin { order } => format!("harmonic {order} sine coefficient"),
-        NeuronParameter::HarmonicCos { order } => format!("harmonic {order} cosine coefficient"),
-        NeuronParameter::MaskSteepness => "mask steepness".into(),
-        NeuronParameter::MaskMidpoint => "mask midpoint".into(),
-    }
-}
-
-/// One line per (unit, parameter, target, duration): the neurons it moves
-/// counted, not listed one by one.
-fn group_lines(labels: &[&TransitionLabel], verb: &str) -> Vec<(Vec<String>, String)> {
-    let mut groups: Vec<(&TransitionLabel, Vec<&str>)> = Vec::new();
-    for l in labels {
-        let same = |g: &&TransitionLabel| {
-            g.prefix == l.prefix
-                && g.unit == l.unit
-                && g.parameter == l.parameter
-                && g.to.to_bits() == l.to.to_bits()
-                && g.duration.to_bits() == l.duration.to_bits()
-        };
-        match groups.iter_mut().find(|(g, _)| same(g)) {
-            Some((_, neurons)) => neurons.push(&l.neuron),
-            None => groups.push((l, vec![&l.neuron])),
-        }
-    }
-    let mut lines: Vec<(Vec<String>, String)> = groups
-        .into_iter()
-        .map(|(l, mut neurons)| {
-            neurons.sort_unstable();
-            let who = match neurons.as_slice() {
-                [one] => one.to_string(),
-                many => format!(
-                    "{} neurons of unit {} ({} … {})",
-                    many.len(),
-                    l.unit,
-                    many[0],
-                    many[many.len() - 1]
-                ),
-            };
-            (
-                l.prefix.clone(),
-                format!("transition {verb}: {} of {who} → {} over {} s", l.parameter, l.to, l.duration),
-            )
-        })
-        .collect();
-    lines.sort();
-    lines
-}
 
 impl NetworkRecorder {
     /// Series for the network at `root` (and the robot it drives, if any).
-    fn new(
+    pub(crate) fn new(
         world: &mut World,
         root: Entity,
         prefix: Vec<String>,
@@ -444,9 +195,12 @@ impl NetworkRecorder {
                 series(paths::command(&prefix, &u.name, k), Source::Command(m));
             }
         }
-        let mut robots = world.query::<(Entity, &Robot)>();
-        let robot = robots.iter(world).find(|(_, r)| r.network == root).map(|(e, r)| (e, r.clone()));
-        let robot = robot.map(|(entity, robot)| {
+        let mut robots = world.query::<(Entity, &Robot, &RobotLinks)>();
+        let robot = robots
+            .iter(world)
+            .find(|(_, r, _)| r.network == root)
+            .map(|(e, _, l)| (e, l.entities().to_vec()));
+        let robot = robot.map(|(entity, links)| {
             for u in &layout.units {
                 for (k, &m) in u.motoneurons.iter().enumerate() {
                     let Some(joint) = world.get::<serpens_physics::Actuates>(m).map(|a| a.0) else {
@@ -467,8 +221,7 @@ impl NetworkRecorder {
             }
             RobotRecorder {
                 entity,
-                links: robot
-                    .links
+                links: links
                     .iter()
                     .enumerate()
                     .map(|(i, &e)| LinkSeries {
@@ -520,7 +273,11 @@ impl NetworkRecorder {
     }
 
     /// Static data: series names and colours, link boxes, COM style, the graph.
-    fn log_static(&self, world: &World, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+    pub(crate) fn log_static(
+        &self,
+        world: &World,
+        stream: &RecordingStream,
+    ) -> rerun::RecordingStreamResult<()> {
         for s in &self.scalars {
             let parts: Vec<&str> = s.path.iter().map(|p| p.unescaped_str()).collect();
             let mut style = rerun::SeriesLines::new().with_names([parts.join(" ")]);
@@ -586,7 +343,7 @@ impl NetworkRecorder {
     }
 
     /// Where the tracked link is now.
-    fn tracked_position(&self, world: &World) -> Option<[f32; 3]> {
+    pub(crate) fn tracked_position(&self, world: &World) -> Option<[f32; 3]> {
         let links = &self.robot.as_ref()?.links;
         let pose = world.get::<LinkPose>(links.get(links.len() / 2)?.entity)?;
         Some(pose.translation.map(|x| x as f32))
@@ -603,7 +360,7 @@ impl NetworkRecorder {
     }
 
     /// The ground-plane box `[x0, y0, x1, y1]` of its robot's links now.
-    fn footprint(&self, world: &World) -> Option<[f32; 4]> {
+    pub(crate) fn footprint(&self, world: &World) -> Option<[f32; 4]> {
         let robot = self.robot.as_ref()?;
         robot.links.iter().filter_map(|l| world.get::<LinkPose>(l.entity)).fold(None, |b, p| {
             let (x, y) = (p.translation[0] as f32, p.translation[1] as f32);
@@ -627,7 +384,7 @@ impl NetworkRecorder {
 
     /// Append one sample at `t`; `acting` lists `(network prefix, unit)` of
     /// the transitions that act now.
-    fn sample(&mut self, world: &World, t: f64, acting: &[(&[String], &str)]) {
+    pub(crate) fn sample(&mut self, world: &World, t: f64, acting: &[(&[String], &str)]) {
         self.times.push(t);
         for s in &mut self.scalars {
             s.values.push(s.source.read(world));
@@ -667,7 +424,7 @@ impl NetworkRecorder {
     }
 
     /// Send the buffered columns as one chunk per path.
-    fn flush(&mut self, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+    pub(crate) fn flush(&mut self, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
         if self.times.is_empty() {
             return Ok(());
         }
@@ -732,11 +489,14 @@ impl NetworkRecorder {
 }
 
 /// How far the ground grid reaches beyond the robots (m).
-const GROUND_MARGIN: f32 = 1.0;
+pub(crate) const GROUND_MARGIN: f32 = 1.0;
 
 /// The ground `[x0, y0, x1, y1]`: a dark plane just below `z = 0` and a grid
 /// on it, 0.1 m apart (0.5 m on grounds wider than 6 m), a line every metre brighter.
-fn log_ground(stream: &RecordingStream, [x0, y0, x1, y1]: [f32; 4]) -> rerun::RecordingStreamResult<()> {
+pub(crate) fn log_ground(
+    stream: &RecordingStream,
+    [x0, y0, x1, y1]: [f32; 4],
+) -> rerun::RecordingStreamResult<()> {
     let spacing: f32 = if (x1 - x0).max(y1 - y0) > 6.0 { 0.5 } else { 0.1 };
     let mut fine = Vec::new();
     let mut metres = Vec::new();
@@ -773,150 +533,4 @@ fn log_ground(stream: &RecordingStream, [x0, y0, x1, y1]: [f32; 4]) -> rerun::Re
         )?;
     }
     Ok(())
-}
-
-/// Sample every network into the columns (when the sampler says so), log
-/// transition starts and ends, and send full columns. Runs in
-/// [`crate::TelemetrySet::Record`]; call it once before the first step to
-/// record `t = 0` as well.
-pub fn record_telemetry(world: &mut World) {
-    if world.contains_resource::<Telemetry>() {
-        world.resource_scope(|world, mut telemetry: Mut<Telemetry>| telemetry.record(world));
-    }
-}
-
-impl Telemetry {
-    /// One step's work (see [`record_telemetry`]).
-    fn record(&mut self, world: &mut World) {
-        let (t, dt) = world.get_resource::<SimClock>().map_or((0.0, 1.0), |c| (c.time(), c.dt()));
-        let sample = self.sampler.take(t, dt);
-        if sample || self.networks.is_empty() {
-            self.discover_networks(world);
-        }
-        self.log_transitions(world, t, dt);
-        if !sample {
-            return;
-        }
-        // Transitions that are gone (over, superseded, despawned) are forgotten.
-        self.running.retain(|&e, _| world.get_entity(e).is_ok());
-        self.samples += 1;
-        // A step (D = 0) shows for one sample interval.
-        let shortest = 1.0 / self.sample_hz;
-        let acting: Vec<(&[String], &str)> = self
-            .running
-            .values()
-            .filter(|l| l.start <= t && t < l.start + l.duration.max(shortest))
-            .map(|l| (l.prefix.as_slice(), l.unit.as_str()))
-            .collect();
-        let mut full = false;
-        for n in &mut self.networks {
-            n.sample(world, t, &acting);
-            full |= n.times.len() >= self.flush_every;
-        }
-        self.update_ground(world, t);
-        if full {
-            self.flush();
-        }
-    }
-
-    /// Start recording networks spawned since the last look; forget despawned ones.
-    fn discover_networks(&mut self, world: &mut World) {
-        let query = self.roots.get_or_insert_with(|| world.query_filtered());
-        let roots: Vec<Entity> = query.iter(world).collect();
-        self.networks.retain(|n| roots.contains(&n.root));
-        let several = roots.len() > 1;
-        let stream = self.recording.stream().clone();
-        let mut added = false;
-        for root in roots {
-            if self.networks.iter().any(|n| n.root == root) {
-                continue;
-            }
-            let prefix = if several {
-                vec![world.get::<CpgNetwork>(root).map_or_else(|| format!("{root}"), |n| n.name.clone())]
-            } else {
-                vec![]
-            };
-            let Some(recorder) = NetworkRecorder::new(world, root, prefix, self.sample_hz, self.contacts)
-            else {
-                continue;
-            };
-            let r = recorder.log_static(world, &stream);
-            self.note(r);
-            self.networks.push(recorder);
-            added = true;
-        }
-        if added && !self.blueprint_sent {
-            let send_blueprint = self.send_blueprint;
-            let start = self.networks.iter().find_map(|n| n.tracked_position(world));
-            let terrain = world.get_resource::<serpens_physics::Physics>().map(|p| p.terrain().clone());
-            let flat_ground = &mut self.flat_ground;
-            let r = (|| -> rerun::RecordingStreamResult<()> {
-                stream.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-                if let Some(terrain) = &terrain {
-                    *flat_ground = crate::terrain::log_terrain(&stream, terrain)?;
-                }
-                if send_blueprint {
-                    let layout = crate::layout::default_layout(&self.networks, start);
-                    crate::blueprint::send(&stream, &layout, TIMELINE)?;
-                }
-                Ok(())
-            })();
-            self.note(r);
-            self.blueprint_sent = true;
-        }
-    }
-
-    /// Grow the ground grid when a robot comes within [`GROUND_MARGIN`] of its edge.
-    fn update_ground(&mut self, world: &World, t: f64) {
-        if !self.flat_ground {
-            return;
-        }
-        let Some([x0, y0, x1, y1]) = self
-            .networks
-            .iter()
-            .filter_map(|n| n.footprint(world))
-            .reduce(|a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])])
-        else {
-            return;
-        };
-        if let Some([g0, h0, g1, h1]) = self.ground
-            && x0 >= g0 + GROUND_MARGIN / 2.0
-            && y0 >= h0 + GROUND_MARGIN / 2.0
-            && x1 <= g1 - GROUND_MARGIN / 2.0
-            && y1 <= h1 - GROUND_MARGIN / 2.0
-        {
-            return;
-        }
-        let (down, up) = (|v: f32| (v / 0.5).floor() * 0.5, |v: f32| (v / 0.5).ceil() * 0.5);
-        let old = self.ground.unwrap_or([f32::MAX, f32::MAX, f32::MIN, f32::MIN]);
-        let grown = [
-            down(x0 - GROUND_MARGIN).min(old[0]),
-            down(y0 - GROUND_MARGIN).min(old[1]),
-            up(x1 + GROUND_MARGIN).max(old[2]),
-            up(y1 + GROUND_MARGIN).max(old[3]),
-        ];
-        self.ground = Some(grown);
-        let stream = self.recording.stream().clone();
-        stream.set_duration_secs(TIMELINE, t);
-        let r = log_ground(&stream, grown);
-        self.note(r);
-    }
-}
-
-/// Send what is buffered, close the recording (footer, file moved into
-/// place) and say what it left. Call at the end of a run.
-pub fn finish_telemetry(world: &mut World) -> Result<FinishedRecording, TelemetryError> {
-    let Some(mut telemetry) = world.remove_resource::<Telemetry>() else {
-        return Ok(FinishedRecording::default());
-    };
-    telemetry.flush();
-    let error = telemetry.error.take();
-    let placeholder = Recording::from_stream(RecordingStream::disabled());
-    let recording = std::mem::replace(&mut telemetry.recording, placeholder);
-    drop(telemetry);
-    let written = recording.finish()?;
-    match error {
-        Some(e) => Err(e),
-        None => Ok(written),
-    }
 }

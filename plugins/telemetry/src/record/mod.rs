@@ -1,0 +1,286 @@
+//! Sampling the world into columns and sending them to the recording.
+//!
+//! Each sample (the [`Sampler`] at the plugin's rate, on the `sim_time`
+//! timeline) appends one value per series to in-memory columns; every
+//! `flush_every` samples the columns go out as one chunk per entity path
+//! (`send_columns`), so the per-step cost is a few pushes, not a log call
+//! per scalar. Static data — link boxes, the ground, the view's up axis,
+//! series names, the blueprint — is logged once, when a network is first seen.
+
+mod network;
+mod transitions;
+
+use std::collections::HashMap;
+
+use bevy_ecs::prelude::*;
+use rerun::RecordingStream;
+use serpens_cpg::prelude::*;
+
+use crate::recording::{FinishedRecording, Recording, TelemetryError};
+
+pub use network::MAX_GRAPH_NEURONS;
+pub(crate) use network::NetworkRecorder;
+pub(crate) use network::ramp;
+use network::{GROUND_MARGIN, log_ground};
+use transitions::TransitionLabel;
+
+/// The timeline every sample is on (seconds of simulated time).
+pub const TIMELINE: &str = "sim_time";
+
+/// Columns are sent every this many simulated seconds by default (at 30×
+/// real time, about every 150 ms of wall time: still live in the viewer).
+/// Each chunk costs tens of microseconds whatever its length, and about 1 kB
+/// of the file writer's memory for the footer's manifest until the recording
+/// ends, so fewer, longer chunks keep both small.
+pub const FLUSH_SECONDS: f64 = 5.0;
+
+/// The filter that finds network roots.
+type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
+
+/// The recording and the columns not yet sent.
+#[derive(Resource)]
+pub struct Telemetry {
+    recording: Recording,
+    sampler: Sampler,
+    flush_every: usize,
+    blueprint_sent: bool,
+    send_blueprint: bool,
+    sample_hz: f64,
+    contacts: bool,
+    networks: Vec<NetworkRecorder>,
+    /// The ground grid's extent so far: `[x0, y0, x1, y1]` (m).
+    ground: Option<[f32; 4]>,
+    /// Whether the ground is the flat plane (drawn as the grid; else the terrain's surface is drawn).
+    flat_ground: bool,
+    /// Scheduled transitions: entity → its description.
+    running: HashMap<Entity, TransitionLabel>,
+    error: Option<TelemetryError>,
+    samples: u64,
+    /// Cached queries (made on first use): no per-step query building.
+    roots: Option<QueryState<Entity, NetworkRoots>>,
+    scheduled: Option<QueryState<(Entity, &'static ParameterTransition)>>,
+}
+
+impl Telemetry {
+    /// Record to `recording`, sampling `sample_hz` times per simulated second,
+    /// sending every `flush_seconds` simulated seconds.
+    pub fn new(recording: Recording, sample_hz: f64, flush_seconds: f64) -> Self {
+        Self {
+            recording,
+            sampler: Sampler::new(sample_hz),
+            flush_every: ((sample_hz * flush_seconds).round() as usize).clamp(1, 100_000),
+            blueprint_sent: false,
+            send_blueprint: true,
+            sample_hz,
+            contacts: false,
+            networks: Vec::new(),
+            ground: None,
+            flat_ground: true,
+            running: HashMap::new(),
+            error: None,
+            samples: 0,
+            roots: None,
+            scheduled: None,
+        }
+    }
+
+    /// Whether to record contact points and forces (see [`crate::TelemetryPlugin::with_contacts`]).
+    pub fn with_contacts(mut self, contacts: bool) -> Self {
+        self.contacts = contacts;
+        self
+    }
+
+    /// Whether to send the default blueprint (3D view beside the time series).
+    pub fn with_blueprint(mut self, send: bool) -> Self {
+        self.send_blueprint = send;
+        self
+    }
+
+    /// The recording (its file, its viewer, its warnings).
+    pub fn recording_mut(&mut self) -> &mut Recording {
+        &mut self.recording
+    }
+
+    /// Samples taken so far.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// The first error sending the recording hit, if any (the run goes on).
+    pub fn error(&self) -> Option<&TelemetryError> {
+        self.error.as_ref()
+    }
+
+    fn note<E: std::fmt::Display>(&mut self, result: Result<(), E>) {
+        if let Err(e) = result
+            && self.error.is_none()
+        {
+            self.error = Some(TelemetryError::Rerun(format!("telemetry: {e}")));
+        }
+    }
+
+    /// Send every buffered column now.
+    pub fn flush(&mut self) {
+        let stream = self.recording.stream().clone();
+        let mut results = Vec::new();
+        for network in &mut self.networks {
+            results.push(network.flush(&stream));
+        }
+        for r in results {
+            self.note(r);
+        }
+    }
+}
+
+impl Drop for Telemetry {
+    /// Columns still buffered when the world goes away are sent, not lost.
+    fn drop(&mut self) {
+        self.flush();
+    }
+}
+
+/// Sample every network into the columns (when the sampler says so), log
+/// transition starts and ends, and send full columns. Runs in
+/// [`crate::TelemetrySystems::Record`] (and, until the first sample, in `TelemetrySystems::First`) to
+/// record `t = 0` as well.
+pub fn record_telemetry(world: &mut World) {
+    if world.contains_resource::<Telemetry>() {
+        world.resource_scope(|world, mut telemetry: Mut<Telemetry>| telemetry.record(world));
+    }
+}
+
+impl Telemetry {
+    /// One step's work (see [`record_telemetry`]).
+    fn record(&mut self, world: &mut World) {
+        let (t, dt) = world.get_resource::<SimClock>().map_or((0.0, 1.0), |c| (c.time(), c.dt()));
+        let sample = self.sampler.take(t, dt);
+        if sample || self.networks.is_empty() {
+            self.discover_networks(world);
+        }
+        self.log_transitions(world, t, dt);
+        if !sample {
+            return;
+        }
+        // Transitions that are gone (over, superseded, despawned) are forgotten.
+        self.running.retain(|&e, _| world.get_entity(e).is_ok());
+        self.samples += 1;
+        // A step (D = 0) shows for one sample interval.
+        let shortest = 1.0 / self.sample_hz;
+        let acting: Vec<(&[String], &str)> = self
+            .running
+            .values()
+            .filter(|l| l.start <= t && t < l.start + l.duration.max(shortest))
+            .map(|l| (l.prefix.as_slice(), l.unit.as_str()))
+            .collect();
+        let mut full = false;
+        for n in &mut self.networks {
+            n.sample(world, t, &acting);
+            full |= n.times.len() >= self.flush_every;
+        }
+        self.update_ground(world, t);
+        if full {
+            self.flush();
+        }
+    }
+
+    /// Start recording networks spawned since the last look; forget despawned ones.
+    fn discover_networks(&mut self, world: &mut World) {
+        let query = self.roots.get_or_insert_with(|| world.query_filtered());
+        let roots: Vec<Entity> = query.iter(world).collect();
+        self.networks.retain(|n| roots.contains(&n.root));
+        let several = roots.len() > 1;
+        let stream = self.recording.stream().clone();
+        let mut added = false;
+        for root in roots {
+            if self.networks.iter().any(|n| n.root == root) {
+                continue;
+            }
+            let prefix = if several {
+                vec![world.get::<CpgNetwork>(root).map_or_else(|| format!("{root}"), |n| n.name.clone())]
+            } else {
+                vec![]
+            };
+            let Some(recorder) = NetworkRecorder::new(world, root, prefix, self.sample_hz, self.contacts)
+            else {
+                continue;
+            };
+            let r = recorder.log_static(world, &stream);
+            self.note(r);
+            self.networks.push(recorder);
+            added = true;
+        }
+        if added && !self.blueprint_sent {
+            let send_blueprint = self.send_blueprint;
+            let start = self.networks.iter().find_map(|n| n.tracked_position(world));
+            let terrain = world.get_resource::<serpens_physics::Physics>().map(|p| p.terrain().clone());
+            let flat_ground = &mut self.flat_ground;
+            let r = (|| -> rerun::RecordingStreamResult<()> {
+                stream.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+                if let Some(terrain) = &terrain {
+                    *flat_ground = crate::terrain::log_terrain(&stream, terrain)?;
+                }
+                if send_blueprint {
+                    let layout = crate::layout::default_layout(&self.networks, start);
+                    crate::blueprint::send(&stream, &layout, TIMELINE)?;
+                }
+                Ok(())
+            })();
+            self.note(r);
+            self.blueprint_sent = true;
+        }
+    }
+
+    /// Grow the ground grid when a robot comes within [`GROUND_MARGIN`] of its edge.
+    fn update_ground(&mut self, world: &World, t: f64) {
+        if !self.flat_ground {
+            return;
+        }
+        let Some([x0, y0, x1, y1]) = self
+            .networks
+            .iter()
+            .filter_map(|n| n.footprint(world))
+            .reduce(|a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])])
+        else {
+            return;
+        };
+        if let Some([g0, h0, g1, h1]) = self.ground
+            && x0 >= g0 + GROUND_MARGIN / 2.0
+            && y0 >= h0 + GROUND_MARGIN / 2.0
+            && x1 <= g1 - GROUND_MARGIN / 2.0
+            && y1 <= h1 - GROUND_MARGIN / 2.0
+        {
+            return;
+        }
+        let (down, up) = (|v: f32| (v / 0.5).floor() * 0.5, |v: f32| (v / 0.5).ceil() * 0.5);
+        let old = self.ground.unwrap_or([f32::MAX, f32::MAX, f32::MIN, f32::MIN]);
+        let grown = [
+            down(x0 - GROUND_MARGIN).min(old[0]),
+            down(y0 - GROUND_MARGIN).min(old[1]),
+            up(x1 + GROUND_MARGIN).max(old[2]),
+            up(y1 + GROUND_MARGIN).max(old[3]),
+        ];
+        self.ground = Some(grown);
+        let stream = self.recording.stream().clone();
+        stream.set_duration_secs(TIMELINE, t);
+        let r = log_ground(&stream, grown);
+        self.note(r);
+    }
+}
+
+/// Send what is buffered, close the recording (footer, file moved into
+/// place) and say what it left. Call at the end of a run.
+pub fn finish_telemetry(world: &mut World) -> Result<FinishedRecording, TelemetryError> {
+    let Some(mut telemetry) = world.remove_resource::<Telemetry>() else {
+        return Ok(FinishedRecording::default());
+    };
+    telemetry.flush();
+    let error = telemetry.error.take();
+    let placeholder = Recording::from_stream(RecordingStream::disabled());
+    let recording = std::mem::replace(&mut telemetry.recording, placeholder);
+    drop(telemetry);
+    let written = recording.finish()?;
+    match error {
+        Some(e) => Err(e),
+        None => Ok(written),
+    }
+}

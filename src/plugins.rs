@@ -1,0 +1,110 @@
+//! [`SerpensPlugins`]: every serpens plugin as one Bevy plugin group.
+
+use bevy_app::{App, AppExit, Last, Plugin, PluginGroup, PluginGroupBuilder};
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
+use serpens_cpg::{CpgFaulted, CpgPlugin};
+
+/// The serpens plugins, in their order: [`CpgPlugin`] (which owns `dt` and
+/// the schedule), then with the `physics` feature `PhysicsPlugin` and
+/// `FeedbackPlugin`, with `telemetry` `TelemetryPlugin` (default: a live
+/// viewer), and [`ExitOnFaultPlugin`].
+///
+/// ```
+/// use bevy_app::{App, FixedUpdate, PluginGroup};
+/// use serpens::prelude::*;
+///
+/// let scene = serpens::scene::presets::find("sidewinding").unwrap().scene().unwrap();
+/// let mut app = App::new();
+/// app.add_plugins(
+///     SerpensPlugins::for_scene(&scene)
+///         .in_schedule(FixedUpdate)
+///         .build()
+///         .disable::<serpens::telemetry::TelemetryPlugin>(),
+/// );
+/// let spawned = spawn_scene(app.world_mut(), &scene).unwrap();
+/// for _ in 0..240 {
+///     app.world_mut().run_schedule(FixedUpdate);
+/// }
+/// let robot = spawned.robots[0].robot.unwrap();
+/// assert!(app.world().get::<RobotMetrics>(robot).unwrap().com[2] > 0.0);
+/// ```
+#[derive(Clone, Debug)]
+pub struct SerpensPlugins {
+    /// Fixed step (s) of every run of the schedule.
+    pub dt: f64,
+    /// Where every plugin's systems run (default `Update`).
+    pub schedule: InternedScheduleLabel,
+}
+
+impl Default for SerpensPlugins {
+    /// 240 steps per second in `Update`.
+    fn default() -> Self {
+        Self::new(1.0 / 240.0)
+    }
+}
+
+impl SerpensPlugins {
+    /// Every plugin stepping `dt` seconds per run of `Update`.
+    pub fn new(dt: f64) -> Self {
+        Self { dt, schedule: bevy_app::Update.intern() }
+    }
+
+    /// Stepping the scene's `dt`.
+    #[cfg(feature = "scene")]
+    pub fn for_scene(scene: &serpens_scene::Scene) -> Self {
+        Self::new(scene.simulation().dt)
+    }
+
+    /// Every plugin in `schedule` (e.g. `FixedUpdate`, with `Time<Fixed>`'s
+    /// timestep set to `dt`).
+    pub fn in_schedule(mut self, schedule: impl ScheduleLabel) -> Self {
+        self.schedule = schedule.intern();
+        self
+    }
+}
+
+impl PluginGroup for SerpensPlugins {
+    fn build(self) -> PluginGroupBuilder {
+        let cpg = CpgPlugin { dt: self.dt, schedule: self.schedule };
+        let group = PluginGroupBuilder::start::<Self>().add(cpg);
+        #[cfg(feature = "physics")]
+        let group = group.add(serpens_physics::PhysicsPlugin).add(serpens_feedback::FeedbackPlugin);
+        #[cfg(feature = "telemetry")]
+        let group = group.add(serpens_telemetry::TelemetryPlugin::default());
+        group.add(ExitOnFaultPlugin)
+    }
+}
+
+/// Ends the app with an error ([`AppExit`] code 1) when the CPG or the
+/// physics stops, so that `App::run` does not carry on silently; the
+/// fault's message is printed to stderr.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ExitOnFaultPlugin;
+
+impl Plugin for ExitOnFaultPlugin {
+    fn build(&self, app: &mut App) {
+        // Registered here too, so that disabling a plugin of the group leaves a valid app.
+        app.add_message::<CpgFaulted>().add_systems(Last, exit_on_cpg_fault);
+        #[cfg(feature = "physics")]
+        app.add_message::<serpens_physics::PhysicsFaulted>().add_systems(Last, exit_on_physics_fault);
+    }
+}
+
+fn exit_on_cpg_fault(mut faults: MessageReader<CpgFaulted>, mut exit: MessageWriter<AppExit>) {
+    for CpgFaulted(error) in faults.read() {
+        eprintln!("error: the CPG stopped {error}");
+        exit.write(AppExit::from_code(1));
+    }
+}
+
+#[cfg(feature = "physics")]
+fn exit_on_physics_fault(
+    mut faults: MessageReader<serpens_physics::PhysicsFaulted>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    for serpens_physics::PhysicsFaulted(error) in faults.read() {
+        eprintln!("error: physics stopped {error}");
+        exit.write(AppExit::from_code(1));
+    }
+}
