@@ -17,6 +17,7 @@ use std::time::Instant;
 
 use clap::Args;
 use rayon::prelude::*;
+use serpens_files::FileError;
 use serpens_optimize::{CmaEs, reflect};
 use serpens_scene::optimize::{ObjectiveTerm, Optimization};
 use serpens_scene::presets::PresetKind;
@@ -263,7 +264,7 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
         table.put(i, row.clone()).map_err(run_failure)?;
     }
     let table = std::sync::Mutex::new(table);
-    let failed = std::sync::Mutex::new(None::<String>);
+    let failed = std::sync::Mutex::new(None::<FileError>);
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(evaluations as u64);
         bar.set_style(

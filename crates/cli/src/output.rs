@@ -7,7 +7,7 @@
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use serpens_files::PartialFile;
+use serpens_files::{FileError, PartialFile};
 
 /// One CSV line: the cells joined by commas (f64 in shortest round-trip form), then a newline.
 pub fn csv_line<I, T>(cells: I) -> String
@@ -42,7 +42,7 @@ impl OutputFile {
     /// Open the temporary file now, so an unwritable path fails before the run
     /// (symbolic links written through, devices refused: see `serpens_files`);
     /// `-` writes to standard output.
-    pub fn create(target: &Path) -> Result<Self, String> {
+    pub fn create(target: &Path) -> Result<Self, FileError> {
         if is_stdout(target) {
             let out: Box<dyn Write + Send> = Box::new(std::io::stdout());
             return Ok(Self { target: target.to_path_buf(), partial: None, out: Some(BufWriter::new(out)) });
@@ -53,40 +53,39 @@ impl OutputFile {
     }
 
     /// Write one row (values joined by commas, f64 in shortest round-trip form).
-    pub fn row<I, T>(&mut self, cells: I) -> Result<(), String>
+    pub fn row<I, T>(&mut self, cells: I) -> Result<(), FileError>
     where
         I: IntoIterator<Item = T>,
         T: std::fmt::Display,
     {
         let out = self.out.as_mut().expect("open until finished");
-        out.write_all(csv_line(cells).as_bytes())
-            .map_err(|e| format!("{}: write failed: {e}", self.target.display()))
+        out.write_all(csv_line(cells).as_bytes()).map_err(|e| self.write_failed(e))
     }
 
     /// Write raw bytes (for files other than CSV written the same atomic way).
-    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), String> {
+    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), FileError> {
         let out = self.out.as_mut().expect("open until finished");
-        out.write_all(bytes).map_err(|e| format!("{}: write failed: {e}", self.target.display()))
+        out.write_all(bytes).map_err(|e| self.write_failed(e))
     }
 
     /// Hand what is buffered to the operating system: it survives the
     /// process being killed (written rows are then in the temporary file).
-    pub fn flush(&mut self) -> Result<(), String> {
+    pub fn flush(&mut self) -> Result<(), FileError> {
         let out = self.out.as_mut().expect("open until finished");
-        out.flush().map_err(|e| format!("{}: write failed: {e}", self.target.display()))
+        out.flush().map_err(|e| self.write_failed(e))
     }
 
     /// Flush, sync and move into place.
-    pub fn finish(mut self) -> Result<(), String> {
+    pub fn finish(mut self) -> Result<(), FileError> {
         let out = self.out.take().expect("open until finished");
-        let mut inner = out
-            .into_inner()
-            .map_err(|e| format!("{}: write failed: {}", self.target.display(), e.into_error()))?;
-        inner.flush().map_err(|e| format!("{}: write failed: {e}", self.target.display()))?;
+        let mut inner = out.into_inner().map_err(|e| self.write_failed(e.into_error()))?;
+        inner.flush().map_err(|e| self.write_failed(e))?;
         drop(inner);
-        match self.partial.take() {
-            Some(partial) => Ok(partial.finish()?),
-            None => Ok(()),
-        }
+        self.partial.take().map_or(Ok(()), PartialFile::finish)
+    }
+
+    /// `PATH: write failed: …`.
+    fn write_failed(&self, e: std::io::Error) -> FileError {
+        FileError::Unwritable(format!("{}: write failed: {e}", self.target.display()))
     }
 }

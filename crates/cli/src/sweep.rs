@@ -10,6 +10,7 @@ use clap::Args;
 use rayon::prelude::*;
 use serpens_scene::sweep::Sweep;
 
+use serpens_files::FileError;
 use serpens_sim::SimulationError;
 
 use crate::{Failure, Simulation, bad_input, emit, output::OutputFile, run_failure};
@@ -177,14 +178,14 @@ pub(crate) struct Table {
 
 impl Table {
     /// A table to `sink` (`None`: standard output) of `len` rows after `header`.
-    pub(crate) fn new(sink: Option<OutputFile>, header: &[String], len: usize) -> Result<Self, String> {
+    pub(crate) fn new(sink: Option<OutputFile>, header: &[String], len: usize) -> Result<Self, FileError> {
         let mut table = Self { sink, rows: vec![None; len], next: 0, written: 0 };
         table.write(&header.join(","))?;
         table.flush()?;
         Ok(table)
     }
 
-    fn write(&mut self, row: &str) -> Result<(), String> {
+    fn write(&mut self, row: &str) -> Result<(), FileError> {
         match self.sink.as_mut() {
             Some(file) => file.row([row]),
             None => {
@@ -194,12 +195,12 @@ impl Table {
         }
     }
 
-    fn flush(&mut self) -> Result<(), String> {
+    fn flush(&mut self) -> Result<(), FileError> {
         self.sink.as_mut().map_or(Ok(()), OutputFile::flush)
     }
 
     /// Row `k` is known; write it and every known row after it without a gap.
-    pub(crate) fn put(&mut self, k: usize, row: String) -> Result<(), String> {
+    pub(crate) fn put(&mut self, k: usize, row: String) -> Result<(), FileError> {
         self.rows[k] = Some(row);
         let before = self.written;
         while let Some(Some(row)) = self.rows.get_mut(self.next).map(Option::take) {
@@ -211,7 +212,7 @@ impl Table {
     }
 
     /// Write the rows still held (after a gap), move the file into place; the rows written.
-    pub(crate) fn finish(mut self) -> Result<usize, String> {
+    pub(crate) fn finish(mut self) -> Result<usize, FileError> {
         for k in self.next..self.rows.len() {
             if let Some(row) = self.rows[k].take() {
                 self.write(&row)?;
@@ -289,7 +290,7 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
         table.put(position[i], row.clone()).map_err(run_failure)?;
     }
     let table = std::sync::Mutex::new(table);
-    let failed = std::sync::Mutex::new(None::<String>);
+    let failed = std::sync::Mutex::new(None::<FileError>);
     // More threads than runs (or than a machine can use) would only wait.
     let threads = args.threads.map_or(0, |t| t.min(runs.len().max(1)).min(MAX_THREADS));
     run_many(&sweep, &todo, threads, &interrupted, |k, result| {
@@ -337,7 +338,7 @@ pub(crate) fn resumed_rows(
 /// from removed (their rows are in it now); the rows written.
 pub(crate) fn finish_table(
     bar: Option<indicatif::ProgressBar>,
-    failed: std::sync::Mutex<Option<String>>,
+    failed: std::sync::Mutex<Option<FileError>>,
     table: std::sync::Mutex<Table>,
     leftovers: Vec<PathBuf>,
 ) -> Result<usize, Failure> {
