@@ -11,7 +11,7 @@
 //! 2. **gather** whatever components changed since the last step (phases set
 //!    by hand, frequencies, couplings, desired functions, gains, sensory
 //!    [`PhaseInput`]s);
-//! 3. hand the running [`ParameterTransition`]s to the kernel, which
+//! 3. hand the running [`ParameterTransition`](crate::ParameterTransition)s to the kernel, which
 //!    evaluates them exactly at each RK4 stage;
 //! 4. take **one RK4 step** of `dt` over all `θ, y, z` ([`serpens_model::kernel`]);
 //! 5. **scatter** the new phases and motoneuron states back to the components

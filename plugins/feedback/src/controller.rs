@@ -2,7 +2,7 @@
 //!
 //! A controller belongs to a network (it despawns with it) and reads one
 //! robot's [`BodySensors`]. From its `start` on, once per `period`, it
-//! computes the error of its [`FeedbackSignal`], updates its [`PiLaw`], and
+//! computes the error of its [`FeedbackSignal`], updates its [`PiLaw`](serpens_model::feedback::PiLaw), and
 //! spawns one [`ParameterTransition`] per parameter its output names
 //! (a unit's offset moves every motoneuron of the unit; a lag moves both
 //! phase biases of every chain link, with opposite signs), from the current
