@@ -2,7 +2,7 @@
 
 use bevy_app::{App, AppExit, Last, Plugin, PluginGroup, PluginGroupBuilder};
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
+use bevy_ecs::schedule::ScheduleLabel;
 use serpens_cpg::{CpgFaulted, CpgPlugin};
 
 /// The serpens plugins, in their order: [`CpgPlugin`] (which owns `dt` and
@@ -29,25 +29,17 @@ use serpens_cpg::{CpgFaulted, CpgPlugin};
 /// let robot = spawned.robots[0].robot.unwrap();
 /// assert!(app.world().get::<RobotMetrics>(robot).unwrap().com[2] > 0.0);
 /// ```
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct SerpensPlugins {
-    /// Fixed step (s) of every run of the schedule.
-    pub dt: f64,
-    /// Where every plugin's systems run (default `Update`).
-    pub schedule: InternedScheduleLabel,
-}
-
-impl Default for SerpensPlugins {
-    /// 240 steps per second in `Update`.
-    fn default() -> Self {
-        Self::new(1.0 / 240.0)
-    }
+    /// The CPG plugin: the step `dt` and the schedule every plugin follows
+    /// (default 240 steps per second in `Update`).
+    pub cpg: CpgPlugin,
 }
 
 impl SerpensPlugins {
     /// Every plugin stepping `dt` seconds per run of `Update`.
     pub fn new(dt: f64) -> Self {
-        Self { dt, schedule: bevy_app::Update.intern() }
+        Self { cpg: CpgPlugin::new(dt) }
     }
 
     /// Stepping the scene's `dt`.
@@ -58,16 +50,14 @@ impl SerpensPlugins {
 
     /// Every plugin in `schedule` (e.g. `FixedUpdate`, with `Time<Fixed>`'s
     /// timestep set to `dt`).
-    pub fn in_schedule(mut self, schedule: impl ScheduleLabel) -> Self {
-        self.schedule = schedule.intern();
-        self
+    pub fn in_schedule(self, schedule: impl ScheduleLabel) -> Self {
+        Self { cpg: self.cpg.in_schedule(schedule) }
     }
 }
 
 impl PluginGroup for SerpensPlugins {
     fn build(self) -> PluginGroupBuilder {
-        let cpg = CpgPlugin { dt: self.dt, schedule: self.schedule };
-        let group = PluginGroupBuilder::start::<Self>().add(cpg);
+        let group = PluginGroupBuilder::start::<Self>().add(self.cpg);
         #[cfg(feature = "physics")]
         let group = group.add(serpens_physics::PhysicsPlugin).add(serpens_feedback::FeedbackPlugin);
         #[cfg(feature = "telemetry")]

@@ -317,7 +317,7 @@ fn the_index_read_off_the_layout_is_the_specs_graph_order() {
         .unwrap();
     let mut world = World::new();
     let root = spawn_network(&mut world, &spec).unwrap();
-    let index = NetworkIndex::of(root, world.get::<NetworkLayout>(root).unwrap());
+    let index = NetworkIndex::of(root, world.get::<NetworkLayout>(root).unwrap(), &spec);
     let graph = spec.graph();
     assert_eq!(index.neurons.len(), graph.neurons.len());
     for (node, &entity) in graph.neurons.iter().zip(&index.neurons) {

@@ -18,6 +18,7 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::world::DeferredWorld;
 use serpens_model::dmp::{DesiredFunction, DmpGains};
 use serpens_model::mask::StartupMask;
+use serpens_model::network::NetworkSpec;
 
 /// Root entity of one CPG network (one snake's controller).
 #[derive(Component, Clone, Debug, PartialEq)]
@@ -79,15 +80,24 @@ pub struct NetworkIndex {
 }
 
 impl NetworkIndex {
-    /// The graph order of the network at `network` with this layout: the RGL
-    /// neurons by unit, then every unit's PGL neurons in body order; the
-    /// motoneurons unit by unit.
-    pub fn of(network: Entity, layout: &NetworkLayout) -> Self {
-        let units = &layout.units;
-        let neurons =
-            units.iter().map(|u| u.rhythm).chain(units.iter().flat_map(|u| u.pattern.iter().copied()));
-        let motoneurons = units.iter().flat_map(|u| u.motoneurons.iter().copied()).collect();
-        Self { network, neurons: neurons.collect(), motoneurons }
+    /// The graph order of the network at `network`, spawned from `spec`
+    /// with this layout (each entity at the spec's `rhythm_index`,
+    /// `pattern_index`, `motoneuron_index`).
+    pub fn of(network: Entity, layout: &NetworkLayout, spec: &NetworkSpec) -> Self {
+        let joints = spec.joint_count();
+        let mut index = Self {
+            network,
+            neurons: vec![Entity::PLACEHOLDER; spec.units.len() + joints],
+            motoneurons: vec![Entity::PLACEHOLDER; joints],
+        };
+        for (u, unit) in layout.units.iter().enumerate() {
+            index.neurons[spec.rhythm_index(u)] = unit.rhythm;
+            for (k, (&pattern, &motoneuron)) in unit.pattern.iter().zip(&unit.motoneurons).enumerate() {
+                index.neurons[spec.pattern_index(u, k)] = pattern;
+                index.motoneurons[spec.motoneuron_index(u, k)] = motoneuron;
+            }
+        }
+        index
     }
 }
 

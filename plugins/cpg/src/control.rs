@@ -144,7 +144,7 @@ impl ChangeParameter {
         else {
             return Err(ControlError::NotANetwork(root));
         };
-        let index = &NetworkIndex::of(root, layout);
+        let index = &NetworkIndex::of(root, layout, spec);
         let start = self.start.time(now);
         if !(self.duration > 0.0 && self.duration.is_finite() && start.is_finite()) {
             return Err(ControlError::Timing(format!(
@@ -161,8 +161,10 @@ impl ChangeParameter {
     }
 }
 
-/// The transitions a scheduled change of `spec` takes, on the entities of `index`.
-pub(crate) fn transitions(
+/// The transitions a scheduled change of `spec` takes, on the entities of
+/// `index`: what spawning a spec's transitions, a run-time change and a
+/// feedback controller's outputs all use.
+pub fn transitions(
     spec: &NetworkSpec,
     index: &NetworkIndex,
     scheduled: &ScheduledTransition,

@@ -102,7 +102,7 @@ pub fn spawn_controller(
 ) -> Result<Entity, FeedbackError> {
     let fail = |problem| FeedbackError { what: "feedback", name: spec.name.clone(), problem };
     let layout = world.get::<NetworkLayout>(root).ok_or_else(|| fail(FeedbackProblem::NoNetwork))?;
-    let index = NetworkIndex::of(root, layout);
+    let index = NetworkIndex::of(root, layout, network);
     if world.get::<serpens_physics::Robot>(robot).is_none() {
         return Err(fail(FeedbackProblem::NoRobot));
     }
@@ -110,14 +110,11 @@ pub fn spawn_controller(
         return Err(fail(FeedbackProblem::Invalid("period must be > 0 s".into())));
     }
     let unit_probe = ScheduledTransition { target: spec.output, transition: spec.transition(0.0, 1.0) };
-    let outputs: Vec<(Entity, NeuronParameter, f64)> = network
-        .expand_transition(&unit_probe)
-        .into_iter()
-        .map(|(parameter, transition)| {
-            let (entity, parameter) = index.resolve(parameter);
-            (entity, parameter, transition.to)
-        })
-        .collect();
+    let outputs: Vec<(Entity, NeuronParameter, f64)> =
+        serpens_cpg::control::transitions(network, &index, &unit_probe)
+            .into_iter()
+            .map(|t| (t.target, t.parameter, t.transition.to))
+            .collect();
     if outputs.is_empty() {
         return Err(fail(FeedbackProblem::NoOutput));
     }

@@ -2,7 +2,7 @@
 //!
 //! | entity | components |
 //! |---|---|
-//! | robot | [`Robot`], [`RobotMetrics`], [`RobotLinks`], [`RobotJoints`], [`ControlledBy`] |
+//! | robot | [`Robot`], [`RobotMetrics`], [`RobotLinks`], [`RobotJoints`], [`ControlledBy`] (its network) |
 //! | link | [`Link`], [`LinkOf`], [`LinkPose`] |
 //! | joint | [`Joint`], [`JointOf`], [`JointState`] (+ [`SeriesElasticDrive`] if series-elastic) |
 //! | network root (from the CPG) | + [`Controls`] |
@@ -22,12 +22,10 @@ use serpens_model::body::{BodySpec, SeriesElastic};
 
 use crate::metrics::RobotMetrics;
 
-/// A snake robot and the CPG network that drives it.
+/// A snake robot (its network is [`ControlledBy`]).
 #[derive(Component, Clone, Debug)]
 #[require(RobotMetrics)]
 pub struct Robot {
-    /// The CPG network root.
-    pub network: Entity,
     /// Its body, as built.
     pub body: BodySpec,
 }

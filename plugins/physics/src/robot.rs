@@ -210,7 +210,7 @@ pub fn build_robot(world: &mut World, robot: Entity, network: Entity, body: &Bod
             }
         }
     }
-    world.entity_mut(robot).insert(Robot { network, body: body.clone() });
+    world.entity_mut(robot).insert(Robot { body: body.clone() });
     if world.get_entity(network).is_ok() {
         world.entity_mut(network).insert(Controls(robot));
     }

@@ -227,14 +227,14 @@ fn slip_of(physics: &Physics, links: impl Iterator<Item = Link>) -> SlipSums {
 pub fn update_metrics(
     clock: Res<SimClock>,
     physics: Res<Physics>,
-    mut robots: Query<(&Robot, &RobotLinks, &RobotJoints, &mut RobotMetrics)>,
+    mut robots: Query<(&RobotLinks, &RobotJoints, Option<&ControlledBy>, &mut RobotMetrics)>,
     link_bodies: Query<&Link>,
     links: Query<&LinkPose>,
     joints: Query<&JointState>,
     layouts: Query<&NetworkLayout>,
     frequencies: Query<&IntrinsicFrequency>,
 ) {
-    for (robot, robot_links, robot_joints, mut metrics) in &mut robots {
+    for (robot_links, robot_joints, network, mut metrics) in &mut robots {
         let robot_links = robot_links.entities();
         let translation = |e: &Entity| links.get(*e).ok().map(|p| p.translation);
         let (Some(head), Some(tail)) =
@@ -243,9 +243,8 @@ pub fn update_metrics(
             continue;
         };
         let com = crate::metrics::centroid(robot_links.iter().filter_map(translation), robot_links.len());
-        let frequency = layouts
-            .get(robot.network)
-            .ok()
+        let frequency = network
+            .and_then(|n| layouts.get(n.network()).ok())
             .and_then(|l| l.units.first())
             .and_then(|u| frequencies.get(u.rhythm).ok())
             .map_or(0.0, |f| f.0);

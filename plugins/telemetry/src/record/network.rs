@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
 use serpens_cpg::prelude::*;
 use serpens_feedback::{BodySensors, FeedbackController, FeedbackState, PhaseFeedback, PhaseFeedbackState};
-use serpens_physics::{JointState, LinkPose, Robot, RobotLinks, RobotMetrics};
+use serpens_physics::{Controls, JointState, LinkPose, Robot, RobotLinks, RobotMetrics};
 
 use crate::graph::NetworkGraph;
 use crate::paths;
@@ -195,11 +195,10 @@ impl NetworkRecorder {
                 series(paths::command(&prefix, &u.name, k), Source::Command(m));
             }
         }
-        let mut robots = world.query::<(Entity, &Robot, &RobotLinks)>();
-        let robot = robots
-            .iter(world)
-            .find(|(_, r, _)| r.network == root)
-            .map(|(e, _, l)| (e, l.entities().to_vec()));
+        let robot = world
+            .get::<Controls>(root)
+            .map(|c| c.0)
+            .and_then(|robot| Some((robot, world.get::<RobotLinks>(robot)?.entities().to_vec())));
         let robot = robot.map(|(entity, links)| {
             for u in &layout.units {
                 for (k, &m) in u.motoneurons.iter().enumerate() {
