@@ -367,3 +367,23 @@ fn plot_writes_svg_by_the_name_and_refuses_bad_panels_and_joints() {
     assert!(err.contains("--joints: `yaw` is not UNIT.INDEX (e.g. yaw.3)"), "{err}");
     assert!(!png.exists(), "nothing written on bad input");
 }
+
+#[test]
+fn timing_reports_the_step_loop_and_the_recordings_finish() {
+    let number = |out: &str, prefix: &str, suffix: &str| -> f64 {
+        let line =
+            out.lines().find(|l| l.starts_with(prefix)).unwrap_or_else(|| panic!("no `{prefix}` in:\n{out}"));
+        line[prefix.len()..].split(suffix).next().unwrap().trim().parse().unwrap_or_else(|_| panic!("{line}"))
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("t.rrd");
+    let args = ["run", "--duration", "0.5", "--quiet", "--timing"];
+    let (out, _) = expect(serpens().args(args).arg("--rrd").arg(&rrd).arg(scene("sidewinding.ron")), 0);
+    assert!(number(&out, "timing:", "us/step") > 0.0, "{out}");
+    let finishing = number(&out, "timing: recording finished in", "ms");
+    assert!(finishing > 0.0 && finishing < 60_000.0, "{out}");
+    assert!(rrd.exists());
+    let (out, _) = expect(serpens().args(args).arg("--no-rrd").arg(scene("sidewinding.ron")), 0);
+    assert!(number(&out, "timing:", "us/step") > 0.0, "{out}");
+    assert!(!out.contains("recording finished"), "nothing recorded, nothing finished:\n{out}");
+}

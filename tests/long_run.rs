@@ -24,8 +24,9 @@ fn rss_kb() -> (u64, u64) {
     (field("VmRSS:"), field("VmHWM:"))
 }
 
-/// Record one hour of sidewinding at 100 Hz in 30 s batches, as `serpens
-/// run` records runs this long; RSS (kB) at 1, 10, 30 and 60 simulated
+/// Record one hour of sidewinding at 100 Hz in 30 s batches (twice as many
+/// chunks as `serpens run`'s default sends at most: every 0.5 s of wall time,
+/// and at the latest every 60 simulated seconds); RSS (kB) at 1, 10, 30 and 60 simulated
 /// minutes and the file's size (bytes).
 fn record_an_hour(no_footer: bool) -> (Vec<u64>, u64) {
     let scene = Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron")).unwrap();
@@ -39,7 +40,10 @@ fn record_an_hour(no_footer: bool) -> (Vec<u64>, u64) {
         ..Default::default()
     };
     sim.record_to(
-        TelemetryPlugin::new(Recording::open(&options).unwrap()).sample_hz(100.0).with_flush_seconds(30.0),
+        TelemetryPlugin::new(Recording::open(&options).unwrap())
+            .sample_hz(100.0)
+            .with_flush_seconds(30.0)
+            .with_flush_interval(std::time::Duration::MAX),
     );
     let dt = scene.simulation().dt;
     let steps_per_minute = (60.0 / dt).round() as u64;

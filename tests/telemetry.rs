@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Duration;
 
 use serpens::scene::Scene;
 use serpens::sim::Simulation;
@@ -83,11 +84,23 @@ fn contents(messages: impl IntoIterator<Item = LogMsg>) -> Contents {
     c
 }
 
+/// `duration` s of the preset `name` recorded to memory at `sample_hz`, sent
+/// every 5 simulated seconds (not by wall time: the batches are the same on any machine).
 fn memory_run(name: &str, duration: f64, sample_hz: f64) -> Contents {
+    memory_run_with(name, duration, |plugin| {
+        plugin.sample_hz(sample_hz).with_flush_seconds(5.0).with_flush_interval(Duration::MAX)
+    })
+}
+
+fn memory_run_with(
+    name: &str,
+    duration: f64,
+    configure: impl FnOnce(TelemetryPlugin) -> TelemetryPlugin,
+) -> Contents {
     let scene = Scene::load(scene(name)).unwrap();
     let mut sim = Simulation::new(&scene, scene.simulation().physics).unwrap();
     let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(TelemetryPlugin::new(recording).sample_hz(sample_hz));
+    sim.record_to(configure(TelemetryPlugin::new(recording)));
     let steps = (duration / scene.simulation().dt).round() as u64;
     for _ in 0..steps {
         sim.step().unwrap();
@@ -149,6 +162,22 @@ fn a_short_run_holds_every_entity_path_with_one_row_per_sample() {
     // The graph: colours live (about 10 Hz: every 5th sample at 50 Hz).
     assert_eq!(rows(&c, "/cpg/graph", "GraphNodes:colors"), n.div_ceil(5));
     assert!(c.transition_times.is_empty(), "sidewinding has no transitions");
+}
+
+#[test]
+fn columns_go_out_by_wall_time_and_at_the_latest_by_simulated_time() {
+    // 1 s at 10 Hz: 11 samples. The COM trail is logged once per batch.
+    let batches = |c: &Contents| rows(c, "/robot/com", "LineStrips3D:strips");
+    let by_wall_time =
+        memory_run_with("sidewinding.ron", 1.0, |p| p.sample_hz(10.0).with_flush_interval(Duration::ZERO));
+    assert_eq!(batches(&by_wall_time), 11, "an interval of zero sends at every sample");
+    let by_sim_time = memory_run_with("sidewinding.ron", 1.0, |p| {
+        p.sample_hz(10.0).with_flush_seconds(0.3).with_flush_interval(Duration::MAX)
+    });
+    assert_eq!(batches(&by_sim_time), 4, "every 3 samples, and the last 2 at the end");
+    for c in [&by_wall_time, &by_sim_time] {
+        assert_eq!(rows(c, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 11, "every sample, once");
+    }
 }
 
 #[test]

@@ -127,9 +127,12 @@ struct RunArgs {
     /// No progress bar, no summary: only errors.
     #[arg(long)]
     quiet: bool,
-    /// Time the step loop alone (CPG, physics, writeback, metrics; not the
-    /// start-up, the CSV, the recording or the summary) and print
-    /// `timing: X us/step over N steps (Y× real time)`, even with --quiet.
+    /// Time the step loop alone (CPG, physics, writeback, metrics and, when
+    /// recording, the telemetry's sampling; not the start-up, the CSV or the
+    /// summary) and print `timing: X us/step over N steps (Y× real time)`,
+    /// even with --quiet; when recording, also how long finishing the
+    /// recording took (`timing: recording finished in X ms`: its last batch
+    /// sent, encoded, written and closed).
     #[arg(long)]
     timing: bool,
 }
@@ -285,13 +288,11 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             }
         }
     };
+    let recording_telemetry = recording.is_some();
     if let Some(recording) = recording {
-        // Long runs send longer batches: the file's manifest keeps ~1 kB per chunk.
-        let flush = if duration > LONG_RUN { 30.0 } else { serpens_telemetry::FLUSH_SECONDS };
         sim.record_to(
             serpens_telemetry::TelemetryPlugin::new(recording)
                 .sample_hz(args.sample_hz)
-                .with_flush_seconds(flush)
                 .with_contacts(args.contacts),
         );
     }
@@ -363,7 +364,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     let wall = started.elapsed().as_secs_f64();
     warn(None, sim.telemetry_warnings());
+    let finish_started = Instant::now();
     let finished = sim.finish_recording().map_err(run_failure)?;
+    let finishing = finish_started.elapsed();
     warn(None, finished.warnings);
     let recorded = finished.file;
     if let Some(csv) = csv {
@@ -387,6 +390,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             dt / per_step
         );
         report_out(&line);
+        if recording_telemetry {
+            report_out(&format!("timing: recording finished in {:.1} ms\n", finishing.as_secs_f64() * 1e3));
+        }
     }
     if !args.quiet {
         let t_end = sim.time();
@@ -434,11 +440,6 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     Ok(())
 }
-
-/// Runs longer than this (simulated s) send their telemetry in 30 s batches:
-/// fewer, longer chunks keep the `.rrd` footer's chunk index (about 1 kB per
-/// chunk, held by the file writer until the end) small.
-const LONG_RUN: f64 = 600.0;
 
 /// The `.rrd` file `run` writes, and the one it falls back to when no viewer
 /// answers: `--rrd FILE`, or `runs/<scene file stem>.rrd` unless `--no-rrd`.

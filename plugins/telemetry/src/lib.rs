@@ -8,8 +8,9 @@
 //! | [`TelemetrySystems::Record`] | after `CpgSystems::Actuate`, `PhysicsSystems::Metrics`, `FeedbackSystems::Control` | [`record_telemetry`] |
 //!
 //! An example is on [`TelemetryPlugin`]. Logging cost per step is a few
-//! pushes onto columns; a batch goes out every [`FLUSH_SECONDS`] of
-//! simulated time (`TelemetryPlugin::with_flush_seconds`).
+//! pushes onto columns; a batch goes out every [`FLUSH_INTERVAL`] of wall
+//! time (`TelemetryPlugin::with_flush_interval`) or, at the latest, every
+//! [`FLUSH_SECONDS`] of simulated time (`TelemetryPlugin::with_flush_seconds`).
 
 mod blueprint;
 mod graph;
@@ -27,7 +28,9 @@ use serpens_cpg::{CpgSystems, in_sim_schedule};
 use serpens_feedback::FeedbackSystems;
 use serpens_physics::PhysicsSystems;
 
-pub use record::{FLUSH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry, finish_telemetry, record_telemetry};
+pub use record::{
+    FLUSH_INTERVAL, FLUSH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry, finish_telemetry, record_telemetry,
+};
 pub use recording::{
     APPLICATION_ID, DEFAULT_VIEWER_URL, FinishedRecording, Recording, RecordingOptions, TelemetryError,
 };
@@ -69,8 +72,10 @@ pub type TelemetrySet = TelemetrySystems;
 pub struct TelemetryPlugin {
     /// Samples per simulated second (default 100).
     pub sample_hz: f64,
-    /// Simulated seconds between two sends (default [`FLUSH_SECONDS`]).
+    /// Most simulated seconds between two sends (default [`FLUSH_SECONDS`]).
     pub flush_seconds: f64,
+    /// Wall time after which the next sample sends (default [`FLUSH_INTERVAL`]).
+    pub flush_interval: std::time::Duration,
     /// Also record every link's contact points and forces (`robot/contacts`).
     pub contacts: bool,
     /// Where the recording goes, until the plugin is added (a recording goes to one world).
@@ -106,6 +111,7 @@ impl TelemetryPlugin {
         Self {
             sample_hz: 100.0,
             flush_seconds: FLUSH_SECONDS,
+            flush_interval: FLUSH_INTERVAL,
             contacts: false,
             target: Mutex::new(Some(target)),
         }
@@ -124,10 +130,19 @@ impl TelemetryPlugin {
         self
     }
 
-    /// Send every `seconds` of simulated time: longer for long runs (less
-    /// memory for the file's manifest), shorter for a more live viewer.
+    /// Send at least every `seconds` of simulated time (the most buffered
+    /// in memory: about 2 kB per simulated second and series at 100 Hz).
     pub fn with_flush_seconds(mut self, seconds: f64) -> Self {
         self.flush_seconds = seconds;
+        self
+    }
+
+    /// Send at the first sample `interval` of wall time after the last send:
+    /// shorter for a more live viewer, longer for fewer chunks (each costs
+    /// the file writer encoding time and ~1 kB of the footer's manifest).
+    /// [`std::time::Duration::MAX`] sends by simulated time only.
+    pub fn with_flush_interval(mut self, interval: std::time::Duration) -> Self {
+        self.flush_interval = interval;
         self
     }
 
@@ -146,7 +161,9 @@ impl TelemetryPlugin {
             None => panic!("a TelemetryPlugin's recording goes to one world only"),
         };
         world.insert_resource(
-            Telemetry::new(recording, self.sample_hz, self.flush_seconds).with_contacts(self.contacts),
+            Telemetry::new(recording, self.sample_hz, self.flush_seconds)
+                .with_flush_interval(self.flush_interval)
+                .with_contacts(self.contacts),
         );
         schedule.configure_sets((
             TelemetrySystems::First.before(CpgSystems::Transitions),

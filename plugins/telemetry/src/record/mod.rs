@@ -11,6 +11,7 @@ mod network;
 mod transitions;
 
 use std::collections::HashMap;
+use std::time::{Duration, Instant};
 
 use bevy_ecs::prelude::*;
 use rerun::RecordingStream;
@@ -27,12 +28,18 @@ use transitions::TransitionLabel;
 /// The timeline every sample is on (seconds of simulated time).
 pub const TIMELINE: &str = "sim_time";
 
-/// Columns are sent every this many simulated seconds by default (at 30×
-/// real time, about every 150 ms of wall time: still live in the viewer).
-/// Each chunk costs tens of microseconds whatever its length, and about 1 kB
-/// of the file writer's memory for the footer's manifest until the recording
-/// ends, so fewer, longer chunks keep both small.
-pub const FLUSH_SECONDS: f64 = 5.0;
+/// Columns are sent at least every this many simulated seconds by default
+/// (the most a recorder buffers: 6 000 rows per series at 100 Hz).
+pub const FLUSH_SECONDS: f64 = 60.0;
+
+/// ... and at the first sample after this much wall time since the last
+/// send, so that a live viewer is never more than about half a second behind
+/// however fast or slow the run goes. Each chunk costs the file writer
+/// 0.1–0.2 ms of encoding whatever its length, and about 1 kB of memory for
+/// the footer's manifest until the recording ends: sending by wall time
+/// keeps the chunk count proportional to the run's wall time, not to its
+/// simulated time (a 20 s run at 150× real time sends its columns once).
+pub const FLUSH_INTERVAL: Duration = Duration::from_millis(500);
 
 /// The filter that finds network roots.
 type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
@@ -43,6 +50,8 @@ pub struct Telemetry {
     recording: Recording,
     sampler: Sampler,
     flush_every: usize,
+    flush_interval: Duration,
+    last_flush: Instant,
     blueprint_sent: bool,
     send_blueprint: bool,
     sample_hz: f64,
@@ -63,12 +72,15 @@ pub struct Telemetry {
 
 impl Telemetry {
     /// Record to `recording`, sampling `sample_hz` times per simulated second,
-    /// sending every `flush_seconds` simulated seconds.
+    /// sending at least every `flush_seconds` simulated seconds and at the
+    /// first sample [`FLUSH_INTERVAL`] of wall time after the last send.
     pub fn new(recording: Recording, sample_hz: f64, flush_seconds: f64) -> Self {
         Self {
             recording,
             sampler: Sampler::new(sample_hz),
             flush_every: ((sample_hz * flush_seconds).round() as usize).clamp(1, 100_000),
+            flush_interval: FLUSH_INTERVAL,
+            last_flush: Instant::now(),
             blueprint_sent: false,
             send_blueprint: true,
             sample_hz,
@@ -87,6 +99,13 @@ impl Telemetry {
     /// Whether to record contact points and forces (see [`crate::TelemetryPlugin::with_contacts`]).
     pub fn with_contacts(mut self, contacts: bool) -> Self {
         self.contacts = contacts;
+        self
+    }
+
+    /// Send at the first sample `interval` of wall time after the last send
+    /// (default [`FLUSH_INTERVAL`]; [`Duration::MAX`]: by simulated time only).
+    pub fn with_flush_interval(mut self, interval: Duration) -> Self {
+        self.flush_interval = interval;
         self
     }
 
@@ -121,6 +140,7 @@ impl Telemetry {
 
     /// Send every buffered column now.
     pub fn flush(&mut self) {
+        self.last_flush = Instant::now();
         let stream = self.recording.stream().clone();
         let mut results = Vec::new();
         for network in &mut self.networks {
@@ -172,7 +192,7 @@ impl Telemetry {
             .filter(|l| l.start <= t && t < l.start + l.duration.max(shortest))
             .map(|l| (l.prefix.as_slice(), l.unit.as_str()))
             .collect();
-        let mut full = false;
+        let mut full = self.last_flush.elapsed() >= self.flush_interval;
         for n in &mut self.networks {
             n.sample(world, t, &acting);
             full |= n.times.len() >= self.flush_every;
