@@ -1,58 +1,98 @@
 //! Cost of telemetry: the sidewinding scene (CPG + physics, 20 s simulated)
 //! without telemetry, and recording to an `.rrd` file at 100 Hz. The ratio
-//! of the two medians is the overhead (target ≤ 1.10); the file size per
+//! of the two medians is the overhead (target ≤ 1.05); the file size per
 //! simulated second is printed once. Because the load of a shared machine
 //! drifts between divan's two series, `main` first times the two runs in
 //! alternating pairs and prints the median of the per-pair ratios
-//! (`SERPENS_PAIRS`, default 8; 0 skips it).
+//! (`SERPENS_PAIRS`, default 8; 0 skips it), with how long finishing the
+//! recording takes. `SERPENS_FLUSH_MS=100,500,inf` compares send intervals
+//! in the same pairs (`inf`: every 5 simulated seconds instead of by wall time).
 //!
 //! ```text
 //! cargo bench -p serpens_benches --bench telemetry_overhead
 //! ```
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use divan::Bencher;
 use serpens::scene::Scene;
 use serpens::sim::Simulation;
-use serpens::telemetry::{Recording, RecordingOptions, TelemetryPlugin};
+use serpens::telemetry::{FLUSH_INTERVAL, Recording, RecordingOptions, TelemetryPlugin};
 
 const SIMULATED: f64 = 20.0;
 
 fn main() {
     let rrd = scratch().join("size.rrd");
-    run(Some(&rrd));
+    run(Some(&rrd), FLUSH_INTERVAL);
     let bytes = std::fs::metadata(&rrd).map_or(0, |m| m.len());
     println!("recording at 100 Hz: {:.1} kB per simulated second", bytes as f64 / SIMULATED / 1e3);
     let pairs: usize = std::env::var("SERPENS_PAIRS").ok().and_then(|n| n.parse().ok()).unwrap_or(8);
     if pairs > 0 {
-        let timed = |rrd: Option<&Path>| {
-            let started = std::time::Instant::now();
-            run(rrd);
-            started.elapsed().as_secs_f64()
-        };
-        let mut ratios: Vec<f64> = (0..pairs)
-            .map(|i| {
-                // Alternate which of the two goes first.
-                let (without, with) = if i % 2 == 0 {
-                    let a = timed(None);
-                    (a, timed(Some(&rrd)))
-                } else {
-                    let b = timed(Some(&rrd));
-                    (timed(None), b)
-                };
-                with / without
-            })
-            .collect();
-        ratios.sort_by(f64::total_cmp);
-        let median = (ratios[(pairs - 1) / 2] + ratios[pairs / 2]) / 2.0;
-        let shown: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
-        println!(
-            "with / without telemetry, {pairs} alternating pairs: median ×{median:.3} ({})",
-            shown.join(", ")
-        );
+        // Send intervals to compare (ms, `inf`: every 5 simulated seconds instead); default: the plugin's.
+        let intervals: Vec<Duration> =
+            std::env::var("SERPENS_FLUSH_MS").map_or(vec![FLUSH_INTERVAL], |list| {
+                list.split(',')
+                    .map(|ms| match ms.trim() {
+                        "inf" => Duration::MAX,
+                        ms => {
+                            Duration::from_millis(ms.parse().expect("SERPENS_FLUSH_MS: milliseconds or inf"))
+                        }
+                    })
+                    .collect()
+            });
+        let mut ratios = vec![Vec::new(); intervals.len()];
+        let mut finishing = vec![Vec::new(); intervals.len()];
+        for i in 0..pairs {
+            // Alternate which goes first.
+            let mut order: Vec<Option<usize>> =
+                std::iter::once(None).chain((0..intervals.len()).map(Some)).collect();
+            if i % 2 == 1 {
+                order.reverse();
+            }
+            let mut without = 0.0;
+            let mut with = vec![0.0; intervals.len()];
+            for variant in order {
+                match variant {
+                    None => without = run(None, FLUSH_INTERVAL).0,
+                    Some(k) => {
+                        let (wall, finish) = run(Some(&rrd), intervals[k]);
+                        with[k] = wall;
+                        finishing[k].push(finish * 1e3);
+                    }
+                }
+            }
+            for (k, w) in with.iter().enumerate() {
+                ratios[k].push(w / without);
+            }
+        }
+        for (k, interval) in intervals.iter().enumerate() {
+            let shown: Vec<String> = sorted(&mut ratios[k]).iter().map(|r| format!("{r:.3}")).collect();
+            let every = if *interval == Duration::MAX {
+                "5 simulated s".to_string()
+            } else {
+                format!("{interval:?} of wall time")
+            };
+            println!(
+                "sent every {every}: with / without telemetry, {pairs} alternating pairs: median ×{:.3} ({}); finishing the recording {:.1} ms (median)",
+                median(&ratios[k]),
+                shown.join(", "),
+                median(sorted(&mut finishing[k])),
+            );
+        }
     }
     divan::main();
+}
+
+fn sorted(values: &mut [f64]) -> &[f64] {
+    values.sort_by(f64::total_cmp);
+    values
+}
+
+/// Of sorted values.
+fn median(values: &[f64]) -> f64 {
+    let n = values.len();
+    (values[(n - 1) / 2] + values[n / 2]) / 2.0
 }
 
 fn scratch() -> PathBuf {
@@ -61,30 +101,37 @@ fn scratch() -> PathBuf {
     dir
 }
 
-/// One run of the scene; with `rrd`, recorded there at 100 Hz.
-fn run(rrd: Option<&Path>) {
+/// One run of the scene; with `rrd`, recorded there at 100 Hz, sent every
+/// `interval` of wall time (`Duration::MAX`: every 5 simulated seconds).
+/// Returns the whole run's wall time and that of finishing the recording (s).
+fn run(rrd: Option<&Path>, interval: Duration) -> (f64, f64) {
+    let started = Instant::now();
     let scene = Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sidewinding.ron"))
         .expect("the preset loads");
     let mut sim = Simulation::new(&scene, true).expect("spawns");
     if let Some(path) = rrd {
         let options =
             RecordingOptions { name: scene.name.clone(), file: Some(path.into()), ..Default::default() };
-        sim.record_to(TelemetryPlugin::new(Recording::open(&options).expect("file opens")).sample_hz(100.0));
+        let plugin = TelemetryPlugin::new(Recording::open(&options).expect("file opens")).sample_hz(100.0);
+        let plugin = if interval == Duration::MAX { plugin.with_flush_seconds(5.0) } else { plugin };
+        sim.record_to(plugin.with_flush_interval(interval));
     }
     let steps = (SIMULATED / scene.simulation().dt).round() as u64;
     for _ in 0..steps {
         sim.step().expect("steps");
     }
+    let finish_started = Instant::now();
     sim.finish_recording().expect("recording finishes");
+    (started.elapsed().as_secs_f64(), finish_started.elapsed().as_secs_f64())
 }
 
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn no_telemetry(bencher: Bencher) {
-    bencher.bench_local(|| run(None));
+    bencher.bench_local(|| run(None, FLUSH_INTERVAL));
 }
 
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn rrd_at_100_hz(bencher: Bencher) {
     let rrd = scratch().join("bench.rrd");
-    bencher.bench_local(|| run(Some(&rrd)));
+    bencher.bench_local(|| run(Some(&rrd), FLUSH_INTERVAL));
 }
