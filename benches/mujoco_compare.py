@@ -5,6 +5,7 @@
     cargo build --release
     python3 benches/mujoco_compare.py gaits [SCENE ...] [--variant LABEL=FIELDS] [--csv FILE]
     python3 benches/mujoco_compare.py timing [SCENE] [--pairs 8]
+    python3 benches/mujoco_compare.py instructions [SCENE]      # needs valgrind
 
 Both modes export the scene's robot with `serpens export-mjcf` and run the
 scene in serpens writing a CSV row at every step (`--sample-hz 1/dt`); MuJoCo
@@ -28,6 +29,15 @@ they double).
 scene loading or output) and MuJoCo's `mj_step` alone (each call timed; the
 commands are set outside the timed region), and prints both in µs per step
 and their ratio (> 1: serpens is faster).
+
+`instructions` counts, with callgrind, the instructions of serpens' whole
+step (`Simulation::step`, what `--timing` times) and of MuJoCo's `mj_step`
+on the replay, each over the steady steps from 1 s to 4 s (the difference
+of a 1 s and a 4 s run, so start-up and the first contacts drop out), and
+prints both per step and their ratio (> 1: serpens executes fewer). Unlike
+wall time it does not move with the machine's load; it is not a time (the
+two engines' instructions per cycle differ), but it shows which way a
+change goes on a machine too noisy to time.
 """
 import argparse
 import csv
@@ -246,6 +256,47 @@ def timing(a):
               % (min(ours), min(theirs), min(theirs) / min(ours)))
 
 
+def callgrind_count(cmd, function):
+    """Instructions executed inside `function` (and what it calls) by `cmd`."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=" + function,
+                              "--callgrind-out-file=" + os.path.join(tmp, "out")] + cmd,
+                             check=True, capture_output=True, text=True)
+    match = re.search(r"Collected : (\d+)", out.stderr)
+    if not match:
+        sys.exit("no callgrind total in:\n" + out.stderr)
+    return int(match.group(1))
+
+
+def instructions(a):
+    with tempfile.TemporaryDirectory() as tmp:
+        model, table = serpens_trace(a.serpens, a.scene, 4.0, tmp, "counted")
+        xml, rows = os.path.join(tmp, "counted.xml"), os.path.join(tmp, "counted.csv")
+        dt = model.opt.timestep
+        steps = [round(d / dt) for d in (1.0, 4.0)]
+        ours = [callgrind_count([a.serpens, "run", a.scene, "--no-rrd", "--quiet", "--duration", str(d)],
+                                "*Simulation::step") for d in (1.0, 4.0)]
+        theirs = [callgrind_count([sys.executable, os.path.abspath(__file__), "replay", xml, rows, str(n)],
+                                  "mj_step") for n in steps]
+    per = lambda counts: (counts[1] - counts[0]) / (steps[1] - steps[0])
+    s, m = per(ours), per(theirs)
+    print("scene %s, steps %d..%d of %.6f s" % (a.scene, steps[0], steps[1], dt))
+    print("instructions per step: serpens %.1f k (whole step), mj_step %.1f k; ratio %.3f"
+          % (s / 1e3, m / 1e3, m / s))
+
+
+def replay(a):
+    """Replay the first `steps` commands of a serpens trace (for `instructions`)."""
+    model = mujoco.MjModel.from_xml_path(a.xml)
+    with open(a.rows) as f:
+        _, ctrl = commands(model, list(csv.DictReader(f)))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    for command in ctrl[:a.steps]:
+        data.ctrl[:] = command
+        mujoco.mj_step(model, data)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--serpens", default=os.path.join(
@@ -262,8 +313,14 @@ def main():
     t.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
     t.add_argument("--duration", type=float)
     t.add_argument("--pairs", type=int, default=8)
+    i = sub.add_parser("instructions", help="instructions per step (callgrind), steady steps 1 s to 4 s")
+    i.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
+    r = sub.add_parser("replay")  # internal: what `instructions` counts in MuJoCo
+    r.add_argument("xml")
+    r.add_argument("rows")
+    r.add_argument("steps", type=int)
     a = p.parse_args()
-    {"gaits": gaits, "timing": timing}[a.mode](a)
+    {"gaits": gaits, "timing": timing, "instructions": instructions, "replay": replay}[a.mode](a)
 
 
 if __name__ == "__main__":
