@@ -15,7 +15,7 @@ use serpens::telemetry::rerun::external::arrow::array::{
     Array as _, FixedSizeListArray, Float32Array, StringArray,
 };
 use serpens::telemetry::rerun::log::{Chunk, LogMsg};
-use serpens::telemetry::{Recording, RecordingOptions, TIMELINE, TelemetryPlugin};
+use serpens::telemetry::{Recording, RecordingOptions, TIMELINE, Telemetry, TelemetryPlugin};
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
@@ -178,6 +178,28 @@ fn columns_go_out_by_wall_time_and_at_the_latest_by_simulated_time() {
     for c in [&by_wall_time, &by_sim_time] {
         assert_eq!(rows(c, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 11, "every sample, once");
     }
+}
+
+#[test]
+fn a_flush_mid_run_puts_every_sample_so_far_in_the_stream() {
+    // Chunks are built and sent on a thread of their own; `flush` waits for it.
+    let scene = Scene::load(scene("sidewinding.ron")).unwrap();
+    let mut sim = Simulation::new(&scene, true).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    let plugin = TelemetryPlugin::new(recording).sample_hz(50.0);
+    sim.record_to(plugin.with_flush_seconds(1000.0).with_flush_interval(Duration::MAX));
+    sim.run(1.0).unwrap();
+    let mut telemetry = sim.world_mut().resource_mut::<Telemetry>();
+    telemetry.flush();
+    telemetry.recording_mut().stream().flush_blocking().unwrap();
+    let so_far = contents(storage.take());
+    assert_eq!(rows(&so_far, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 51, "t = 0, 0.02, …, 1");
+    assert_eq!(rows(&so_far, "/robot/links/12", "Transform3D:translation"), 51);
+    assert!(telemetry.error().is_none());
+    sim.run(1.0).unwrap();
+    sim.finish_recording().unwrap();
+    let rest = contents(storage.take());
+    assert_eq!(rows(&rest, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 50, "the second second, once");
 }
 
 #[test]

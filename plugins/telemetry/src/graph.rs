@@ -16,7 +16,7 @@ use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
 use serpens_cpg::prelude::*;
 
-use crate::record::TIMELINE;
+use crate::record::{ColumnSend, TIMELINE};
 
 /// Node colours are sent at about this rate (per simulated second).
 const COLOUR_HZ: f64 = 10.0;
@@ -213,24 +213,28 @@ impl NetworkGraph {
         self.colours.extend(self.edge_labels.iter().map(|_| LABEL_GREY));
     }
 
-    /// Send the buffered colours as one chunk.
-    pub(crate) fn flush(&mut self, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+    /// Move the buffered labels and colours into `sends` (one chunk of colours).
+    pub(crate) fn take_sends(&mut self, sends: &mut Vec<ColumnSend>) {
         for (t, labels) in std::mem::take(&mut self.label_updates) {
-            stream.set_duration_secs(TIMELINE, t);
-            stream.log(self.path.clone(), &rerun::GraphNodes::update_fields().with_labels(labels))?;
+            let path = self.path.clone();
+            sends.push(Box::new(move |stream| {
+                stream.set_duration_secs(TIMELINE, t);
+                stream.log(path, &rerun::GraphNodes::update_fields().with_labels(labels))
+            }));
         }
         if self.times.is_empty() {
-            return Ok(());
+            return;
         }
         let times = std::mem::take(&mut self.times);
         let lengths = vec![self.nodes.len() + self.edge_labels.len(); times.len()];
-        stream.send_columns(
-            self.path.clone(),
-            [TimeColumn::new_duration_secs(TIMELINE, times)],
-            rerun::GraphNodes::update_fields()
-                .with_colors(std::mem::take(&mut self.colours))
-                .columns(lengths)?,
-        )
+        let (path, colours) = (self.path.clone(), std::mem::take(&mut self.colours));
+        sends.push(Box::new(move |stream| {
+            stream.send_columns(
+                path,
+                [TimeColumn::new_duration_secs(TIMELINE, times)],
+                rerun::GraphNodes::update_fields().with_colors(colours).columns(lengths)?,
+            )
+        }));
     }
 }
 

@@ -1,13 +1,17 @@
 //! Sampling the world into columns and sending them to the recording.
 //!
 //! Each sample (the [`Sampler`] at the plugin's rate, on the `sim_time`
-//! timeline) appends one value per series to in-memory columns; every
-//! `flush_every` samples the columns go out as one chunk per entity path
-//! (`send_columns`), so the per-step cost is a few pushes, not a log call
-//! per scalar. Static data — link boxes, the ground, the view's up axis,
-//! series names, the blueprint — is logged once, when a network is first seen.
+//! timeline) appends one value per series to in-memory columns, so the
+//! per-step cost is a few pushes, not a log call per scalar. Every
+//! [`FLUSH_INTERVAL`] of wall time (at the latest every `flush_seconds`
+//! simulated) the columns are moved to the sender thread ([`sender`]),
+//! which builds one chunk per entity path and sends it (`send_columns`)
+//! while the simulation goes on. Static data — link boxes, the ground, the
+//! view's up axis, series names, the blueprint — is logged once, when a
+//! network is first seen.
 
 mod network;
+mod sender;
 mod transitions;
 
 use std::collections::HashMap;
@@ -23,6 +27,8 @@ pub use network::MAX_GRAPH_NEURONS;
 pub(crate) use network::NetworkRecorder;
 pub(crate) use network::ramp;
 use network::{GROUND_MARGIN, log_ground};
+pub(crate) use sender::ColumnSend;
+use sender::ColumnSender;
 use transitions::TransitionLabel;
 
 /// The timeline every sample is on (seconds of simulated time).
@@ -48,6 +54,7 @@ type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
 #[derive(Resource)]
 pub struct Telemetry {
     recording: Recording,
+    sender: ColumnSender,
     sampler: Sampler,
     flush_every: usize,
     flush_interval: Duration,
@@ -76,6 +83,7 @@ impl Telemetry {
     /// first sample [`FLUSH_INTERVAL`] of wall time after the last send.
     pub fn new(recording: Recording, sample_hz: f64, flush_seconds: f64) -> Self {
         Self {
+            sender: ColumnSender::new(recording.stream().clone()),
             recording,
             sampler: Sampler::new(sample_hz),
             flush_every: ((sample_hz * flush_seconds).round() as usize).clamp(1, 100_000),
@@ -138,24 +146,35 @@ impl Telemetry {
         }
     }
 
-    /// Send every buffered column now.
-    pub fn flush(&mut self) {
+    /// Hand every buffered column to the sender thread (which builds the
+    /// chunks and sends them while the simulation goes on).
+    fn send_columns(&mut self) {
         self.last_flush = Instant::now();
-        let stream = self.recording.stream().clone();
-        let mut results = Vec::new();
+        let mut sends = Vec::new();
         for network in &mut self.networks {
-            results.push(network.flush(&stream));
+            network.take_sends(&mut sends);
         }
-        for r in results {
-            self.note(r);
-        }
+        self.sender.submit(sends);
+    }
+
+    /// Send every buffered column now: on return it is in the recording
+    /// stream (and any error sending it is in [`Telemetry::error`]).
+    pub fn flush(&mut self) {
+        self.send_columns();
+        let error = self.sender.wait();
+        self.note_sent(error);
+    }
+
+    fn note_sent(&mut self, error: Option<String>) {
+        self.note(error.map_or(Ok(()), Err));
     }
 }
 
 impl Drop for Telemetry {
     /// Columns still buffered when the world goes away are sent, not lost.
     fn drop(&mut self) {
-        self.flush();
+        self.send_columns();
+        self.sender.close();
     }
 }
 
@@ -199,7 +218,7 @@ impl Telemetry {
         }
         self.update_ground(world, t);
         if full {
-            self.flush();
+            self.send_columns();
         }
     }
 
@@ -293,7 +312,10 @@ pub fn finish_telemetry(world: &mut World) -> Result<FinishedRecording, Telemetr
     let Some(mut telemetry) = world.remove_resource::<Telemetry>() else {
         return Ok(FinishedRecording::default());
     };
-    telemetry.flush();
+    telemetry.send_columns();
+    // The sender thread ends and lets go of its handle on the stream.
+    let error = telemetry.sender.close();
+    telemetry.note_sent(error);
     let error = telemetry.error.take();
     let placeholder = Recording::from_stream(RecordingStream::disabled());
     let recording = std::mem::replace(&mut telemetry.recording, placeholder);

@@ -3,6 +3,7 @@
 //! contacts, the network graph's colours, and the ground under the robots.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
@@ -14,6 +15,7 @@ use crate::graph::NetworkGraph;
 use crate::paths;
 
 use super::TIMELINE;
+use super::sender::ColumnSend;
 
 /// COM trail: at most this many points (the most recent), so that a long
 /// run's trail costs the same per batch as a short one's.
@@ -422,68 +424,73 @@ impl NetworkRecorder {
         }
     }
 
-    /// Send the buffered columns as one chunk per path.
-    pub(crate) fn flush(&mut self, stream: &RecordingStream) -> rerun::RecordingStreamResult<()> {
+    /// Move the buffered columns into `sends`, one chunk per path (built and
+    /// sent by the sender thread).
+    pub(crate) fn take_sends(&mut self, sends: &mut Vec<ColumnSend>) {
         if self.times.is_empty() {
-            return Ok(());
+            return;
         }
-        let times = std::mem::take(&mut self.times);
-        let time = || TimeColumn::new_duration_secs(TIMELINE, times.iter().copied());
+        let times: Arc<[f64]> = std::mem::take(&mut self.times).into();
+        let time = {
+            let times = times.clone();
+            move || TimeColumn::new_duration_secs(TIMELINE, times.iter().copied())
+        };
         let columns = self.scalars.iter_mut().map(|s| (&s.path, &mut s.values));
         for (path, values) in columns.chain(self.windows.iter_mut().map(|(p, v)| (&*p, v))) {
-            let values = std::mem::take(values);
-            stream.send_columns(
-                path.clone(),
-                [time()],
-                rerun::Scalars::new(values).columns_of_unit_batches()?,
-            )?;
+            let (path, values, time) = (path.clone(), std::mem::take(values), time.clone());
+            sends.push(Box::new(move |stream| {
+                stream.send_columns(path, [time()], rerun::Scalars::new(values).columns_of_unit_batches()?)
+            }));
         }
         if let Some(graph) = &mut self.graph {
-            graph.flush(stream)?;
+            graph.take_sends(sends);
         }
-        let Some(robot) = &mut self.robot else { return Ok(()) };
+        let Some(robot) = &mut self.robot else { return };
         for link in &mut robot.links {
+            let (path, time) = (link.path.clone(), time.clone());
             let translations = std::mem::take(&mut link.translations);
             let rotations = std::mem::take(&mut link.rotations);
-            stream.send_columns(
-                link.path.clone(),
-                [time()],
-                rerun::Transform3D::update_fields()
-                    .with_many_translation(translations)
-                    .with_many_quaternion(rotations)
-                    .columns_of_unit_batches()?,
-            )?;
+            sends.push(Box::new(move |stream| {
+                stream.send_columns(
+                    path,
+                    [time()],
+                    rerun::Transform3D::update_fields()
+                        .with_many_translation(translations)
+                        .with_many_quaternion(rotations)
+                        .columns_of_unit_batches()?,
+                )
+            }));
         }
-        let com = std::mem::take(&mut robot.com);
-        stream.send_columns(
-            robot.com_path.clone(),
-            [time()],
-            rerun::Points3D::new(com).columns_of_unit_batches()?,
-        )?;
-        stream.send_columns(
-            robot.speed_path.clone(),
-            [time()],
-            rerun::Scalars::new(std::mem::take(&mut robot.speed)).columns_of_unit_batches()?,
-        )?;
+        let (com_path, com, t) = (robot.com_path.clone(), std::mem::take(&mut robot.com), time.clone());
+        sends.push(Box::new(move |stream| {
+            stream.send_columns(com_path, [t()], rerun::Points3D::new(com).columns_of_unit_batches()?)
+        }));
+        let (speed_path, speed, t) =
+            (robot.speed_path.clone(), std::mem::take(&mut robot.speed), time.clone());
+        sends.push(Box::new(move |stream| {
+            stream.send_columns(speed_path, [t()], rerun::Scalars::new(speed).columns_of_unit_batches()?)
+        }));
         if let Some(contacts) = &mut robot.contacts {
+            let (path, t) = (contacts.path.clone(), time.clone());
             let counts = std::mem::take(&mut contacts.counts);
-            stream.send_columns(
-                contacts.path.clone(),
-                [time()],
-                rerun::Arrows3D::from_vectors(std::mem::take(&mut contacts.forces))
-                    .with_origins(std::mem::take(&mut contacts.origins))
-                    .columns(counts)?,
-            )?;
+            let (forces, origins) =
+                (std::mem::take(&mut contacts.forces), std::mem::take(&mut contacts.origins));
+            sends.push(Box::new(move |stream| {
+                stream.send_columns(
+                    path,
+                    [t()],
+                    rerun::Arrows3D::from_vectors(forces).with_origins(origins).columns(counts)?,
+                )
+            }));
         }
         // The trail so far, as of the last sample of this batch.
         if let Some(&last) = times.last() {
-            stream.set_duration_secs(TIMELINE, last);
-            stream.log(
-                robot.com_path.clone(),
-                &rerun::LineStrips3D::new([robot.trail.iter().copied().collect::<Vec<_>>()]),
-            )?;
+            let (path, trail) = (robot.com_path.clone(), robot.trail.iter().copied().collect::<Vec<_>>());
+            sends.push(Box::new(move |stream| {
+                stream.set_duration_secs(TIMELINE, last);
+                stream.log(path, &rerun::LineStrips3D::new([trail]))
+            }));
         }
-        Ok(())
     }
 }
 
