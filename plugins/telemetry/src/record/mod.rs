@@ -134,6 +134,8 @@ impl Telemetry {
     }
 
     /// The first error sending the recording hit, if any (the run goes on).
+    /// The sender thread's errors show here after the next [`Telemetry::flush`]
+    /// (and [`finish_telemetry`] returns them).
     pub fn error(&self) -> Option<&TelemetryError> {
         self.error.as_ref()
     }
