@@ -579,6 +579,20 @@ fn the_recording_holds_the_network_as_a_graph() {
     assert_eq!(labels.len(), 1 + 2 * (5 + 1), "{labels:?}");
 }
 
+/// The graph's coupling labels are logged at the first sample and again only
+/// when a coupling's label text changes (during a transition of its bias).
+#[test]
+fn graph_labels_follow_a_transition_and_only_then() {
+    let labels = |c: &Contents| rows(c, "/cpg/graph", "GraphNodes:labels");
+    let steady = memory_run("sidewinding.ron", 4.0, 25.0);
+    assert_eq!(labels(&steady), 1, "no coupling changes: the first sample's labels only");
+    // Lags and the pitch–yaw bias move from rolling's to sidewinding's around 8.5–11.5 s.
+    let transition = memory_run("rolling_to_sidewinding.ron", 12.0, 25.0);
+    let graph_samples = (12.0 * 25.0 / 3.0) as usize + 1; // every 3rd sample at 25 Hz
+    assert!(labels(&transition) >= 3, "labels follow the biases: {}", labels(&transition));
+    assert!(labels(&transition) < graph_samples / 2, "only while they move: {}", labels(&transition));
+}
+
 /// `--contacts`: every sample holds the links' contact points and the forces
 /// on them; together they carry the robot's weight.
 #[test]

@@ -48,6 +48,14 @@ struct EdgeLabel {
     source: Entity,
     at: [f32; 2],
     text: String,
+    /// The weight and phase bias `text` was written from (their bits): a
+    /// label is formatted again only when one of them changed.
+    shown: [u64; 2],
+}
+
+/// A coupling's weight and phase bias, as [`EdgeLabel::shown`] keeps them.
+fn shown(c: &Coupling) -> [u64; 2] {
+    [c.weight.to_bits(), c.phase_bias.to_bits()]
 }
 
 /// `w 80 ϕ 0.785`: a coupling as its label reads.
@@ -127,6 +135,7 @@ impl NetworkGraph {
                     source: c.source,
                     at,
                     text: coupling_text(c),
+                    shown: shown(c),
                 });
             }
         }
@@ -180,11 +189,17 @@ impl NetworkGraph {
         }
         let mut changed = self.seen == 1;
         for label in &mut self.edge_labels {
-            let now = world
-                .get::<Couplings>(label.target)
-                .and_then(|c| c.from_source(label.source))
-                .map(coupling_text);
-            if let Some(text) = now.filter(|text| *text != label.text) {
+            let Some(coupling) =
+                world.get::<Couplings>(label.target).and_then(|c| c.from_source(label.source))
+            else {
+                continue;
+            };
+            if shown(coupling) == label.shown {
+                continue;
+            }
+            label.shown = shown(coupling);
+            let text = coupling_text(coupling);
+            if text != label.text {
                 label.text = text;
                 changed = true;
             }
