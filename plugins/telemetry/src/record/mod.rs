@@ -38,9 +38,9 @@ pub const TIMELINE: &str = "sim_time";
 /// (the most a recorder buffers: 6 000 rows per series at 100 Hz).
 pub const FLUSH_SECONDS: f64 = 60.0;
 
-/// ... and at the first sample after this much wall time since the last
-/// send, so that a live viewer is never more than about half a second behind
-/// however fast or slow the run goes. Each chunk costs the file writer
+/// Columns are also sent at the first sample after this much wall time
+/// since the last send, so that a live viewer is never more than about half
+/// a second behind however fast or slow the run goes. Each chunk costs the file writer
 /// 0.1–0.2 ms of encoding whatever its length, and about 1 kB of memory for
 /// the footer's manifest until the recording ends: sending by wall time
 /// keeps the chunk count proportional to the run's wall time, not to its
