@@ -70,15 +70,15 @@ impl ColumnSender {
         if sends.is_empty() {
             return;
         }
-        let sends = match &self.queue {
+        let job = match &self.queue {
             Some(queue) => match queue.send(Job::Sends(sends)) {
                 Ok(()) => return,
                 // The thread is gone (it panicked): send here instead.
-                Err(mpsc::SendError(Job::Sends(sends))) => sends,
-                Err(_) => return,
+                Err(mpsc::SendError(job)) => job,
             },
-            None => sends,
+            None => Job::Sends(sends),
         };
+        let Job::Sends(sends) = job else { return };
         for send in sends {
             if let Err(e) = send(&self.stream) {
                 self.inline_error.get_or_insert_with(|| e.to_string());
