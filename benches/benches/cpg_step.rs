@@ -1,7 +1,7 @@
 //! One CPG step (RK4 over every θ, y, z, plus the start-up mask): the ECS
 //! plugin against a flat-array loop over the same kernel, and against the
 //! kernel's scalar reference (one neuron at a time, as the equations read:
-//! `RhsKernel::Reference`, the kernel before it worked in lanes).
+//! `RhsKernel::Reference`, the kernel before it was vectorized).
 //!
 //! ```text
 //! cargo bench -p serpens_benches --bench cpg_step

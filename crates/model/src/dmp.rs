@@ -148,6 +148,93 @@ impl Moving {
     }
 }
 
+/// One [`Moving`] parameter of many motoneurons, as three columns (`p`,
+/// `ṗ`, `p̈`), so that a pass over the motoneurons reads contiguous memory.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MovingColumns {
+    /// `p` per motoneuron.
+    pub value: Vec<f64>,
+    /// `ṗ` per motoneuron.
+    pub rate: Vec<f64>,
+    /// `p̈` per motoneuron.
+    pub acceleration: Vec<f64>,
+}
+
+impl MovingColumns {
+    /// Motoneuron `j`'s.
+    #[inline(always)]
+    pub fn get(&self, j: usize) -> Moving {
+        Moving { value: self.value[j], rate: self.rate[j], acceleration: self.acceleration[j] }
+    }
+
+    /// Set motoneuron `j`'s.
+    pub fn set(&mut self, j: usize, p: Moving) {
+        (self.value[j], self.rate[j], self.acceleration[j]) = (p.value, p.rate, p.acceleration);
+    }
+
+    /// The columns `[p, ṗ, p̈]`.
+    pub fn columns(&self) -> [&[f64]; 3] {
+        [&self.value, &self.rate, &self.acceleration]
+    }
+
+    /// Append a motoneuron's.
+    pub fn push(&mut self, p: Moving) {
+        self.value.push(p.value);
+        self.rate.push(p.rate);
+        self.acceleration.push(p.acceleration);
+    }
+}
+
+/// [`HarmonicSums`] of many motoneurons, a column per sum.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HarmonicSumColumns {
+    value: Vec<f64>,
+    slope: Vec<f64>,
+    curvature: Vec<f64>,
+    rate: Vec<f64>,
+    acceleration: Vec<f64>,
+    cross: Vec<f64>,
+}
+
+impl HarmonicSumColumns {
+    /// `count` motoneurons without harmonics (all sums zero).
+    pub fn zeros(count: usize) -> Self {
+        let zero = || vec![0.0; count];
+        Self {
+            value: zero(),
+            slope: zero(),
+            curvature: zero(),
+            rate: zero(),
+            acceleration: zero(),
+            cross: zero(),
+        }
+    }
+
+    /// Motoneuron `j`'s.
+    #[inline(always)]
+    pub fn get(&self, j: usize) -> HarmonicSums {
+        HarmonicSums {
+            value: self.value[j],
+            slope: self.slope[j],
+            curvature: self.curvature[j],
+            rate: self.rate[j],
+            acceleration: self.acceleration[j],
+            cross: self.cross[j],
+        }
+    }
+
+    /// The columns, in [`HarmonicSums`]' field order.
+    pub fn columns(&self) -> [&[f64]; 6] {
+        [&self.value, &self.slope, &self.curvature, &self.rate, &self.acceleration, &self.cross]
+    }
+
+    /// Set motoneuron `j`'s.
+    pub fn set(&mut self, j: usize, h: HarmonicSums) {
+        (self.value[j], self.slope[j], self.curvature[j]) = (h.value, h.slope, h.curvature);
+        (self.rate[j], self.acceleration[j], self.cross[j]) = (h.rate, h.acceleration, h.cross);
+    }
+}
+
 /// The extra harmonics `h(θ) = Σ (a_m sin mθ + b_m cos mθ)` at one phase:
 /// `h`, `h′`, `h″`, and the terms of their coefficients' rates,
 /// `Σ (ȧ_m sin mθ + ḃ_m cos mθ)`, `Σ (ä_m sin mθ + b̈_m cos mθ)` and

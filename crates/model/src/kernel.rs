@@ -3,7 +3,9 @@
 //!
 //! State layout: `x = [θ_0 … θ_{n−1} | y_0 … y_{m−1} | z_0 … z_{m−1}]` for `n`
 //! interneurons (RGL and PGL alike) and `m` motoneurons. Couplings are
-//! directed edges grouped by receiving neuron (CSR). Each right-hand side
+//! directed edges grouped by receiving neuron (CSR, the edge order); their
+//! parameters and per-stage values are laid out in [`crate::lanes`]' table,
+//! where row `k` holds every neuron's `k`-th coupling. Each right-hand side
 //! evaluation:
 //!
 //! 1. moves the parameters under transition to the stage time (exact `p`, `ṗ`, `p̈`);
@@ -17,13 +19,19 @@
 //! 5. for each motoneuron, the desired motion at its driver's phase and its
 //!    DMP ([`crate::dmp`]).
 //!
-//! [`RhsKernel::Vectorized`] (the default) runs each of these as one pass
-//! over all neurons, couplings or motoneurons, loops without branches that
-//! the compiler vectorizes, built twice: for the build target (SSE2 on
-//! x86-64) and for AVX2, chosen at run time. [`RhsKernel::Reference`] goes
-//! neuron by neuron as the equations read. Every element does the same
-//! IEEE-754 operations in the same order in all of them, so the results are
-//! bit-identical whichever runs, on any x86-64 machine (tested).
+//! [`RhsKernel::Vectorized`] (the default) runs each of these as passes over
+//! all neurons, table rows or motoneurons, loops without branches that the
+//! compiler vectorizes, built twice: for the build target (SSE2 on x86-64)
+//! and for AVX2, chosen at run time. A pass reads contiguous memory on both
+//! sides of a coupling: it goes over a row in runs of consecutive sources
+//! ([`crate::lanes::IndexRuns`]; in a chain a row is a few long runs), and
+//! over the motoneurons in runs of consecutive drivers, instead of gathering
+//! by index. The motoneurons' parameters are columns ([`MovingColumns`]).
+//! [`RhsKernel::Reference`] goes neuron by neuron as the equations read.
+//! Every element does the same IEEE-754 operations in the same order in all
+//! of them (a padding cell of the table adds `−0.0`, which changes no sum),
+//! so the results are bit-identical whichever runs, on any x86-64 machine
+//! (tested).
 //!
 //! The ECS plugin and [`crate::flat::FlatCpg`] both drive this kernel, so both
 //! give the same numbers.
@@ -32,12 +40,14 @@ use std::f64::consts::TAU;
 use std::fmt;
 
 use crate::dmp::{
-    DesiredFunction, DmpGains, DmpMode, Harmonic, HarmonicRates, HarmonicSums, Moving, desired_motion,
-    desired_motion_with, harmonic_sums, transformation_rates, transformation_rhs,
+    DesiredFunction, DmpGains, DmpMode, Harmonic, HarmonicRates, HarmonicSumColumns, HarmonicSums, Moving,
+    MovingColumns, desired_motion, desired_motion_with, harmonic_sums, transformation_rates,
+    transformation_rhs,
 };
 use crate::kuramoto::{
     coupling_acceleration, coupling_rate, coupling_sin_cos, sensory_acceleration, sensory_rate,
 };
+use crate::lanes::{CouplingLanes, IndexRuns, term_or_nothing};
 use crate::network::{CouplingEdge, NetworkGraph, ParameterRef, RK4_STABILITY_LIMIT};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::transition::Schedule;
@@ -150,20 +160,29 @@ pub struct CpgSystem {
     pub edge_target: Vec<u32>,
     /// Source neuron of each edge.
     pub edge_source: Vec<u32>,
+    /// `ϕ` per edge (edge order).
+    phase_bias: Vec<f64>,
+    /// Where each edge's parameters and per-stage values sit: the arrays
+    /// below are in [`CouplingLanes`] positions, not in edge order.
+    lanes: CouplingLanes,
     weight: Vec<f64>,
     weight_rate: Vec<f64>,
-    phase_bias: Vec<f64>,
-    /// `sin ϕ` and `cos ϕ` per edge, kept with `phase_bias`.
+    /// `sin ϕ` and `cos ϕ`, kept with `phase_bias`.
     bias_sin: Vec<f64>,
     bias_cos: Vec<f64>,
     phase_bias_rate: Vec<f64>,
-    /// Driving neuron of each motoneuron.
-    pub driver: Vec<u32>,
+    /// Driving neuron of each motoneuron ([`CpgSystem::driver`]).
+    driver: Vec<u32>,
+    /// The same as runs.
+    driver_runs: IndexRuns,
     /// `A` (with rates under transition) per motoneuron.
-    pub amplitude: Vec<Moving>,
+    amplitude: MovingColumns,
     /// `γ` (with rates under transition) per motoneuron.
-    pub offset: Vec<Moving>,
-    gains: Vec<DmpGains>,
+    offset: MovingColumns,
+    /// The gains per motoneuron, a column each.
+    tau: Vec<f64>,
+    alpha: Vec<f64>,
+    mode: Vec<DmpMode>,
     /// Extra harmonics per motoneuron (set with [`CpgSystem::set_harmonics`]).
     harmonics: Vec<Vec<Harmonic>>,
     /// Their coefficients' rates under transition, one per harmonic.
@@ -175,18 +194,14 @@ pub struct CpgSystem {
     stiffness_cache: Option<(f64, StateRef)>,
     kernel: RhsKernel,
     /// Per stage: `sin θ`, `cos θ` and `θ̈` per neuron; `sin`, `cos` of each
-    /// coupling's argument and its term of `θ̇` or `θ̈` per edge; the
-    /// harmonics' sums per motoneuron (zero without harmonics).
+    /// coupling's argument (lane positions); the harmonics' sums per
+    /// motoneuron (zero without harmonics).
     phase_sin: Vec<f64>,
     phase_cos: Vec<f64>,
     phase_acceleration: Vec<f64>,
     edge_sin: Vec<f64>,
     edge_cos: Vec<f64>,
-    edge_term: Vec<f64>,
-    harmonic_sums: Vec<HarmonicSums>,
-    /// The driver's `sin θ`, `cos θ`, `θ̇`, `θ̈` copied out per motoneuron,
-    /// so that the DMP pass reads contiguous memory (and vectorizes).
-    gathered: [Vec<f64>; 4],
+    harmonic_sums: HarmonicSumColumns,
 }
 
 /// How the right-hand side is evaluated. All three give the same bits: a
@@ -216,7 +231,8 @@ pub struct DenseCpg {
     /// `[θ | y | z]`.
     pub state: Vec<f64>,
     rk4: Rk4,
-    previous: Vec<f64>,
+    /// The state after the step being taken (kept only if finite).
+    next: Vec<f64>,
 }
 
 impl DenseCpg {
@@ -226,7 +242,7 @@ impl DenseCpg {
         motoneurons: impl IntoIterator<Item = KernelMotoneuron<'a>>,
     ) -> Self {
         let mut s = CpgSystem::default();
-        let mut phases = Vec::new();
+        let (mut phases, mut weights) = (Vec::new(), Vec::new());
         s.edge_offsets.push(0);
         for (i, n) in neurons.into_iter().enumerate() {
             s.omega.push(TAU * n.frequency);
@@ -234,13 +250,21 @@ impl DenseCpg {
             for c in n.couplings {
                 s.edge_target.push(i as u32);
                 s.edge_source.push(c.source as u32);
-                s.weight.push(c.weight);
+                weights.push(c.weight);
                 s.phase_bias.push(c.phase_bias);
-                let (sin, cos) = c.phase_bias.sin_cos();
-                s.bias_sin.push(sin);
-                s.bias_cos.push(cos);
             }
             s.edge_offsets.push(s.edge_target.len() as u32);
+        }
+        s.lanes = CouplingLanes::new(&s.edge_offsets, &s.edge_source);
+        // Padding cells: no weight, no bias (`sin ϕ = 0`, `cos ϕ = 1`).
+        let positions = s.lanes.len();
+        (s.weight, s.weight_rate, s.phase_bias_rate) =
+            (vec![0.0; positions], vec![0.0; positions], vec![0.0; positions]);
+        (s.bias_sin, s.bias_cos) = (vec![0.0; positions], vec![1.0; positions]);
+        for (e, &weight) in weights.iter().enumerate() {
+            let at = s.lanes.of(e);
+            s.weight[at] = weight;
+            (s.bias_sin[at], s.bias_cos[at]) = s.phase_bias[e].sin_cos();
         }
         let (mut ys, mut zs) = (Vec::new(), Vec::new());
         for (j, m) in motoneurons.into_iter().enumerate() {
@@ -250,24 +274,24 @@ impl DenseCpg {
             s.driver.push(m.driver as u32);
             s.amplitude.push(Moving::at_rest(m.desired.amplitude));
             s.offset.push(Moving::at_rest(m.desired.offset));
-            s.gains.push(m.gains);
+            s.tau.push(m.gains.tau);
+            s.alpha.push(m.gains.alpha);
+            s.mode.push(m.gains.mode);
             s.harmonics.push(m.desired.harmonics.clone());
             s.harmonic_rates.push(vec![HarmonicRates::default(); m.desired.harmonics.len()]);
             ys.push(m.y);
             zs.push(m.z);
         }
-        let (n, e) = (s.omega.len(), s.edge_target.len());
+        let n = s.omega.len();
         s.omega_rate = vec![0.0; n];
         s.phase_input = vec![0.0; n];
-        s.weight_rate = vec![0.0; e];
-        s.phase_bias_rate = vec![0.0; e];
         (s.phase_sin, s.phase_cos, s.phase_acceleration) = (vec![0.0; n], vec![1.0; n], vec![0.0; n]);
-        (s.edge_sin, s.edge_cos, s.edge_term) = (vec![0.0; e], vec![1.0; e], vec![0.0; e]);
-        s.harmonic_sums = vec![HarmonicSums::default(); s.driver.len()];
-        s.gathered = std::array::from_fn(|_| vec![0.0; s.driver.len()]);
+        (s.edge_sin, s.edge_cos) = (vec![0.0; positions], vec![1.0; positions]);
+        s.harmonic_sums = HarmonicSumColumns::zeros(s.driver.len());
+        s.driver_runs = IndexRuns::new(&s.driver);
         phases.extend(ys);
         phases.extend(zs);
-        DenseCpg { system: s, state: phases, rk4: Rk4::default(), previous: Vec::new() }
+        DenseCpg { system: s, state: phases, rk4: Rk4::default(), next: Vec::new() }
     }
 
     /// Compile an expanded [`NetworkGraph`] at its initial state.
@@ -335,7 +359,7 @@ impl DenseCpg {
 
     /// Joint velocity `ẏ = z/τ` of motoneuron `j`.
     pub fn output_rate(&self, j: usize) -> f64 {
-        self.motoneuron_state(j).1 / self.system.gains[j].tau
+        self.motoneuron_state(j).1 / self.system.tau[j]
     }
 
     /// One RK4 step from `t` to `t + dt`. Refuses a `dt` beyond RK4's
@@ -346,13 +370,14 @@ impl DenseCpg {
         if dt * stiffness > RK4_STABILITY_LIMIT {
             return Err(KernelFault::StepTooLarge { dt, max_dt: RK4_STABILITY_LIMIT / stiffness, stiffest });
         }
-        self.previous.clone_from(&self.state);
-        self.rk4.step(&mut self.system, t, dt, &mut self.state);
-        if let Some(i) = self.state.iter().position(|v| !v.is_finite()) {
-            let at = self.state_ref(i);
-            self.state.clone_from(&self.previous);
-            return Err(KernelFault::Diverged { at });
+        self.next.resize(self.state.len(), 0.0);
+        self.rk4.step_to(&mut self.system, t, dt, &self.state, &mut self.next);
+        // One pass without an early exit (it vectorizes); the position only on a fault.
+        if self.next.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+            let i = self.next.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(KernelFault::Diverged { at: self.state_ref(i) });
         }
+        std::mem::swap(&mut self.state, &mut self.next);
         Ok(())
     }
 
@@ -369,6 +394,16 @@ impl DenseCpg {
 }
 
 impl CpgSystem {
+    /// The neuron driving motoneuron `j`.
+    pub fn driver(&self, j: usize) -> usize {
+        self.driver[j] as usize
+    }
+
+    /// Number of motoneurons.
+    pub fn motoneuron_count(&self) -> usize {
+        self.driver.len()
+    }
+
     /// Index of the edge into `target` from `source`.
     pub fn edge_index(&self, target: usize, source: usize) -> Option<usize> {
         let range = self.edge_offsets[target] as usize..self.edge_offsets[target + 1] as usize;
@@ -417,7 +452,7 @@ impl CpgSystem {
             self.harmonics[j].clear();
             self.harmonics[j].extend_from_slice(harmonics);
             self.harmonic_rates[j] = vec![HarmonicRates::default(); harmonics.len()];
-            self.harmonic_sums[j] = HarmonicSums::default();
+            self.harmonic_sums.set(j, HarmonicSums::default());
             let listed = self.harmonic_motoneurons.binary_search(&(j as u32));
             match (listed, harmonics.is_empty()) {
                 (Err(at), false) => self.harmonic_motoneurons.insert(at, j as u32),
@@ -441,7 +476,8 @@ impl CpgSystem {
     pub fn set_phase_bias(&mut self, e: usize, phase_bias: f64) {
         if self.phase_bias[e] != phase_bias {
             self.phase_bias[e] = phase_bias;
-            (self.bias_sin[e], self.bias_cos[e]) = phase_bias.sin_cos();
+            let at = self.lanes.of(e);
+            (self.bias_sin[at], self.bias_cos[at]) = phase_bias.sin_cos();
         }
     }
 
@@ -449,12 +485,12 @@ impl CpgSystem {
     pub fn read(&self, slot: ParameterSlot) -> f64 {
         match slot {
             ParameterSlot::Frequency(i) => self.omega[i] / TAU,
-            ParameterSlot::Weight(e) => self.weight[e],
+            ParameterSlot::Weight(e) => self.weight(e),
             ParameterSlot::PhaseBias(e) => self.phase_bias[e],
-            ParameterSlot::Amplitude(j) => self.amplitude[j].value,
-            ParameterSlot::Offset(j) => self.offset[j].value,
-            ParameterSlot::TimeConstant(j) => self.gains[j].tau,
-            ParameterSlot::Gain(j) => self.gains[j].alpha,
+            ParameterSlot::Amplitude(j) => self.amplitude.value[j],
+            ParameterSlot::Offset(j) => self.offset.value[j],
+            ParameterSlot::TimeConstant(j) => self.tau[j],
+            ParameterSlot::Gain(j) => self.alpha[j],
             ParameterSlot::HarmonicSin(j, i) => self.harmonics[j][i].sin,
             ParameterSlot::HarmonicCos(j, i) => self.harmonics[j][i].cos,
         }
@@ -469,16 +505,16 @@ impl CpgSystem {
             }
             ParameterSlot::Weight(e) => {
                 self.set_weight(e, p.value);
-                self.weight_rate[e] = p.rate;
+                self.weight_rate[self.lanes.of(e)] = p.rate;
             }
             ParameterSlot::PhaseBias(e) => {
                 self.set_phase_bias(e, p.value);
-                self.phase_bias_rate[e] = p.rate;
+                self.phase_bias_rate[self.lanes.of(e)] = p.rate;
             }
-            ParameterSlot::Amplitude(j) => self.amplitude[j] = p,
-            ParameterSlot::Offset(j) => self.offset[j] = p,
-            ParameterSlot::TimeConstant(j) => self.set_gains(j, DmpGains { tau: p.value, ..self.gains[j] }),
-            ParameterSlot::Gain(j) => self.set_gains(j, DmpGains { alpha: p.value, ..self.gains[j] }),
+            ParameterSlot::Amplitude(j) => self.amplitude.set(j, p),
+            ParameterSlot::Offset(j) => self.offset.set(j, p),
+            ParameterSlot::TimeConstant(j) => self.set_gains(j, DmpGains { tau: p.value, ..self.gains(j) }),
+            ParameterSlot::Gain(j) => self.set_gains(j, DmpGains { alpha: p.value, ..self.gains(j) }),
             ParameterSlot::HarmonicSin(j, i) => {
                 self.harmonics[j][i].sin = p.value;
                 let r = &mut self.harmonic_rates[j][i];
@@ -508,26 +544,27 @@ impl CpgSystem {
 
     /// `w` of edge `e`.
     pub fn weight(&self, e: usize) -> f64 {
-        self.weight[e]
+        self.weight[self.lanes.of(e)]
     }
 
     /// Set `w` of edge `e`.
     pub fn set_weight(&mut self, e: usize, weight: f64) {
-        if self.weight[e] != weight {
-            self.weight[e] = weight;
+        let at = self.lanes.of(e);
+        if self.weight[at] != weight {
+            self.weight[at] = weight;
             self.stiffness_cache = None;
         }
     }
 
     /// Gains of motoneuron `j`.
     pub fn gains(&self, j: usize) -> DmpGains {
-        self.gains[j]
+        DmpGains { tau: self.tau[j], alpha: self.alpha[j], mode: self.mode[j] }
     }
 
     /// Set the gains of motoneuron `j`.
     pub fn set_gains(&mut self, j: usize, gains: DmpGains) {
-        if self.gains[j] != gains {
-            self.gains[j] = gains;
+        if self.gains(j) != gains {
+            (self.tau[j], self.alpha[j], self.mode[j]) = (gains.tau, gains.alpha, gains.mode);
             self.stiffness_cache = None;
         }
     }
@@ -575,13 +612,14 @@ impl CpgSystem {
         let mut best = (0.0, StateRef::Phase(0));
         for i in 0..self.omega.len() {
             let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
-            let sum: f64 = range.map(|e| driven(ParameterSlot::Weight(e), self.weight[e].abs())).sum();
+            let sum: f64 = range.map(|e| driven(ParameterSlot::Weight(e), self.weight(e).abs())).sum();
             let bound = 2.0 * sum + self.phase_input[i].abs();
             if bound > best.0 {
                 best = (bound, StateRef::Phase(i));
             }
         }
-        for (j, g) in self.gains.iter().enumerate() {
+        for j in 0..self.tau.len() {
+            let g = self.gains(j);
             let alpha = driven(ParameterSlot::Gain(j), g.alpha);
             let tau = self
                 .drivers
@@ -635,75 +673,140 @@ impl CpgSystem {
     /// couplings run in its coupling order.
     #[inline(always)]
     fn rhs_vectorized(&mut self, x: &[f64], dx: &mut [f64]) {
-        let (n, m, edges) = (self.omega.len(), self.driver.len(), self.edge_target.len());
+        let (n, m) = (self.omega.len(), self.driver.len());
         let (theta, motor) = x.split_at(n);
         let (y, z) = motor.split_at(m);
         let (theta_rate, dmotor) = dx.split_at_mut(n);
         let (dy, dz) = dmotor.split_at_mut(m);
         sin_cos_each(theta, &mut self.phase_sin, &mut self.phase_cos);
         let (sin, cos) = (&self.phase_sin[..n], &self.phase_cos[..n]);
-        // sin/cos(θ_j − θ_i − ϕ_ij) and w_ij·sin(·) per coupling.
-        let (target, source) = (&self.edge_target[..edges], &self.edge_source[..edges]);
-        let (bias_sin, bias_cos, weight) =
-            (&self.bias_sin[..edges], &self.bias_cos[..edges], &self.weight[..edges]);
-        let (edge_sin, edge_cos, edge_term) =
-            (&mut self.edge_sin[..edges], &mut self.edge_cos[..edges], &mut self.edge_term[..edges]);
-        for e in 0..edges {
-            let (i, j) = (target[e] as usize, source[e] as usize);
-            let (s, c) = coupling_sin_cos((sin[i], cos[i]), (sin[j], cos[j]), (bias_sin[e], bias_cos[e]));
-            (edge_sin[e], edge_cos[e], edge_term[e]) = (s, c, coupling_rate(weight[e], s));
-        }
-        // θ̇_i = ω_i + s_i cos θ_i + Σ_j w_ij sin(·), in coupling order.
-        let coupling_sum = |terms: &[f64], i: usize, start: f64| {
-            let range = self.edge_offsets[i] as usize..self.edge_offsets[i + 1] as usize;
-            terms[range].iter().fold(start, |sum, &term| sum + term)
-        };
+        let lanes = &self.lanes;
+        let (cells, positions) = (lanes.cells(), lanes.len());
+        let (bias_sin, bias_cos) = (&self.bias_sin[..positions], &self.bias_cos[..positions]);
+        let (weight, weight_rate) = (&self.weight[..positions], &self.weight_rate[..positions]);
+        let bias_rate = &self.phase_bias_rate[..positions];
+        let (edge_sin, edge_cos) = (&mut self.edge_sin[..positions], &mut self.edge_cos[..positions]);
+        // θ̇_i = ω_i + s_i cos θ_i + Σ_j w_ij sin(θ_j − θ_i − ϕ_ij), in coupling
+        // order: a pass per table row (every neuron's k-th coupling), then the
+        // overflow; sin/cos(·) kept per coupling for θ̈.
+        let theta_rate = &mut theta_rate[..n];
         for i in 0..n {
-            let start = self.omega[i] + sensory_rate(self.phase_input[i], cos[i]);
-            theta_rate[i] = coupling_sum(edge_term, i, start);
+            theta_rate[i] = self.omega[i] + sensory_rate(self.phase_input[i], cos[i]);
+        }
+        // Each row in runs of consecutive sources: receivers `at..at + len`
+        // (cells `row + at..`), sources `from..from + len`.
+        for (k, runs) in lanes.row_sources.iter().enumerate() {
+            for (at, from, len) in runs.iter() {
+                let (cell, receivers, sources) =
+                    (k * n + at..k * n + at + len, at..at + len, from..from + len);
+                let (own_sin, own_cos) = (&sin[receivers.clone()], &cos[receivers.clone()]);
+                let (source_sin, source_cos) = (&sin[sources.clone()], &cos[sources]);
+                let (bias_sin, bias_cos) = (&bias_sin[cell.clone()], &bias_cos[cell.clone()]);
+                let (weight, present) = (&weight[cell.clone()], &lanes.present[cell.clone()]);
+                let (row_sin, row_cos) = (&mut edge_sin[cell.clone()], &mut edge_cos[cell]);
+                let rate = &mut theta_rate[receivers];
+                for q in 0..len {
+                    let (s, c) = coupling_sin_cos(
+                        (own_sin[q], own_cos[q]),
+                        (source_sin[q], source_cos[q]),
+                        (bias_sin[q], bias_cos[q]),
+                    );
+                    (row_sin[q], row_cos[q]) = (s, c);
+                    rate[q] += term_or_nothing(present[q], coupling_rate(weight[q], s));
+                }
+            }
+        }
+        for p in cells..positions {
+            let (i, j) = (lanes.target[p] as usize, lanes.source[p] as usize);
+            let (s, c) = coupling_sin_cos((sin[i], cos[i]), (sin[j], cos[j]), (bias_sin[p], bias_cos[p]));
+            (edge_sin[p], edge_cos[p]) = (s, c);
+            theta_rate[i] += coupling_rate(weight[p], s);
         }
         let theta_rate: &[f64] = theta_rate;
-        // Each coupling's term of θ̈, then θ̈_i = ω̇_i − s_i sin θ_i θ̇_i + Σ_j (·).
-        let (weight_rate, bias_rate) = (&self.weight_rate[..edges], &self.phase_bias_rate[..edges]);
-        for e in 0..edges {
-            let (own, source) = (theta_rate[target[e] as usize], theta_rate[source[e] as usize]);
-            edge_term[e] = coupling_acceleration(
-                weight[e],
-                weight_rate[e],
-                edge_sin[e],
-                edge_cos[e],
-                own,
-                source,
-                bias_rate[e],
-            );
-        }
+        // θ̈_i = ω̇_i − s_i sin θ_i θ̇_i + Σ_j [ẇ_ij sin(·) + w_ij cos(·)(θ̇_j − θ̇_i − ϕ̇_ij)], the same way.
         let acceleration = &mut self.phase_acceleration[..n];
         for i in 0..n {
-            let start = self.omega_rate[i] + sensory_acceleration(self.phase_input[i], sin[i], theta_rate[i]);
-            acceleration[i] = coupling_sum(edge_term, i, start);
+            acceleration[i] =
+                self.omega_rate[i] + sensory_acceleration(self.phase_input[i], sin[i], theta_rate[i]);
+        }
+        for (k, runs) in lanes.row_sources.iter().enumerate() {
+            for (at, from, len) in runs.iter() {
+                let (cell, receivers, sources) =
+                    (k * n + at..k * n + at + len, at..at + len, from..from + len);
+                let (own_rate, source_rate) = (&theta_rate[receivers.clone()], &theta_rate[sources]);
+                let (edge_sin, edge_cos) = (&edge_sin[cell.clone()], &edge_cos[cell.clone()]);
+                let (weight, weight_rate) = (&weight[cell.clone()], &weight_rate[cell.clone()]);
+                let (bias_rate, present) = (&bias_rate[cell.clone()], &lanes.present[cell]);
+                let acceleration = &mut acceleration[receivers];
+                for q in 0..len {
+                    let term = coupling_acceleration(
+                        weight[q],
+                        weight_rate[q],
+                        edge_sin[q],
+                        edge_cos[q],
+                        own_rate[q],
+                        source_rate[q],
+                        bias_rate[q],
+                    );
+                    acceleration[q] += term_or_nothing(present[q], term);
+                }
+            }
+        }
+        for p in cells..positions {
+            let (i, j) = (lanes.target[p] as usize, lanes.source[p] as usize);
+            acceleration[i] += coupling_acceleration(
+                weight[p],
+                weight_rate[p],
+                edge_sin[p],
+                edge_cos[p],
+                theta_rate[i],
+                theta_rate[j],
+                bias_rate[p],
+            );
         }
         let acceleration: &[f64] = acceleration;
         // Per motoneuron: the desired motion at its driver's phase, the DMP.
         for &j in &self.harmonic_motoneurons {
             let j = j as usize;
             let d = self.driver[j] as usize;
-            self.harmonic_sums[j] = harmonic_sums(theta[d], &self.harmonics[j], &self.harmonic_rates[j]);
+            self.harmonic_sums.set(j, harmonic_sums(theta[d], &self.harmonics[j], &self.harmonic_rates[j]));
         }
-        let driver = &self.driver[..m];
-        let [g0, g1, g2, g3] = &mut self.gathered;
-        let (g0, g1, g2, g3) = (&mut g0[..m], &mut g1[..m], &mut g2[..m], &mut g3[..m]);
-        for j in 0..m {
-            let d = driver[j] as usize;
-            (g0[j], g1[j], g2[j], g3[j]) = (sin[d], cos[d], theta_rate[d], acceleration[d]);
-        }
-        let (amplitude, offset, gains, sums) =
-            (&self.amplitude[..m], &self.offset[..m], &self.gains[..m], &self.harmonic_sums[..m]);
-        let (y, z, dy, dz) = (&y[..m], &z[..m], &mut dy[..m], &mut dz[..m]);
-        for j in 0..m {
-            let desired = desired_motion_with((g0[j], g1[j]), g2[j], g3[j], amplitude[j], offset[j], sums[j]);
-            let rates = transformation_rates(&gains[j], y[j], z[j], &desired);
-            dy[j] = rates.output;
-            dz[j] = if gains[j].mode == DmpMode::Tracking { rates.tracking } else { rates.filter };
+        // Motoneurons `at..at + len` are driven by neurons `from..from + len`.
+        for (at, from, len) in self.driver_runs.iter() {
+            let (motoneurons, drivers) = (at..at + len, from..from + len);
+            let [sin, cos, rate, acceleration] =
+                [sin, cos, theta_rate, acceleration].map(|c| &c[drivers.clone()]);
+            let own = motoneurons.clone();
+            let (amplitude, offset) = (
+                self.amplitude.columns().map(|c| &c[own.clone()]),
+                self.offset.columns().map(|c| &c[own.clone()]),
+            );
+            let [h0, h1, h2, h3, h4, h5] = self.harmonic_sums.columns().map(|c| &c[own.clone()]);
+            let [tau, alpha, y, z] = [&self.tau[..], &self.alpha, y, z].map(|c| &c[own.clone()]);
+            let mode = &self.mode[own];
+            let (dy, dz) = (&mut dy[motoneurons.clone()], &mut dz[motoneurons]);
+            for q in 0..len {
+                let moving = |[value, rate, acceleration]: [&[f64]; 3]| Moving {
+                    value: value[q],
+                    rate: rate[q],
+                    acceleration: acceleration[q],
+                };
+                let sums = HarmonicSums {
+                    value: h0[q],
+                    slope: h1[q],
+                    curvature: h2[q],
+                    rate: h3[q],
+                    acceleration: h4[q],
+                    cross: h5[q],
+                };
+                let (phase, offset) = ((sin[q], cos[q]), moving(offset));
+                let desired =
+                    desired_motion_with(phase, rate[q], acceleration[q], moving(amplitude), offset, sums);
+                let gains = DmpGains { tau: tau[q], alpha: alpha[q], mode: mode[q] };
+                let rates = transformation_rates(&gains, y[q], z[q], &desired);
+                dy[q] = rates.output;
+                dz[q] = if mode[q] == DmpMode::Tracking { rates.tracking } else { rates.filter };
+            }
         }
     }
 
@@ -725,10 +828,10 @@ impl CpgSystem {
         for i in 0..n {
             let mut rate = self.omega[i] + sensory_rate(self.phase_input[i], self.phase_cos[i]);
             for e in edges_of(i) {
-                let source = phase(self.edge_source[e] as usize);
-                let (sin, cos) = coupling_sin_cos(phase(i), source, (self.bias_sin[e], self.bias_cos[e]));
-                (self.edge_sin[e], self.edge_cos[e]) = (sin, cos);
-                rate += coupling_rate(self.weight[e], sin);
+                let (source, at) = (phase(self.edge_source[e] as usize), self.lanes.of(e));
+                let (sin, cos) = coupling_sin_cos(phase(i), source, (self.bias_sin[at], self.bias_cos[at]));
+                (self.edge_sin[at], self.edge_cos[at]) = (sin, cos);
+                rate += coupling_rate(self.weight[at], sin);
             }
             theta_rate[i] = rate;
         }
@@ -738,13 +841,14 @@ impl CpgSystem {
             let mut acceleration =
                 self.omega_rate[d] + sensory_acceleration(self.phase_input[d], self.phase_sin[d], own);
             for e in edges_of(d) {
-                let source = theta_rate[self.edge_source[e] as usize];
-                let (w, w_rate, bias_rate) = (self.weight[e], self.weight_rate[e], self.phase_bias_rate[e]);
+                let (source, at) = (theta_rate[self.edge_source[e] as usize], self.lanes.of(e));
+                let (w, w_rate, bias_rate) =
+                    (self.weight[at], self.weight_rate[at], self.phase_bias_rate[at]);
                 acceleration += coupling_acceleration(
                     w,
                     w_rate,
-                    self.edge_sin[e],
-                    self.edge_cos[e],
+                    self.edge_sin[at],
+                    self.edge_cos[at],
                     own,
                     source,
                     bias_rate,
@@ -755,12 +859,12 @@ impl CpgSystem {
                 phase(d),
                 own,
                 acceleration,
-                self.amplitude[j],
-                self.offset[j],
+                self.amplitude.get(j),
+                self.offset.get(j),
                 &self.harmonics[j],
                 &self.harmonic_rates[j],
             );
-            (dy[j], dz[j]) = transformation_rhs(&self.gains[j], y[j], z[j], &desired);
+            (dy[j], dz[j]) = transformation_rhs(&self.gains(j), y[j], z[j], &desired);
         }
     }
 }
@@ -783,7 +887,8 @@ mod tests {
             let arg = x[cpg.system.edge_source[e] as usize]
                 - x[cpg.system.edge_target[e] as usize]
                 - cpg.system.phase_bias(e);
-            let (s, c) = (cpg.system.edge_sin[e], cpg.system.edge_cos[e]);
+            let at = cpg.system.lanes.of(e);
+            let (s, c) = (cpg.system.edge_sin[at], cpg.system.edge_cos[at]);
             assert!((s - arg.sin()).abs() < 1e-15 && (c - arg.cos()).abs() < 1e-15, "edge {e}");
         }
     }
@@ -923,6 +1028,41 @@ mod tests {
             cpg.system.set_kernel(kernel);
             let dt = 1.0 / 240.0;
             for k in 0..600 {
+                cpg.step(k as f64 * dt, dt).unwrap();
+            }
+            cpg.state.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let reference = run(RhsKernel::Reference);
+        assert_eq!(run(RhsKernel::Portable), reference);
+        assert_eq!(run(RhsKernel::Vectorized), reference);
+    }
+
+    /// Six units coupled all to all: each rhythm neuron has five couplings,
+    /// its pattern neurons one or two, so the table is two rows deep and the
+    /// rhythm neurons' other couplings overflow; still the reference's bits.
+    #[test]
+    fn overflowing_couplings_keep_the_reference_bits() {
+        use crate::network::{NetworkBuilder, UnitBuilder};
+        let names: Vec<String> = (0..6).map(|u| format!("u{u}")).collect();
+        let mut builder = NetworkBuilder::new("all_to_all");
+        for name in &names {
+            builder = builder.unit(UnitBuilder::new(name, 3).amplitude(0.4).lag(0.3));
+        }
+        for (a, first) in names.iter().enumerate() {
+            for second in &names[a + 1..] {
+                builder = builder.rhythm_coupling(first, second, 5.0 + a as f64, 0.2 * a as f64);
+            }
+        }
+        let spec = builder.build().unwrap();
+        let vectorized = DenseCpg::from_graph(&spec.graph());
+        let lanes = &vectorized.system.lanes;
+        assert_eq!(lanes.width, 2, "{lanes:?}");
+        assert!(lanes.len() > lanes.cells(), "some couplings overflow");
+        let run = |kernel: RhsKernel| {
+            let mut cpg = vectorized.clone();
+            cpg.system.set_kernel(kernel);
+            let dt = 1.0 / 240.0;
+            for k in 0..480 {
                 cpg.step(k as f64 * dt, dt).unwrap();
             }
             cpg.state.iter().map(|v| v.to_bits()).collect::<Vec<_>>()

@@ -27,6 +27,7 @@ pub mod feedback;
 pub mod flat;
 pub mod kernel;
 pub mod kuramoto;
+pub mod lanes;
 pub mod mask;
 pub mod network;
 pub mod parameter;

@@ -24,6 +24,30 @@ pub struct Rk4 {
 impl Rk4 {
     /// Advance `x` from `t` to `t + h` in place.
     pub fn step<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t: f64, h: f64, x: &mut [f64]) {
+        self.stages(system, t, h, x);
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi = self.combined(i, *xi, h);
+        }
+    }
+
+    /// The state at `t + h` from `x` at `t`, written to `next` (same length);
+    /// `x` is left as it was.
+    pub fn step_to<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &mut S,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        next: &mut [f64],
+    ) {
+        self.stages(system, t, h, x);
+        for (i, (out, &xi)) in next.iter_mut().zip(x).enumerate() {
+            *out = self.combined(i, xi, h);
+        }
+    }
+
+    /// `k1 … k4` at `x`.
+    fn stages<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t: f64, h: f64, x: &[f64]) {
         let n = x.len();
         for buf in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4, &mut self.probe] {
             buf.resize(n, 0.0);
@@ -36,11 +60,13 @@ impl Rk4 {
         system.rhs(t + half, &self.probe, &mut self.k3);
         axpy(&mut self.probe, x, h, &self.k3);
         system.rhs(t + h, &self.probe, &mut self.k4);
+    }
+
+    /// `x_i + h/6·(k1 + 2(k2 + k3) + k4)_i`.
+    #[inline(always)]
+    fn combined(&self, i: usize, xi: f64, h: f64) -> f64 {
         let sixth = h / 6.0;
-        let stages = self.k1.iter().zip(&self.k2).zip(&self.k3).zip(&self.k4);
-        for (xi, (((k1, k2), k3), k4)) in x.iter_mut().zip(stages) {
-            *xi += sixth * (k1 + 2.0 * (k2 + k3) + k4);
-        }
+        xi + sixth * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i])
     }
 }
 

@@ -53,7 +53,8 @@ pub fn sin_cos(theta: f64) -> (f64, f64) {
 #[inline(always)]
 pub fn sin_cos_each(theta: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     let each = theta.iter().zip(sin).zip(cos);
-    if theta.iter().all(|t| t.abs() <= LIMIT) {
+    // A fold without an early exit: it vectorizes (`all` would go one by one).
+    if theta.iter().fold(true, |reduced, t| reduced & (t.abs() <= LIMIT)) {
         for ((&t, s), c) in each {
             (*s, *c) = reduced(t);
         }

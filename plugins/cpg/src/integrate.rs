@@ -138,17 +138,46 @@ fn rebuild(
     Ok(motor_slots)
 }
 
+/// The interneurons with a component changed since the last step (the
+/// filter reads the change ticks only; the others are not fetched).
+type ChangedInterneurons<'w, 's> = Query<
+    'w,
+    's,
+    (&'static NeuronSlot, Ref<'static, Phase>, Ref<'static, IntrinsicFrequency>, Ref<'static, Couplings>),
+    Or<(Changed<Phase>, Changed<IntrinsicFrequency>, Changed<Couplings>)>,
+>;
+
+/// The motoneurons with a component changed since the last step.
+type ChangedMotoneurons<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static MotoneuronSlot,
+        Ref<'static, DrivenBy>,
+        Ref<'static, MotoneuronState>,
+        Ref<'static, DesiredOutput>,
+        Ref<'static, MotoneuronGains>,
+    ),
+    Or<(Changed<DrivenBy>, Changed<MotoneuronState>, Changed<DesiredOutput>, Changed<MotoneuronGains>)>,
+>;
+
+/// Where the new phases go.
+type PhaseWrites<'w, 's> = Query<'w, 's, (&'static NeuronSlot, &'static mut Phase)>;
+
+/// Where the new motoneuron states go.
+type StateWrites<'w, 's> = Query<'w, 's, (&'static MotoneuronSlot, &'static mut MotoneuronState)>;
+
 /// Copy the components that changed since the last step into the kernel.
 /// Returns `false` if a coupling's structure changed (a rebuild is needed).
 fn gather(
     kernel: &mut CpgKernel,
-    interneurons: &mut InterneuronQuery,
-    motoneurons: &mut MotoneuronQuery,
+    interneurons: &ChangedInterneurons,
+    motoneurons: &ChangedMotoneurons,
 ) -> bool {
     let sys = &mut kernel.cpg.system;
     let n = sys.omega.len();
-    let m = sys.driver.len();
-    for (_, slot, phase, frequency, couplings) in interneurons.iter_mut() {
+    let m = sys.motoneuron_count();
+    for (slot, phase, frequency, couplings) in interneurons {
         let i = slot.0 as usize;
         if phase.is_changed() {
             kernel.cpg.state[i] = phase.0;
@@ -170,9 +199,9 @@ fn gather(
             }
         }
     }
-    for (_, slot, driven, state, desired, gains, _) in motoneurons.iter_mut() {
+    for (slot, driven, state, desired, gains) in motoneurons {
         let j = slot.0 as usize;
-        if driven.is_changed() && kernel.neurons.get(sys.driver[j] as usize) != Some(&driven.0) {
+        if driven.is_changed() && kernel.neurons.get(sys.driver(j)) != Some(&driven.0) {
             return false;
         }
         if state.is_changed() {
@@ -180,8 +209,8 @@ fn gather(
             kernel.cpg.state[n + m + j] = state.z;
         }
         if desired.is_changed() {
-            sys.amplitude[j] = Moving::at_rest(desired.0.amplitude);
-            sys.offset[j] = Moving::at_rest(desired.0.offset);
+            sys.write(ParameterSlot::Amplitude(j), Moving::at_rest(desired.0.amplitude));
+            sys.write(ParameterSlot::Offset(j), Moving::at_rest(desired.0.offset));
             sys.set_harmonics(j, &desired.0.harmonics);
         }
         if gains.is_changed() {
@@ -197,8 +226,8 @@ pub fn integrate_cpg(
     mut kernel: ResMut<CpgKernel>,
     mut clock: ResMut<SimClock>,
     mut fault: ResMut<CpgFault>,
-    mut interneurons: InterneuronQuery,
-    mut motoneurons: MotoneuronQuery,
+    mut interneurons: ParamSet<(InterneuronQuery, ChangedInterneurons, PhaseWrites)>,
+    mut motoneurons: ParamSet<(MotoneuronQuery, ChangedMotoneurons, StateWrites)>,
     networks: Query<(Entity, &CpgNetwork, &NetworkMask)>,
     schedules: Res<TransitionSchedules>,
     changed_masks: Query<(Entity, &NetworkMask), Changed<NetworkMask>>,
@@ -217,15 +246,10 @@ pub fn integrate_cpg(
             kernel.masks[i].0 = mask.0;
         }
     }
-    if !kernel.built || kernel.stale {
-        match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
-            Ok(slots) => kernel.motoneuron_slots = slots,
-            Err(kind) => return fault.0 = fail(kind),
-        }
-        fresh = true;
-    }
-    if !fresh && !gather(kernel, &mut interneurons, &mut motoneurons) {
-        match rebuild(kernel, &mut interneurons, &mut motoneurons, &networks) {
+    let rebuild_needed =
+        !kernel.built || kernel.stale || !gather(kernel, &interneurons.p1(), &motoneurons.p1());
+    if rebuild_needed {
+        match rebuild(kernel, &mut interneurons.p0(), &mut motoneurons.p0(), &networks) {
             Ok(slots) => kernel.motoneuron_slots = slots,
             Err(kind) => return fault.0 = fail(kind),
         }
@@ -258,10 +282,10 @@ pub fn integrate_cpg(
     let state = &kernel.cpg.state;
     let n = kernel.neurons.len();
     let m = kernel.motoneurons.len();
-    for (_, slot, mut phase, _, _) in interneurons.iter_mut() {
+    for (slot, mut phase) in &mut interneurons.p2() {
         phase.0 = state[slot.0 as usize];
     }
-    for (_, slot, _, mut st, _, _, _) in motoneurons.iter_mut() {
+    for (slot, mut st) in &mut motoneurons.p2() {
         let j = slot.0 as usize;
         *st = MotoneuronState { y: state[n + j], z: state[n + m + j] };
     }
