@@ -1023,11 +1023,16 @@ mod tests {
         let reference = rhs(RhsKernel::Reference);
         assert_eq!(rhs(RhsKernel::Portable), reference);
         assert_eq!(rhs(RhsKernel::Vectorized), reference);
+        every_kernel_steps_to_the_reference_bits(&mixed_network(), 600);
+    }
+
+    /// `steps` steps of `cpg` with each kernel end in the same bits.
+    fn every_kernel_steps_to_the_reference_bits(cpg: &DenseCpg, steps: usize) {
         let run = |kernel: RhsKernel| {
-            let mut cpg = mixed_network();
+            let mut cpg = cpg.clone();
             cpg.system.set_kernel(kernel);
             let dt = 1.0 / 240.0;
-            for k in 0..600 {
+            for k in 0..steps {
                 cpg.step(k as f64 * dt, dt).unwrap();
             }
             cpg.state.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
@@ -1058,18 +1063,7 @@ mod tests {
         let lanes = &vectorized.system.lanes;
         assert_eq!(lanes.width, 2, "{lanes:?}");
         assert!(lanes.len() > lanes.cells(), "some couplings overflow");
-        let run = |kernel: RhsKernel| {
-            let mut cpg = vectorized.clone();
-            cpg.system.set_kernel(kernel);
-            let dt = 1.0 / 240.0;
-            for k in 0..480 {
-                cpg.step(k as f64 * dt, dt).unwrap();
-            }
-            cpg.state.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-        };
-        let reference = run(RhsKernel::Reference);
-        assert_eq!(run(RhsKernel::Portable), reference);
-        assert_eq!(run(RhsKernel::Vectorized), reference);
+        every_kernel_steps_to_the_reference_bits(&vectorized, 480);
     }
 
     #[test]
