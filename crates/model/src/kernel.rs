@@ -173,7 +173,7 @@ pub struct CpgSystem {
     phase_bias_rate: Vec<f64>,
     /// Driving neuron of each motoneuron ([`CpgSystem::driver`]).
     driver: Vec<u32>,
-    /// The same as runs.
+    /// `driver` as runs of consecutive drivers, which the motoneuron pass reads in place.
     driver_runs: IndexRuns,
     /// `A` (with rates under transition) per motoneuron.
     amplitude: MovingColumns,
@@ -319,7 +319,7 @@ impl DenseCpg {
 
     /// Number of motoneurons.
     pub fn motoneuron_count(&self) -> usize {
-        self.system.driver.len()
+        self.system.motoneuron_count()
     }
 
     /// Phases `θ`.
