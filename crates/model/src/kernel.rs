@@ -223,6 +223,17 @@ pub enum RhsKernel {
     Reference,
 }
 
+impl RhsKernel {
+    /// Whether this kernel runs its AVX2 build here: `Vectorized` on a
+    /// processor that has AVX2 (detected at run time, cached by `std`).
+    fn uses_avx2(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return self == RhsKernel::Vectorized && std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        return false;
+    }
+}
+
 /// A CPG ready to integrate: [`CpgSystem`] plus its state and RK4 buffers.
 #[derive(Clone, Debug, Default)]
 pub struct DenseCpg {
@@ -371,14 +382,40 @@ impl DenseCpg {
             return Err(KernelFault::StepTooLarge { dt, max_dt: RK4_STABILITY_LIMIT / stiffness, stiffest });
         }
         self.next.resize(self.state.len(), 0.0);
-        self.rk4.step_to(&mut self.system, t, dt, &self.state, &mut self.next);
-        // One pass without an early exit (it vectorizes); the position only on a fault.
-        if self.next.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+        #[cfg(target_arch = "x86_64")]
+        let finite = if self.system.kernel.uses_avx2() {
+            // SAFETY: the processor has AVX2 (`uses_avx2` detected it).
+            #[allow(unsafe_code)]
+            unsafe {
+                self.integrate_avx2(t, dt)
+            }
+        } else {
+            self.integrate(t, dt)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let finite = self.integrate(t, dt);
+        if !finite {
             let i = self.next.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(KernelFault::Diverged { at: self.state_ref(i) });
         }
         std::mem::swap(&mut self.state, &mut self.next);
         Ok(())
+    }
+
+    /// [`Self::integrate`] compiled for AVX2: the stage sums `x + a·k` four
+    /// states to an instruction; the same operations, the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn integrate_avx2(&mut self, t: f64, dt: f64) -> bool {
+        self.integrate(t, dt)
+    }
+
+    /// The RK4 step into `next`; whether every new state is finite (one pass
+    /// without an early exit, so that it vectorizes).
+    #[inline(always)]
+    fn integrate(&mut self, t: f64, dt: f64) -> bool {
+        self.rk4.step_to(&mut self.system, t, dt, &self.state, &mut self.next);
+        !self.next.iter().fold(false, |bad, v| bad | !v.is_finite())
     }
 
     fn state_ref(&self, i: usize) -> StateRef {
@@ -645,8 +682,8 @@ impl OdeSystem for CpgSystem {
         match self.kernel {
             RhsKernel::Reference => self.rhs_reference(x, dx),
             #[cfg(target_arch = "x86_64")]
-            RhsKernel::Vectorized if std::arch::is_x86_feature_detected!("avx2") => {
-                // SAFETY: the processor has AVX2 (detected just now).
+            kernel if kernel.uses_avx2() => {
+                // SAFETY: the processor has AVX2 (`uses_avx2` detected it).
                 #[allow(unsafe_code)]
                 unsafe {
                     self.rhs_avx2(x, dx)

@@ -25,13 +25,16 @@ impl Rk4 {
     /// Advance `x` from `t` to `t + h` in place.
     pub fn step<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t: f64, h: f64, x: &mut [f64]) {
         self.stages(system, t, h, x);
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi = self.combined(i, *xi, h);
+        let (sixth, [k1, k2, k3, k4]) = (h / 6.0, self.slopes(x.len()));
+        for i in 0..x.len() {
+            x[i] = combined(x[i], [k1[i], k2[i], k3[i], k4[i]], sixth);
         }
     }
 
     /// The state at `t + h` from `x` at `t`, written to `next` (same length);
-    /// `x` is left as it was.
+    /// `x` is left as it was. (Inlined, so that a caller compiled for wider
+    /// vectors gets the stage sums in them.)
+    #[inline(always)]
     pub fn step_to<S: OdeSystem + ?Sized>(
         &mut self,
         system: &mut S,
@@ -41,12 +44,15 @@ impl Rk4 {
         next: &mut [f64],
     ) {
         self.stages(system, t, h, x);
-        for (i, (out, &xi)) in next.iter_mut().zip(x).enumerate() {
-            *out = self.combined(i, xi, h);
+        let (sixth, [k1, k2, k3, k4]) = (h / 6.0, self.slopes(x.len()));
+        let next = &mut next[..x.len()];
+        for i in 0..x.len() {
+            next[i] = combined(x[i], [k1[i], k2[i], k3[i], k4[i]], sixth);
         }
     }
 
     /// `k1 … k4` at `x`.
+    #[inline(always)]
     fn stages<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t: f64, h: f64, x: &[f64]) {
         let n = x.len();
         for buf in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4, &mut self.probe] {
@@ -62,16 +68,22 @@ impl Rk4 {
         system.rhs(t + h, &self.probe, &mut self.k4);
     }
 
-    /// `x_i + h/6·(k1 + 2(k2 + k3) + k4)_i`.
+    /// `k1 … k4`, each cut to the `n` states (so that the loops over them
+    /// need no bounds checks and vectorize).
     #[inline(always)]
-    fn combined(&self, i: usize, xi: f64, h: f64) -> f64 {
-        let sixth = h / 6.0;
-        xi + sixth * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i])
+    fn slopes(&self, n: usize) -> [&[f64]; 4] {
+        [&self.k1[..n], &self.k2[..n], &self.k3[..n], &self.k4[..n]]
     }
 }
 
+/// `x + h/6·(k1 + 2(k2 + k3) + k4)`, with `sixth = h/6`.
+#[inline(always)]
+fn combined(x: f64, [k1, k2, k3, k4]: [f64; 4], sixth: f64) -> f64 {
+    x + sixth * (k1 + 2.0 * (k2 + k3) + k4)
+}
+
 /// `out = x + a·k`.
-#[inline]
+#[inline(always)]
 fn axpy(out: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
     for ((o, &xi), &ki) in out.iter_mut().zip(x).zip(k) {
         *o = xi + a * ki;
