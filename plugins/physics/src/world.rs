@@ -32,9 +32,14 @@ impl Physics {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = dt as f32;
-        // Broad-phase leaves re-fit only when a link moves by 1/8 of its
-        // smallest extent (6 mm for 5 cm links) rather than a fixed 4 % of the
-        // length unit (2 mm): fewer tree updates, the same pairs.
+        // The broad phase's tree is not re-balanced as the links move: a
+        // world of a few dozen boxes gains nothing from a better tree, and the
+        // incremental optimizer rebuilt a subtree every few steps (2.4 k of a
+        // sidewinding step's 239 k instructions; the same pairs, the same
+        // run). Its leaves re-fit only when a link moves by 1/8 of its
+        // smallest extent (6 mm for 5 cm links) rather than a fixed 4 % of
+        // the length unit (2 mm): fewer tree updates, the same pairs.
+        world.broad_phase = BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
         world.broad_phase.adaptive_change_detection_margin = true;
         let mut physics = Self {
             world,
