@@ -76,9 +76,28 @@ impl CouplingLanes {
                 lanes.position[e] = at as u32;
             }
         }
-        lanes.row_sources =
-            (0..width).map(|k| IndexRuns::new(&lanes.source[k * neurons..(k + 1) * neurons])).collect();
+        lanes.row_sources = (0..width).map(|k| IndexRuns::new(&lanes.run_sources(k))).collect();
         lanes
+    }
+
+    /// The sources of table row `k` as its passes read them. A padding cell
+    /// adds nothing whatever it reads, so it reads the source that continues
+    /// the run on its left (or, before the row's first coupling, the one on
+    /// its right), within the `neurons` columns: fewer, longer runs.
+    fn run_sources(&self, k: usize) -> Vec<u32> {
+        let n = self.neurons;
+        let row = k * n..(k + 1) * n;
+        let (mut sources, present) = (self.source[row.clone()].to_vec(), &self.present[row]);
+        let first = present.iter().position(|&p| p).unwrap_or(n);
+        for i in (0..first.min(n.saturating_sub(1))).rev() {
+            sources[i] = sources[i + 1].saturating_sub(1);
+        }
+        for i in first.max(1)..n {
+            if !present[i] && (sources[i - 1] as usize) + 1 < n {
+                sources[i] = sources[i - 1] + 1;
+            }
+        }
+        sources
     }
 
     /// Positions in all: table cells, then overflow couplings.
@@ -184,6 +203,36 @@ mod tests {
         assert!(!lanes.present[2] && !lanes.present[7]);
         assert_eq!((lanes.source[2], lanes.source[7]), (2, 2));
         assert_eq!(lanes.present.iter().filter(|&&p| p).count(), 8);
+    }
+
+    /// A snake's second row: padding at both ends of a unit (its first
+    /// neuron's rhythm driver, its last neuron's missing successor) joins the
+    /// neighbours' runs.
+    #[test]
+    fn padding_continues_the_runs_around_it() {
+        // Neurons 0, 1: one coupling each; 2..8 a chain (2 ← 3 … 7 ← 6), the
+        // last with its predecessor only.
+        let mut offsets = vec![0, 1, 2];
+        let mut sources = vec![1, 0];
+        for i in 2..8u32 {
+            sources.push(if i == 2 { 0 } else { i - 1 });
+            if i < 7 {
+                sources.push(i + 1);
+            }
+            offsets.push(sources.len() as u32);
+        }
+        let lanes = CouplingLanes::new(&offsets, &sources);
+        assert_eq!(lanes.width, 2);
+        // Row 1: padding, padding, 3, 4, 5, 6, 7, padding: one run 1..=8 would
+        // leave the columns; two runs.
+        let runs: Vec<_> = lanes.row_sources[1].iter().collect();
+        assert_eq!(runs, [(0, 1, 7), (7, 7, 1)], "{:?}", lanes.run_sources(1));
+        // The real couplings keep their sources.
+        for (i, &s) in lanes.run_sources(1).iter().enumerate() {
+            if lanes.present[8 + i] {
+                assert_eq!(s, lanes.source[8 + i]);
+            }
+        }
     }
 
     #[test]
