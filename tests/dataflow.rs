@@ -217,6 +217,29 @@ fn components_edited_by_hand_are_picked_up() {
 }
 
 #[test]
+fn a_motoneuron_given_a_new_driver_follows_it() {
+    let mut sim = common::network_sim(&figure8(), DT);
+    common::record(&mut sim, 5.0);
+    let layout = sim.world().get::<NetworkLayout>(sim.network(0)).unwrap().clone();
+    // A moving motoneuron of unit 1 is re-driven by unit 2's first PGL neuron.
+    let amplitude = |sim: &Simulation, e: Entity| sim.world().get::<DesiredOutput>(e).unwrap().0.amplitude;
+    let k = (0..layout.units[0].motoneurons.len())
+        .find(|&k| amplitude(&sim, layout.units[0].motoneurons[k]) != 0.0);
+    let (k, driver) = (k.expect("a motoneuron that moves"), layout.units[1].pattern[0]);
+    let mn = layout.units[0].motoneurons[k];
+    let rebuilds = sim.world().resource::<CpgKernel>().rebuilds();
+    sim.world_mut().entity_mut(mn).insert(DrivenBy(driver));
+    common::record(&mut sim, 15.0);
+    // The insertion rebuilt the kernel once; the output tracks the new driver's phase.
+    assert_eq!(sim.world().resource::<CpgKernel>().rebuilds(), rebuilds + 1);
+    let s = sim.snapshot();
+    let desired = sim.world().get::<DesiredOutput>(mn).unwrap().0.clone();
+    assert!(desired.amplitude != 0.0 && desired.harmonics.is_empty());
+    let y_des = desired.offset + desired.amplitude * s.units[1].pattern_phases[0].sin();
+    assert!((s.units[0].outputs[k] - y_des).abs() < 1e-6, "{} vs {y_des}", s.units[0].outputs[k]);
+}
+
+#[test]
 fn a_pair_lag_and_weight_set_one_pair_of_the_chain() {
     // yaw: Δ = 0.8 for every pair but joint 3's (−0.4); w = 80 but joint 2's pair (50).
     let spec = NetworkBuilder::new("pairs")

@@ -203,9 +203,13 @@ impl Couplings {
 }
 
 /// The PGL interneuron whose phase drives this motoneuron.
+///
+/// Immutable: a motoneuron changes its driver by inserting a new `DrivenBy`
+/// (`entity.insert(DrivenBy(neuron))`), which rebuilds the kernel's index;
+/// so the integration never has to look for a changed driver.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 #[require(MotoneuronSlot, MotorCommand)]
-#[component(on_insert = topology_changed, on_remove = topology_changed)]
+#[component(immutable, on_insert = topology_changed, on_remove = topology_changed)]
 pub struct DrivenBy(pub Entity);
 
 /// The motoneuron's desired function `y_des(θ)`.

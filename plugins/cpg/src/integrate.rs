@@ -4,8 +4,9 @@
 //! [`integrate_cpg`] (in [`crate::CpgSystems::Integrate`]):
 //!
 //! 1. **rebuild** the [`CpgKernel`] when interneurons or motoneurons were
-//!    spawned or despawned (component hooks mark it stale), or a coupling or
-//!    drive now names another entity (seen while gathering):
+//!    spawned or despawned, or a motoneuron got a new [`DrivenBy`] (component
+//!    hooks mark it stale), or a coupling now names another entity (seen
+//!    while gathering):
 //!    every entity gets its [`NeuronSlot`] / [`MotoneuronSlot`], couplings are
 //!    translated from entities to slots, the current state is read in;
 //! 2. **gather** whatever components changed since the last step (phases set
@@ -147,18 +148,18 @@ type ChangedInterneurons<'w, 's> = Query<
     Or<(Changed<Phase>, Changed<IntrinsicFrequency>, Changed<Couplings>)>,
 >;
 
-/// The motoneurons with a component changed since the last step.
+/// The motoneurons with a component changed since the last step (a new
+/// [`DrivenBy`] is an insertion, which marks the kernel stale instead).
 type ChangedMotoneurons<'w, 's> = Query<
     'w,
     's,
     (
         &'static MotoneuronSlot,
-        Ref<'static, DrivenBy>,
         Ref<'static, MotoneuronState>,
         Ref<'static, DesiredOutput>,
         Ref<'static, MotoneuronGains>,
     ),
-    Or<(Changed<DrivenBy>, Changed<MotoneuronState>, Changed<DesiredOutput>, Changed<MotoneuronGains>)>,
+    Or<(Changed<MotoneuronState>, Changed<DesiredOutput>, Changed<MotoneuronGains>)>,
 >;
 
 /// Where the new phases go.
@@ -199,11 +200,8 @@ fn gather(
             }
         }
     }
-    for (slot, driven, state, desired, gains) in motoneurons {
+    for (slot, state, desired, gains) in motoneurons {
         let j = slot.0 as usize;
-        if driven.is_changed() && kernel.neurons.get(sys.driver(j)) != Some(&driven.0) {
-            return false;
-        }
         if state.is_changed() {
             kernel.cpg.state[n + j] = state.y;
             kernel.cpg.state[n + m + j] = state.z;
