@@ -53,12 +53,14 @@ impl CouplingLanes {
         };
         let width = (0..=most).min_by_key(|&w| cost(w)).unwrap_or(0);
         let cells = width * neurons;
+        // Every cell first names its own column, as source and as receiver.
+        let columns: Vec<u32> = (0..cells).map(|cell| (cell % neurons.max(1)) as u32).collect();
         let mut lanes = CouplingLanes {
             width,
             neurons,
             position: vec![0; sources.len()],
-            source: (0..cells).map(|cell| (cell % neurons.max(1)) as u32).collect(),
-            target: (0..cells).map(|cell| (cell % neurons.max(1)) as u32).collect(),
+            source: columns.clone(),
+            target: columns,
             present: vec![false; cells],
             row_sources: Vec::new(),
         };
