@@ -31,6 +31,7 @@
 
 pub mod components;
 pub mod contacts;
+pub mod half_space;
 pub mod lookup;
 
 /// The `rapier3d` this plugin is built on (and its glam types).

@@ -41,6 +41,8 @@ impl Physics {
         // the length unit (2 mm): fewer tree updates, the same pairs.
         world.broad_phase = BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
         world.broad_phase.adaptive_change_detection_margin = true;
+        // Box–half-space manifolds without the general dispatch (see `half_space`).
+        world.narrow_phase = NarrowPhase::with_query_dispatcher(crate::half_space::query_dispatcher());
         let mut physics = Self {
             world,
             ground: ColliderHandle::invalid(),
