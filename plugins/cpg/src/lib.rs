@@ -55,7 +55,7 @@ pub use snapshot::{NetworkSnapshot, UnitSnapshot};
 pub use spawn::{SpawnNetwork, SpawnNetworkExt, despawn_network, spawn_network, spawn_network_at};
 pub use transitions::{
     NeuronParameter, ParameterTransition, TransitionSchedules, TransitionState, advance_transitions,
-    read_parameter,
+    read_parameter, transitions_to_advance,
 };
 
 /// Everything needed to spawn, run and change networks.

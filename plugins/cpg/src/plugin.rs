@@ -11,7 +11,7 @@ use crate::fault::CpgFault;
 use crate::integrate::{apply_startup_mask, integrate_cpg};
 use crate::kernel::CpgKernel;
 use crate::messages::{CpgFaulted, TransitionEnded, TransitionStarted, announce_fault};
-use crate::transitions::{TransitionSchedules, advance_transitions};
+use crate::transitions::{TransitionSchedules, advance_transitions, transitions_to_advance};
 
 /// The CPG's system sets, run in this order every step.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -136,8 +136,10 @@ impl CpgPlugin {
             (CpgSystems::Transitions, CpgSystems::Integrate, CpgSystems::Mask, CpgSystems::Actuate).chain(),
         );
         schedule.add_systems((
-            advance_transitions.in_set(CpgSystems::Transitions),
-            (integrate_cpg, announce_fault::<CpgFault>).chain().in_set(CpgSystems::Integrate),
+            advance_transitions.run_if(transitions_to_advance).in_set(CpgSystems::Transitions),
+            (integrate_cpg, announce_fault::<CpgFault>.run_if(resource_changed::<CpgFault>))
+                .chain()
+                .in_set(CpgSystems::Integrate),
             apply_startup_mask.in_set(CpgSystems::Mask),
         ));
     }

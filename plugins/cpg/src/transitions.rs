@@ -303,6 +303,18 @@ fn access(
     Some(*slot)
 }
 
+/// Whether [`advance_transitions`] has anything to do this step: transitions
+/// inserted (or never looked at), schedules acting, or a waiting schedule
+/// whose first curve moves within the step. Its run condition in the plugin:
+/// a world without transitions does not pay for the system's parameters.
+pub fn transitions_to_advance(book: Res<TransitionSchedules>, clock: Res<SimClock>) -> bool {
+    let step_end = order_key(clock.time() + clock.dt());
+    !book.scanned
+        || !book.inserted.is_empty()
+        || !book.active.is_empty()
+        || book.waiting.peek().is_some_and(|Reverse((begins, _))| *begins < step_end)
+}
+
 /// Schedule, start, apply and retire transitions (see the module docs).
 #[allow(clippy::too_many_arguments)]
 pub fn advance_transitions(
@@ -439,5 +451,41 @@ pub fn advance_transitions(
             });
             commands.entity(entity).despawn();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::prelude::*;
+    use serpens_model::prelude::*;
+
+    /// Idle between transitions, the run condition holds the system back;
+    /// a transition spawned at any time still runs, to its end.
+    #[test]
+    fn the_system_runs_only_while_transitions_need_it() {
+        let (mut world, mut schedule) = (World::new(), bevy_ecs::schedule::Schedule::default());
+        CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+        let root = spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+        let rgl = world.get::<NetworkLayout>(root).unwrap().rhythm("unit1").unwrap();
+        let due = |world: &mut World| world.run_system_cached(transitions_to_advance).unwrap();
+        assert!(due(&mut world), "the existing transitions are looked at once");
+        schedule.run(&mut world);
+        assert!(!due(&mut world), "no transition: nothing to do");
+        let now = world.resource::<SimClock>().time();
+        let to =
+            Transition { shape: TransitionShape::Smootherstep, start: now + 0.5, duration: 0.25, to: 0.5 };
+        world.spawn((ParameterTransition::new(rgl, NeuronParameter::Frequency, to), InNetwork(root)));
+        assert!(due(&mut world), "a new transition is scheduled at the next step");
+        schedule.run(&mut world);
+        assert!(!due(&mut world), "waiting for its start");
+        let mut ran = 0;
+        for _ in 0..240 {
+            ran += due(&mut world) as u32;
+            schedule.run(&mut world);
+        }
+        assert!((60..=65).contains(&ran), "due from its start to its end ({ran} steps)");
+        assert_eq!(world.get::<IntrinsicFrequency>(rgl).unwrap().0, 0.5);
+        assert!(!due(&mut world));
     }
 }

@@ -106,7 +106,9 @@ impl PhysicsPlugin {
             drive_joint_motors.in_set(CpgSystems::Actuate),
             apply_anisotropic_friction.in_set(PhysicsSystems::Friction),
             step_physics.in_set(PhysicsSystems::Step),
-            (write_back, announce_fault::<PhysicsFault>).chain().in_set(PhysicsSystems::Writeback),
+            (write_back, announce_fault::<PhysicsFault>.run_if(resource_changed::<PhysicsFault>))
+                .chain()
+                .in_set(PhysicsSystems::Writeback),
             update_metrics.in_set(PhysicsSystems::Metrics),
         ));
     }
