@@ -19,28 +19,32 @@ pub struct PressingContact {
     pub impulse: f32,
 }
 
-/// Every contact point of the last step with a positive normal impulse on `collider`.
-pub fn pressing_contacts(
+/// Call `visit` with every contact point of the last step that has a
+/// positive normal impulse on `collider`, pair by pair (in the narrow
+/// phase's order), manifold by manifold, point by point. Plain loops rather
+/// than an iterator: the metrics call it for every link at every step.
+pub fn for_each_pressing_contact(
     physics: &Physics,
     collider: ColliderHandle,
-) -> impl Iterator<Item = PressingContact> + '_ {
+    mut visit: impl FnMut(PressingContact),
+) {
     let world = &physics.world;
-    world.narrow_phase.contact_pairs_with(collider).flat_map(move |pair| {
+    let Some(position) = world.colliders.get(collider).map(|c| *c.position()) else { return };
+    for pair in world.narrow_phase.contact_pairs_with(collider) {
         let first = pair.collider1 == collider;
         let (other, sign) = if first { (pair.collider2, -1.0) } else { (pair.collider1, 1.0) };
-        let position = world.colliders.get(collider).map(|c| *c.position());
-        let manifolds = pair.rigid().map_or(&[][..], |r| r.solver_manifolds());
-        manifolds.iter().flat_map(move |manifold| {
+        let Some(rigid) = pair.rigid() else { continue };
+        for manifold in rigid.solver_manifolds() {
             let normal = manifold.data.normal * sign;
-            manifold.points.iter().filter(|p| p.data.impulse > 0.0).filter_map(move |p| {
+            for p in manifold.points.iter().filter(|p| p.data.impulse > 0.0) {
                 let local = if first { p.local_p1 } else { p.local_p2 };
-                Some(PressingContact {
+                visit(PressingContact {
                     other,
-                    point: position?.transform_point(local),
+                    point: position.transform_point(local),
                     normal,
                     impulse: p.data.impulse,
-                })
-            })
-        })
-    })
+                });
+            }
+        }
+    }
 }

@@ -47,7 +47,7 @@ use bevy_ecs::prelude::*;
 use serpens_cpg::{CpgSystems, announce_fault, in_sim_schedule, register_message, sim_dt};
 
 pub use components::*;
-pub use contacts::{PressingContact, pressing_contacts};
+pub use contacts::{PressingContact, for_each_pressing_contact};
 pub use lookup::{JointLookup, joint_of};
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER, SlipSums};
 pub use robot::{Placement, build_robot, link_centre, spawn_robot, spawn_robot_at, start_clearance};

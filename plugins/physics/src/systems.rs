@@ -18,7 +18,7 @@ use rapier3d::prelude::*;
 use serpens_cpg::{CpgFault, IntrinsicFrequency, MotorCommand, NetworkLayout, SimClock};
 
 use crate::components::*;
-use crate::contacts::pressing_contacts;
+use crate::contacts::for_each_pressing_contact;
 use crate::metrics::{RobotMetrics, SlipSums};
 use crate::world::{LinkFailure, Physics, PhysicsError, PhysicsFault};
 
@@ -213,11 +213,13 @@ fn slip_of(physics: &Physics, links: impl Iterator<Item = Link>) -> SlipSums {
         let Some(rb) = physics.world.bodies.get(link.body) else { continue };
         sums.link_speed += rb.linvel().length() as f64;
         sums.links += 1;
-        for contact in pressing_contacts(physics, link.collider).filter(|c| physics.is_terrain(c.other)) {
-            let (v, n) = (rb.velocity_at_point(contact.point), contact.normal);
-            sums.contact_speed += (v - n * v.dot(n)).length() as f64;
-            sums.contacts += 1;
-        }
+        for_each_pressing_contact(physics, link.collider, |contact| {
+            if physics.is_terrain(contact.other) {
+                let (v, n) = (rb.velocity_at_point(contact.point), contact.normal);
+                sums.contact_speed += (v - n * v.dot(n)).length() as f64;
+                sums.contacts += 1;
+            }
+        });
     }
     sums
 }

@@ -120,11 +120,11 @@ impl ContactSeries {
             let Some(collider) = world.get::<serpens_physics::Link>(link.entity).map(|l| l.collider) else {
                 continue;
             };
-            for contact in serpens_physics::pressing_contacts(physics, collider) {
+            serpens_physics::for_each_pressing_contact(physics, collider, |contact| {
                 let (p, f) = (contact.point, contact.normal * (contact.impulse / dt as f32 * FORCE_SCALE));
                 self.origins.push([p.x, p.y, p.z]);
                 self.forces.push([f.x, f.y, f.z]);
-            }
+            });
         }
         self.counts.push(self.origins.len() - before);
     }
