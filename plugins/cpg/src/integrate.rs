@@ -297,8 +297,9 @@ pub fn apply_startup_mask(
     clock: Res<SimClock>,
     schedules: Res<TransitionSchedules>,
     mut motoneurons: Query<(&MotoneuronSlot, &MotoneuronState, &MotoneuronGains, &mut MotorCommand)>,
+    mut factors: Local<Vec<(f64, f64)>>,
 ) {
-    let factors = kernel.mask_factors(clock.time(), &schedules);
+    kernel.mask_factors(clock.time(), &schedules, &mut factors);
     for (slot, state, gains, mut command) in &mut motoneurons {
         let Some(j) = Some(slot.0 as usize).filter(|&j| j < kernel.motoneurons.len()) else { continue };
         let f = kernel.network_of(j).map_or((1.0, 0.0), |k| factors[k as usize]);

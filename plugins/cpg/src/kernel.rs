@@ -51,22 +51,23 @@ impl CpgKernel {
         self.rebuilds
     }
 
-    /// The mask factors `(m, ṁ)` of every network at time `t`.
-    /// `(m, ṁ)` of every network's mask at time `t`, with `κ` and `μ` on their
-    /// running schedules where they are in transition.
-    pub(crate) fn mask_factors(&self, t: f64, schedules: &TransitionSchedules) -> Vec<(f64, f64)> {
-        self.masks
-            .iter()
-            .zip(&self.mask_networks)
-            .map(|((mask, spawned), &network)| {
-                let moving = |parameter| schedules.running_of(network, parameter).map(|s| s.at(t));
-                mask.factors_moving(
-                    t - spawned,
-                    moving(NeuronParameter::MaskSteepness),
-                    moving(NeuronParameter::MaskMidpoint),
-                )
-            })
-            .collect()
+    /// Into `factors`: `(m, ṁ)` of every network's mask at time `t`, with `κ`
+    /// and `μ` on their running schedules where they are in transition.
+    pub(crate) fn mask_factors(
+        &self,
+        t: f64,
+        schedules: &TransitionSchedules,
+        factors: &mut Vec<(f64, f64)>,
+    ) {
+        factors.clear();
+        factors.extend(self.masks.iter().zip(&self.mask_networks).map(|((mask, spawned), &network)| {
+            let moving = |parameter| schedules.running_of(network, parameter).map(|s| s.at(t));
+            mask.factors_moving(
+                t - spawned,
+                moving(NeuronParameter::MaskSteepness),
+                moving(NeuronParameter::MaskMidpoint),
+            )
+        }));
     }
 
     /// Which network (index into [`Self::mask_factors`]) a motoneuron slot belongs to.

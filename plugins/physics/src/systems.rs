@@ -29,11 +29,34 @@ pub const MAX_LINK_SPEED: f64 = 50.0;
 /// it): with `R_i = rot_i · frame_i`, `E = R_1⁻¹ R_2`, `q = 2·asin(E_x)`
 /// (sign-corrected on the quaternion's double cover).
 pub fn revolute_angle(data: &GenericJoint, rot1: &Rotation, rot2: &Rotation) -> f64 {
-    let joint1 = *rot1 * data.local_frame1.rotation;
-    let joint2 = *rot2 * data.local_frame2.rotation;
+    revolute_angle_of_frames(*rot1 * data.local_frame1.rotation, *rot2 * data.local_frame2.rotation)
+}
+
+/// [`revolute_angle`] from the joint frames `R_1`, `R_2` in the world.
+fn revolute_angle_of_frames(joint1: Rotation, joint2: Rotation) -> f64 {
     let error = joint1.inverse() * joint2;
     let angle = 2.0 * (error.x.clamp(-1.0, 1.0) as f64).asin();
     if joint1.dot(joint2) < 0.0 { -angle } else { angle }
+}
+
+/// The robot of the joint last asked about: a robot's joints come one after
+/// another, so most lookups are the previous one's.
+#[derive(Default)]
+struct RobotOf<'a> {
+    last: Option<(Entity, &'a Robot)>,
+}
+
+impl<'a> RobotOf<'a> {
+    fn get(&mut self, robots: &'a Query<&Robot>, owner: Entity) -> Option<&'a Robot> {
+        match self.last {
+            Some((entity, robot)) if entity == owner => Some(robot),
+            _ => {
+                let robot = robots.get(owner).ok()?;
+                self.last = Some((owner, robot));
+                Some(robot)
+            }
+        }
+    }
 }
 
 fn set_motor(
@@ -72,9 +95,10 @@ pub fn drive_joint_motors(
     mut joints: Query<(&Joint, &JointOf, &mut JointState, Option<&mut SeriesElasticDrive>)>,
     robots: Query<&Robot>,
 ) {
+    let mut robot = RobotOf::default();
     for (command, actuates) in &motoneurons {
         let Ok((joint, owner, mut state, elastic)) = joints.get_mut(actuates.0) else { continue };
-        let Ok(robot) = robots.get(owner.0) else { continue };
+        let Some(robot) = robot.get(&robots, owner.0) else { continue };
         state.target = command.position;
         state.target_velocity = command.velocity;
         let motor = robot.body.motor;
@@ -189,12 +213,13 @@ pub fn write_back(
         fault.0 = Some(PhysicsError { time: clock.time(), robot, link, failure });
         return;
     }
+    let mut robot = RobotOf::default();
     for (joint, owner, mut state, elastic) in &mut joints {
         let (Some(b1), Some(b2)) = (bodies.get(joint.bodies.0), bodies.get(joint.bodies.1)) else { continue };
-        let Ok(robot) = robots.get(owner.0) else { continue };
+        let Some(robot) = robot.get(&robots, owner.0) else { continue };
         let frame1 = *b1.rotation() * joint.data.local_frame1.rotation;
         let axis = frame1 * Vector::X;
-        state.angle = revolute_angle(&joint.data, b1.rotation(), b2.rotation());
+        state.angle = revolute_angle_of_frames(frame1, *b2.rotation() * joint.data.local_frame2.rotation);
         state.velocity = (b2.angvel() - b1.angvel()).dot(axis) as f64;
         let max = robot.body.motor.max_torque;
         state.torque = match elastic {
