@@ -28,7 +28,12 @@ they double).
 --timing`: CPG, physics, writeback and metrics, without process start-up,
 scene loading or output) and MuJoCo's `mj_step` alone (each call timed; the
 commands are set outside the timed region), and prints both in µs per step
-and their ratio (> 1: serpens is faster).
+and their ratio (> 1: serpens is faster). Both run on one CPU (`--cpu`,
+default the last one this process may use; `--cpu all` leaves them to the
+scheduler): each serpens run is a new process, and one started on the
+other core of a 2-core VM ran anywhere from 26 to 60 µs a step while the
+long-lived MuJoCo process stayed put, so unpinned pairs compared the
+placement more than the engines.
 
 `instructions` counts, with callgrind, the instructions of serpens' whole
 step (`Simulation::step`, what `--timing` times) and of MuJoCo's `mj_step`
@@ -226,14 +231,28 @@ def render(entry, variants, mujoco_substeps):
     return "\n".join(lines)
 
 
+def pin(cpu):
+    """Run this process, and the serpens processes it starts, on `cpu` ('last', a number or 'all')."""
+    if cpu == "all":
+        return "not pinned"
+    allowed = sorted(os.sched_getaffinity(0))
+    chosen = allowed[-1] if cpu == "last" else int(cpu)
+    if chosen not in allowed:
+        sys.exit("--cpu %s: this process may run on CPUs %s" % (cpu, allowed))
+    os.sched_setaffinity(0, {chosen})
+    return "both on CPU %d" % chosen
+
+
 def timing(a):
+    placement = pin(a.cpu)
     with tempfile.TemporaryDirectory() as tmp:
         model, table = serpens_trace(a.serpens, a.scene, a.duration, tmp, "timed")
         steps = len(table) - 1
         cmd = [a.serpens, "run", a.scene, "--timing", "--no-rrd", "--quiet"]
         if a.duration:
             cmd += ["--duration", str(a.duration)]
-        print("scene %s, %d steps of %.6f s; %d alternating pairs" % (a.scene, steps, model.opt.timestep, a.pairs))
+        print("scene %s, %d steps of %.6f s; %d alternating pairs, %s"
+              % (a.scene, steps, model.opt.timestep, a.pairs, placement))
         print("%4s %14s %14s %8s" % ("pair", "serpens µs", "mj_step µs", "ratio"))
         ratios, ours, theirs = [], [], []
         for pair in range(a.pairs):
@@ -313,6 +332,8 @@ def main():
     t.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
     t.add_argument("--duration", type=float)
     t.add_argument("--pairs", type=int, default=8)
+    t.add_argument("--cpu", default="last",
+                   help="the CPU both engines run on: a number, 'last' (default) or 'all' (not pinned)")
     i = sub.add_parser("instructions", help="instructions per step (callgrind), steady steps 1 s to 4 s")
     i.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
     r = sub.add_parser("replay")  # internal: what `instructions` counts in MuJoCo
