@@ -140,6 +140,12 @@ impl TransitionSchedules {
         self.running.iter().map(|(e, p, s)| (*e, *p, s))
     }
 
+    /// The first waiting schedule whose first curve moves before `step_end` (s).
+    fn first_waiting_due(&self, step_end: f64) -> Option<ScheduleKey> {
+        let Reverse((begins, key)) = *self.waiting.peek()?;
+        (begins < order_key(step_end)).then_some(key)
+    }
+
     /// The running schedule of `parameter` of `target`, if it is in transition.
     pub fn running_of(&self, target: Entity, parameter: NeuronParameter) -> Option<&Schedule> {
         self.running.iter().find(|(e, p, _)| (*e, *p) == (target, parameter)).map(|(_, _, s)| s)
@@ -308,11 +314,10 @@ fn access(
 /// whose first curve moves within the step. Its run condition in the plugin:
 /// a world without transitions does not pay for the system's parameters.
 pub fn transitions_to_advance(book: Res<TransitionSchedules>, clock: Res<SimClock>) -> bool {
-    let step_end = order_key(clock.time() + clock.dt());
     !book.scanned
         || !book.inserted.is_empty()
         || !book.active.is_empty()
-        || book.waiting.peek().is_some_and(|Reverse((begins, _))| *begins < step_end)
+        || book.first_waiting_due(clock.time() + clock.dt()).is_some()
 }
 
 /// Schedule, start, apply and retire transitions (see the module docs).
@@ -353,10 +358,7 @@ pub fn advance_transitions(
         book.waiting.push(Reverse((order_key(transition.begins()), key)));
     }
     // Waiting schedules whose first curve moves within this step start acting.
-    while let Some(Reverse((begins, key))) = book.waiting.peek().copied() {
-        if begins >= order_key(t + dt) {
-            break;
-        }
+    while let Some(key) = book.first_waiting_due(t + dt) {
         book.waiting.pop();
         if book.schedules.contains_key(&key) {
             book.active.insert(key);
