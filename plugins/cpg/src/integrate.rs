@@ -178,33 +178,38 @@ fn gather(
     let sys = &mut kernel.cpg.system;
     let n = sys.omega.len();
     let m = sys.motoneuron_count();
-    for (slot, phase, frequency, couplings) in interneurons {
+    let (state, neurons) = (&mut kernel.cpg.state, &kernel.neurons);
+    let mut same_structure = true;
+    // Internal iteration (`for_each`): bevy runs it as one tight loop per table.
+    interneurons.iter().for_each(|(slot, phase, frequency, couplings)| {
         let i = slot.0 as usize;
         if phase.is_changed() {
-            kernel.cpg.state[i] = phase.0;
+            state[i] = phase.0;
         }
         if frequency.is_changed() {
             sys.write(ParameterSlot::Frequency(i), Moving::at_rest(frequency.0));
         }
         if couplings.is_changed() {
             let range = sys.edge_offsets[i] as usize..sys.edge_offsets[i + 1] as usize;
-            if range.len() != couplings.0.len() {
-                return false;
-            }
-            for (e, c) in range.zip(&couplings.0) {
-                if kernel.neurons[sys.edge_source[e] as usize] != c.source {
-                    return false;
+            // Another source or count is a new structure: the kernel is rebuilt from scratch.
+            same_structure &= range.len() == couplings.0.len()
+                && range
+                    .clone()
+                    .zip(&couplings.0)
+                    .all(|(e, c)| neurons[sys.edge_source[e] as usize] == c.source);
+            if same_structure {
+                for (e, c) in range.zip(&couplings.0) {
+                    sys.set_weight(e, c.weight);
+                    sys.set_phase_bias(e, c.phase_bias);
                 }
-                sys.set_weight(e, c.weight);
-                sys.set_phase_bias(e, c.phase_bias);
             }
         }
-    }
-    for (slot, state, desired, gains) in motoneurons {
+    });
+    motoneurons.iter().for_each(|(slot, st, desired, gains)| {
         let j = slot.0 as usize;
-        if state.is_changed() {
-            kernel.cpg.state[n + j] = state.y;
-            kernel.cpg.state[n + m + j] = state.z;
+        if st.is_changed() {
+            state[n + j] = st.y;
+            state[n + m + j] = st.z;
         }
         if desired.is_changed() {
             sys.write(ParameterSlot::Amplitude(j), Moving::at_rest(desired.0.amplitude));
@@ -214,8 +219,8 @@ fn gather(
         if gains.is_changed() {
             sys.set_gains(j, gains.0);
         }
-    }
-    true
+    });
+    same_structure
 }
 
 /// Rebuild if needed, gather, step, scatter, advance the clock (module docs).
@@ -280,13 +285,12 @@ pub fn integrate_cpg(
     let state = &kernel.cpg.state;
     let n = kernel.neurons.len();
     let m = kernel.motoneurons.len();
-    for (slot, mut phase) in &mut interneurons.p2() {
-        phase.0 = state[slot.0 as usize];
-    }
-    for (slot, mut st) in &mut motoneurons.p2() {
+    // Internal iteration (`for_each`): bevy runs it as one tight loop per table.
+    interneurons.p2().iter_mut().for_each(|(slot, mut phase)| phase.0 = state[slot.0 as usize]);
+    motoneurons.p2().iter_mut().for_each(|(slot, mut st)| {
         let j = slot.0 as usize;
         *st = MotoneuronState { y: state[n + j], z: state[n + m + j] };
-    }
+    });
     clock.advance();
 }
 
@@ -300,10 +304,10 @@ pub fn apply_startup_mask(
     mut factors: Local<Vec<(f64, f64)>>,
 ) {
     kernel.mask_factors(clock.time(), &schedules, &mut factors);
-    for (slot, state, gains, mut command) in &mut motoneurons {
-        let Some(j) = Some(slot.0 as usize).filter(|&j| j < kernel.motoneurons.len()) else { continue };
+    motoneurons.iter_mut().for_each(|(slot, state, gains, mut command)| {
+        let Some(j) = Some(slot.0 as usize).filter(|&j| j < kernel.motoneurons.len()) else { return };
         let f = kernel.network_of(j).map_or((1.0, 0.0), |k| factors[k as usize]);
         let (position, velocity) = serpens_model::mask::masked(state.y, state.z / gains.0.tau, f);
         *command = MotorCommand { position, velocity };
-    }
+    });
 }
