@@ -181,6 +181,61 @@ fn columns_go_out_by_wall_time_and_at_the_latest_by_simulated_time() {
 }
 
 #[test]
+fn an_idle_sender_takes_a_batch_every_five_simulated_seconds() {
+    // 12 s at 10 Hz: 121 samples. The wall-time interval never comes; the
+    // sender, idle long before the next 5 s are buffered, takes them at
+    // t ≈ 4.9 s and ≈ 9.9 s, and the rest goes at the end.
+    let batches = |c: &Contents| rows(c, "/robot/com", "LineStrips3D:strips");
+    let idle = memory_run_with("sidewinding.ron", 12.0, |p| {
+        p.sample_hz(10.0).with_flush_interval(Duration::from_secs(3600))
+    });
+    assert!((2..=3).contains(&batches(&idle)), "{} batches", batches(&idle));
+    assert_eq!(rows(&idle, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 121, "every sample, once");
+    assert_eq!(rows(&idle, "/robot/links/12", "Transform3D:translation"), 121);
+    // By simulated time only: no idle sends.
+    let simulated = memory_run_with("sidewinding.ron", 12.0, |p| {
+        p.sample_hz(10.0).with_flush_seconds(1000.0).with_flush_interval(Duration::MAX)
+    });
+    assert_eq!(batches(&simulated), 1);
+}
+
+#[test]
+fn networks_spawned_and_despawned_mid_run_are_recorded_while_they_run() {
+    use serpens::cpg::{CpgPlugin, despawn_network, spawn_network};
+    use serpens::telemetry::finish_telemetry;
+    let (mut world, mut schedule) = (bevy_ecs::world::World::new(), bevy_ecs::schedule::Schedule::default());
+    CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+    let (recording, storage) = Recording::memory("figure 8s").unwrap();
+    TelemetryPlugin::new(recording)
+        .sample_hz(10.0)
+        .with_flush_interval(Duration::MAX)
+        .add_to(&mut world, &mut schedule);
+    let mut run_one_second = |world: &mut bevy_ecs::world::World| {
+        for _ in 0..240 {
+            schedule.run(world);
+            world.clear_trackers();
+        }
+    };
+    let mut spec = serpens::model::network::figure8();
+    let first = spawn_network(&mut world, &spec).unwrap();
+    run_one_second(&mut world);
+    spec.name = "second".into();
+    spawn_network(&mut world, &spec).unwrap();
+    run_one_second(&mut world);
+    assert!(despawn_network(&mut world, first));
+    run_one_second(&mut world);
+    finish_telemetry(&mut world).unwrap();
+    let c = contents(storage.take());
+    // The first network (alone when found: no prefix) from t = 0 until it goes
+    // (its unsent columns go out then, not lost); the second (found beside it:
+    // under its name) from the sample after it came.
+    let first_rows = rows(&c, "/cpg/mnl/unit1/1/y", "Scalars:scalars");
+    let second_rows = rows(&c, "/second/cpg/mnl/unit1/1/y", "Scalars:scalars");
+    assert!((20..=22).contains(&first_rows), "first: {first_rows} samples");
+    assert!((19..=21).contains(&second_rows), "second: {second_rows} samples");
+}
+
+#[test]
 fn a_flush_mid_run_puts_every_sample_so_far_in_the_stream() {
     // Chunks are built and sent on a thread of their own; `flush` waits for it.
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();

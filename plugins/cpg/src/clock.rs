@@ -57,10 +57,16 @@ impl Sampler {
         Self { period: 1.0 / rate, next: 0 }
     }
 
+    /// Whether the step ending at time `t` (of length `dt`) is due a sample
+    /// ([`Self::take`] would take it), without taking it.
+    pub fn due(&self, t: f64, dt: f64) -> bool {
+        t >= self.next as f64 * self.period - 1e-9 * dt
+    }
+
     /// Whether the step ending at time `t` (of length `dt`) takes a sample;
     /// if so, the next sample instant moves past `t`.
     pub fn take(&mut self, t: f64, dt: f64) -> bool {
-        if t < self.next as f64 * self.period - 1e-9 * dt {
+        if !self.due(t, dt) {
             return false;
         }
         self.next = (t / self.period + 1e-9).floor() as u64 + 1;

@@ -16,7 +16,7 @@ use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
 use serpens_cpg::prelude::*;
 
-use crate::record::{ColumnSend, TIMELINE};
+use crate::record::{ColumnSend, TIMELINE, take_column};
 
 /// Node colours are sent at about this rate (per simulated second).
 const COLOUR_HZ: f64 = 10.0;
@@ -240,9 +240,9 @@ impl NetworkGraph {
         if self.times.is_empty() {
             return;
         }
-        let times = std::mem::take(&mut self.times);
+        let times = take_column(&mut self.times);
         let lengths = vec![self.nodes.len() + self.edge_labels.len(); times.len()];
-        let (path, colours) = (self.path.clone(), std::mem::take(&mut self.colours));
+        let (path, colours) = (self.path.clone(), take_column(&mut self.colours));
         sends.push(Box::new(move |stream| {
             stream.send_columns(
                 path,

@@ -9,7 +9,8 @@
 //!
 //! An example is on [`TelemetryPlugin`]. Logging cost per step is a few
 //! pushes onto columns; a batch goes out every [`FLUSH_INTERVAL`] of wall
-//! time (`TelemetryPlugin::with_flush_interval`) or, at the latest, every
+//! time (`TelemetryPlugin::with_flush_interval`), when the sender thread is
+//! idle and [`IDLE_BATCH_SECONDS`] are buffered, or, at the latest, every
 //! [`FLUSH_SECONDS`] of simulated time (`TelemetryPlugin::with_flush_seconds`).
 
 mod blueprint;
@@ -29,7 +30,8 @@ use serpens_feedback::FeedbackSystems;
 use serpens_physics::PhysicsSystems;
 
 pub use record::{
-    FLUSH_INTERVAL, FLUSH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry, finish_telemetry, record_telemetry,
+    FLUSH_INTERVAL, FLUSH_SECONDS, IDLE_BATCH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry,
+    finish_telemetry, record_telemetry,
 };
 pub use recording::{
     APPLICATION_ID, DEFAULT_VIEWER_URL, FinishedRecording, Recording, RecordingOptions, TelemetryError,
@@ -140,7 +142,9 @@ impl TelemetryPlugin {
     /// Send at the first sample `interval` of wall time after the last send:
     /// shorter for a more live viewer, longer for fewer chunks (each costs
     /// the file writer encoding time and ~1 kB of the footer's manifest).
-    /// [`std::time::Duration::MAX`] sends by simulated time only.
+    /// Also sends when the sender thread is idle and [`IDLE_BATCH_SECONDS`]
+    /// (or an eighth of the run so far) are buffered.
+    /// [`std::time::Duration::MAX`] sends by simulated time only (no idle sends either).
     pub fn with_flush_interval(mut self, interval: std::time::Duration) -> Self {
         self.flush_interval = interval;
         self
@@ -165,6 +169,7 @@ impl TelemetryPlugin {
                 .with_flush_interval(self.flush_interval)
                 .with_contacts(self.contacts),
         );
+        record::watch_world(world);
         schedule.configure_sets((
             TelemetrySystems::First.before(CpgSystems::Transitions),
             TelemetrySystems::Record

@@ -4,7 +4,8 @@
 //! timeline) appends one value per series to in-memory columns, so the
 //! per-step cost is a few pushes, not a log call per scalar. Every
 //! [`FLUSH_INTERVAL`] of wall time (at the latest every `flush_seconds`
-//! simulated) the columns are moved to the sender thread ([`sender`]),
+//! simulated, and earlier when the sender is idle: [`IDLE_BATCH_SECONDS`])
+//! the columns are moved to the sender thread ([`sender`]),
 //! which builds one chunk per entity path and sends it (`send_columns`)
 //! while the simulation goes on. Static data — link boxes, the ground, the
 //! view's up axis, series names, the blueprint — is logged once, when a
@@ -40,15 +41,81 @@ pub const FLUSH_SECONDS: f64 = 60.0;
 
 /// Columns are also sent at the first sample after this much wall time
 /// since the last send, so that a live viewer is never more than about half
-/// a second behind however fast or slow the run goes. Each chunk costs the file writer
-/// 0.1–0.2 ms of encoding whatever its length, and about 1 kB of memory for
-/// the footer's manifest until the recording ends: sending by wall time
-/// keeps the chunk count proportional to the run's wall time, not to its
-/// simulated time (a 20 s run at 150× real time sends its columns once).
+/// a second behind however fast or slow the run goes. Each chunk costs the
+/// file writer about 50 µs of encoding whatever its length, and about 1 kB
+/// of memory for the footer's manifest until the recording ends: sending by
+/// wall time keeps the chunk count proportional to the run's wall time, not
+/// to its simulated time (idle sends, [`IDLE_BATCH_SECONDS`], add a number
+/// that grows with the logarithm of the run's length).
 pub const FLUSH_INTERVAL: Duration = Duration::from_millis(500);
+
+/// While sending by wall time, columns are also sent as soon as the sender
+/// thread is idle (the previous batch written out) and at least this many
+/// simulated seconds are buffered — or an eighth of the run so far, if that
+/// is more. The encoding of a run faster than [`FLUSH_INTERVAL`] then goes
+/// on beside the simulation, on another core, instead of all after its last
+/// step; the eighth keeps a long run's chunk count growing with the
+/// logarithm of its length, not in proportion to it.
+pub const IDLE_BATCH_SECONDS: f64 = 5.0;
+
+/// Whether `buffered` samples at `sample_hz` are enough for a batch sent
+/// because the sender is idle, at simulated time `t`: at least
+/// [`IDLE_BATCH_SECONDS`] of them, or an eighth of the run so far.
+fn idle_batch_due(buffered: usize, sample_hz: f64, t: f64) -> bool {
+    buffered as f64 >= sample_hz * IDLE_BATCH_SECONDS.max(t / 8.0)
+}
+
+/// Move a column out for sending, leaving an empty one of the same capacity:
+/// the next batch fills it without growing it step by step.
+pub(crate) fn take_column<T>(column: &mut Vec<T>) -> Vec<T> {
+    let capacity = column.len();
+    std::mem::replace(column, Vec::with_capacity(capacity))
+}
 
 /// The filter that finds network roots.
 type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
+
+/// What telemetry would otherwise search the world for at every step, kept
+/// up to date by observers ([`watch_world`]): whether a network root may have
+/// appeared or gone since the last look, and how many entities hold a
+/// [`ParameterTransition`]. A step without a sample, without transitions
+/// and with the networks known then costs a resource read.
+#[derive(Resource)]
+pub(crate) struct TelemetryWatch {
+    network_roots_changed: bool,
+    transitions: usize,
+}
+
+/// Insert [`TelemetryWatch`] and the observers that keep it (once per world;
+/// a later recording in the same world starts with a search for networks).
+pub(crate) fn watch_world(world: &mut World) {
+    if let Some(mut watch) = world.get_resource_mut::<TelemetryWatch>() {
+        watch.network_roots_changed = true;
+        return;
+    }
+    let transitions = world.query::<&ParameterTransition>().iter(world).count();
+    world.insert_resource(TelemetryWatch { network_roots_changed: true, transitions });
+    world.add_observer(|_: On<Add<(CpgNetwork, NetworkLayout)>>, mut watch: ResMut<TelemetryWatch>| {
+        watch.network_roots_changed = true;
+    });
+    world.add_observer(|_: On<Remove<(CpgNetwork, NetworkLayout)>>, mut watch: ResMut<TelemetryWatch>| {
+        watch.network_roots_changed = true;
+    });
+    world.add_observer(|_: On<Add<ParameterTransition>>, mut watch: ResMut<TelemetryWatch>| {
+        watch.transitions += 1;
+    });
+    world.add_observer(|_: On<Remove<ParameterTransition>>, mut watch: ResMut<TelemetryWatch>| {
+        watch.transitions = watch.transitions.saturating_sub(1);
+    });
+}
+
+/// Whether to look for networks now (and forget the flag): always if nothing
+/// watches the world (a [`Telemetry`] inserted without its plugin).
+fn take_network_roots_changed(world: &mut World) -> bool {
+    world
+        .get_resource_mut::<TelemetryWatch>()
+        .is_none_or(|mut watch| std::mem::take(&mut watch.network_roots_changed))
+}
 
 /// The recording and the columns not yet sent.
 #[derive(Resource)]
@@ -111,7 +178,8 @@ impl Telemetry {
     }
 
     /// Send at the first sample `interval` of wall time after the last send
-    /// (default [`FLUSH_INTERVAL`]; [`Duration::MAX`]: by simulated time only).
+    /// (default [`FLUSH_INTERVAL`]), or when the sender is idle ([`IDLE_BATCH_SECONDS`]);
+    /// [`Duration::MAX`]: by simulated time only.
     pub fn with_flush_interval(mut self, interval: Duration) -> Self {
         self.flush_interval = interval;
         self
@@ -185,17 +253,31 @@ impl Drop for Telemetry {
 /// [`crate::TelemetrySystems::Record`] (and, until the first sample, in `TelemetrySystems::First`) to
 /// record `t = 0` as well.
 pub fn record_telemetry(world: &mut World) {
-    if world.contains_resource::<Telemetry>() {
+    if world.get_resource::<Telemetry>().is_some_and(|telemetry| !telemetry.idle_step(world)) {
         world.resource_scope(|world, mut telemetry: Mut<Telemetry>| telemetry.record(world));
     }
 }
 
 impl Telemetry {
+    /// Whether this step has nothing to record: no sample due, the networks
+    /// found, no transition to label or log ([`TelemetryWatch`]).
+    fn idle_step(&self, world: &World) -> bool {
+        let (Some(clock), Some(watch)) =
+            (world.get_resource::<SimClock>(), world.get_resource::<TelemetryWatch>())
+        else {
+            return false;
+        };
+        !self.sampler.due(clock.time(), clock.dt())
+            && !self.networks.is_empty()
+            && watch.transitions == 0
+            && self.running.is_empty()
+    }
+
     /// One step's work (see [`record_telemetry`]).
     fn record(&mut self, world: &mut World) {
         let (t, dt) = world.get_resource::<SimClock>().map_or((0.0, 1.0), |c| (c.time(), c.dt()));
         let sample = self.sampler.take(t, dt);
-        if sample || self.networks.is_empty() {
+        if (sample || self.networks.is_empty()) && take_network_roots_changed(world) {
             self.discover_networks(world);
         }
         self.log_transitions(world, t, dt);
@@ -214,10 +296,15 @@ impl Telemetry {
             .map(|l| (l.prefix.as_slice(), l.unit.as_str()))
             .collect();
         let mut full = self.last_flush.elapsed() >= self.flush_interval;
+        let mut buffered = 0;
         for n in &mut self.networks {
             n.sample(world, t, &acting);
-            full |= n.times.len() >= self.flush_every;
+            buffered = buffered.max(n.times.len());
         }
+        full |= buffered >= self.flush_every;
+        full |= self.flush_interval != Duration::MAX
+            && idle_batch_due(buffered, self.sample_hz, t)
+            && self.sender.is_idle();
         self.update_ground(world, t);
         if full {
             self.send_columns();
@@ -228,6 +315,12 @@ impl Telemetry {
     fn discover_networks(&mut self, world: &mut World) {
         let query = self.roots.get_or_insert_with(|| world.query_filtered());
         let roots: Vec<Entity> = query.iter(world).collect();
+        // A network that is gone is forgotten, its columns sent first (nothing lost).
+        let mut sends = Vec::new();
+        for gone in self.networks.iter_mut().filter(|n| !roots.contains(&n.root)) {
+            gone.take_sends(&mut sends);
+        }
+        self.sender.submit(sends);
         self.networks.retain(|n| roots.contains(&n.root));
         let several = roots.len() > 1;
         let stream = self.recording.stream().clone();
@@ -326,5 +419,35 @@ pub fn finish_telemetry(world: &mut World) -> Result<FinishedRecording, Telemetr
     match error {
         Some(e) => Err(e),
         None => Ok(written),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn idle_batches_span_five_seconds_then_an_eighth_of_the_run() {
+        // 100 Hz: 500 samples make a batch until t = 40 s, then t/8 of them.
+        assert!(!idle_batch_due(499, 100.0, 10.0));
+        assert!(idle_batch_due(500, 100.0, 10.0));
+        assert!(idle_batch_due(500, 100.0, 40.0));
+        assert!(!idle_batch_due(999, 100.0, 80.0));
+        assert!(idle_batch_due(1000, 100.0, 80.0));
+        // An hour: 8 batches to t = 40 s, then ×9/8 each: ln 90 / ln 1.125 ≈ 39 more, not 712.
+        let (mut t, mut batches) = (0.0, 0);
+        while t < 3600.0 {
+            t += IDLE_BATCH_SECONDS.max(t / 8.0);
+            batches += 1;
+        }
+        assert!((40..50).contains(&batches), "{batches} batches");
+    }
+
+    #[test]
+    fn a_taken_column_leaves_its_capacity_behind() {
+        let mut column: Vec<f64> = (0..300).map(f64::from).collect();
+        let taken = take_column(&mut column);
+        assert_eq!(taken.len(), 300);
+        assert!(column.is_empty() && column.capacity() >= 300);
     }
 }

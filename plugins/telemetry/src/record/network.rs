@@ -14,8 +14,8 @@ use serpens_physics::{Controls, JointState, LinkPose, Robot, RobotLinks, RobotMe
 use crate::graph::NetworkGraph;
 use crate::paths;
 
-use super::TIMELINE;
 use super::sender::ColumnSend;
+use super::{TIMELINE, take_column};
 
 /// COM trail: at most this many points (the most recent), so that a long
 /// run's trail costs the same per batch as a short one's.
@@ -430,14 +430,14 @@ impl NetworkRecorder {
         if self.times.is_empty() {
             return;
         }
-        let times: Arc<[f64]> = std::mem::take(&mut self.times).into();
+        let times: Arc<[f64]> = take_column(&mut self.times).into();
         let time = {
             let times = times.clone();
             move || TimeColumn::new_duration_secs(TIMELINE, times.iter().copied())
         };
         let columns = self.scalars.iter_mut().map(|s| (&s.path, &mut s.values));
         for (path, values) in columns.chain(self.windows.iter_mut().map(|(p, v)| (&*p, v))) {
-            let (path, values, time) = (path.clone(), std::mem::take(values), time.clone());
+            let (path, values, time) = (path.clone(), take_column(values), time.clone());
             sends.push(Box::new(move |stream| {
                 stream.send_columns(path, [time()], rerun::Scalars::new(values).columns_of_unit_batches()?)
             }));
@@ -448,8 +448,8 @@ impl NetworkRecorder {
         let Some(robot) = &mut self.robot else { return };
         for link in &mut robot.links {
             let (path, time) = (link.path.clone(), time.clone());
-            let translations = std::mem::take(&mut link.translations);
-            let rotations = std::mem::take(&mut link.rotations);
+            let translations = take_column(&mut link.translations);
+            let rotations = take_column(&mut link.rotations);
             sends.push(Box::new(move |stream| {
                 stream.send_columns(
                     path,
@@ -461,20 +461,18 @@ impl NetworkRecorder {
                 )
             }));
         }
-        let (com_path, com, t) = (robot.com_path.clone(), std::mem::take(&mut robot.com), time.clone());
+        let (com_path, com, t) = (robot.com_path.clone(), take_column(&mut robot.com), time.clone());
         sends.push(Box::new(move |stream| {
             stream.send_columns(com_path, [t()], rerun::Points3D::new(com).columns_of_unit_batches()?)
         }));
-        let (speed_path, speed, t) =
-            (robot.speed_path.clone(), std::mem::take(&mut robot.speed), time.clone());
+        let (speed_path, speed, t) = (robot.speed_path.clone(), take_column(&mut robot.speed), time.clone());
         sends.push(Box::new(move |stream| {
             stream.send_columns(speed_path, [t()], rerun::Scalars::new(speed).columns_of_unit_batches()?)
         }));
         if let Some(contacts) = &mut robot.contacts {
             let (path, t) = (contacts.path.clone(), time.clone());
-            let counts = std::mem::take(&mut contacts.counts);
-            let (forces, origins) =
-                (std::mem::take(&mut contacts.forces), std::mem::take(&mut contacts.origins));
+            let counts = take_column(&mut contacts.counts);
+            let (forces, origins) = (take_column(&mut contacts.forces), take_column(&mut contacts.origins));
             sends.push(Box::new(move |stream| {
                 stream.send_columns(
                     path,

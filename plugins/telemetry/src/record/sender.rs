@@ -10,7 +10,8 @@
 //! of its handle on the recording stream (the file is finished only when
 //! every handle is gone).
 
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, mpsc};
 use std::thread::JoinHandle;
 
 use rerun::RecordingStream;
@@ -32,6 +33,9 @@ pub(crate) struct ColumnSender {
     stream: RecordingStream,
     queue: Option<mpsc::Sender<Job>>,
     thread: Option<JoinHandle<Option<String>>>,
+    /// Jobs of sends submitted and not yet written out (the thread flushes
+    /// the stream after each, so this counts down only once the sink has them).
+    pending: Arc<AtomicUsize>,
     /// The first error of sends made on the caller's thread.
     inline_error: Option<String>,
 }
@@ -40,6 +44,8 @@ impl ColumnSender {
     pub(crate) fn new(stream: RecordingStream) -> Self {
         let (queue, jobs) = mpsc::channel::<Job>();
         let worker = stream.clone();
+        let pending = Arc::new(AtomicUsize::new(0));
+        let done = pending.clone();
         let thread = std::thread::Builder::new()
             .name("serpens-telemetry".into())
             .spawn(move || {
@@ -52,6 +58,11 @@ impl ColumnSender {
                                     first_error.get_or_insert_with(|| e.to_string());
                                 }
                             }
+                            // Written out (encoded, in the file or on the wire) before it counts as done.
+                            if let Err(e) = worker.flush_blocking() {
+                                first_error.get_or_insert_with(|| e.to_string());
+                            }
+                            done.fetch_sub(1, Ordering::Release);
                         }
                         Job::Barrier(answer) => {
                             let _ = answer.send(first_error.take());
@@ -62,7 +73,7 @@ impl ColumnSender {
             })
             .ok();
         let queue = thread.is_some().then_some(queue);
-        Self { stream, queue, thread, inline_error: None }
+        Self { stream, queue, thread, pending, inline_error: None }
     }
 
     /// Queue `sends` (in order after everything queued before).
@@ -71,11 +82,17 @@ impl ColumnSender {
             return;
         }
         let job = match &self.queue {
-            Some(queue) => match queue.send(Job::Sends(sends)) {
-                Ok(()) => return,
-                // The thread is gone (it panicked): send here instead.
-                Err(mpsc::SendError(job)) => job,
-            },
+            Some(queue) => {
+                self.pending.fetch_add(1, Ordering::Acquire);
+                match queue.send(Job::Sends(sends)) {
+                    Ok(()) => return,
+                    // The thread is gone (it panicked): send here instead.
+                    Err(mpsc::SendError(job)) => {
+                        self.pending.fetch_sub(1, Ordering::Release);
+                        job
+                    }
+                }
+            }
             None => Job::Sends(sends),
         };
         let Job::Sends(sends) = job else { return };
@@ -84,6 +101,11 @@ impl ColumnSender {
                 self.inline_error.get_or_insert_with(|| e.to_string());
             }
         }
+    }
+
+    /// Whether everything submitted so far is written out: the thread is idle.
+    pub(crate) fn is_idle(&self) -> bool {
+        self.pending.load(Ordering::Acquire) == 0
     }
 
     /// Wait until everything submitted so far is sent; the first error since the last wait.
