@@ -301,6 +301,34 @@ fn transitions_log_a_line_when_they_start_and_when_they_end() {
 }
 
 #[test]
+fn a_change_issued_mid_run_logs_its_start_and_end() {
+    // Steps without a sample or a transition are skipped by telemetry; a
+    // change issued between two samples (t = 1.05 s, samples every 0.1 s)
+    // starts at once: its first line is at its start, not at the next sample.
+    use serpens::cpg::{ChangeParameter, Start};
+    use serpens::model::network::{NamedParameter, UnitParameter};
+    use serpens::model::transition::TransitionShape;
+    let scene = Scene::load(scene("sidewinding.ron")).unwrap();
+    let mut sim = Simulation::new(&scene, false).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    sim.record_to(TelemetryPlugin::new(recording).sample_hz(10.0));
+    sim.run(1.05).unwrap();
+    let (root, now) = (sim.network(0), sim.time());
+    let frequency = NamedParameter::Unit("yaw".into(), UnitParameter::Frequency);
+    ChangeParameter::new(frequency, 0.6, 1.0)
+        .shape(TransitionShape::Smootherstep)
+        .start(Start::Now)
+        .apply_to(sim.world_mut(), root)
+        .unwrap();
+    sim.run(2.0).unwrap();
+    sim.finish_recording().unwrap();
+    let c = contents(storage.take());
+    let dt = scene.simulation().dt;
+    let near = |t: f64| c.transition_times.iter().any(|&at| (at - t).abs() <= dt + 1e-9);
+    assert!(near(now) && near(now + 1.0), "lines at {:?}, the change from {now} s", c.transition_times);
+}
+
+#[test]
 fn a_saved_rrd_decodes_to_what_memory_holds() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("sw.rrd");

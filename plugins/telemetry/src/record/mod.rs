@@ -137,6 +137,8 @@ pub struct Telemetry {
     flat_ground: bool,
     /// Scheduled transitions: entity → its description.
     running: HashMap<Entity, TransitionLabel>,
+    /// The end of the last step whose transitions were looked at (s).
+    transitions_seen_until: f64,
     error: Option<TelemetryError>,
     samples: u64,
     /// Cached queries (made on first use): no per-step query building.
@@ -164,6 +166,7 @@ impl Telemetry {
             ground: None,
             flat_ground: true,
             running: HashMap::new(),
+            transitions_seen_until: f64::NEG_INFINITY,
             error: None,
             samples: 0,
             roots: None,

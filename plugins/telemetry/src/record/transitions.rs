@@ -28,13 +28,18 @@ impl Telemetry {
     /// Log the transitions whose nominal start `t1` or end `t1 + D` falls in
     /// the step ending at `t` (the sigmoid moves its parameter, by less than
     /// 1e-15 of the change, somewhat before and after: the scene's times are
-    /// the ones a reader looks for).
+    /// the ones a reader looks for). A transition seen for the first time
+    /// also counts an instant at the step's start: one issued to start "now"
+    /// starts where the last step ended, which no later step would cross.
     pub(super) fn log_transitions(&mut self, world: &mut World, t: f64, dt: f64) {
+        let since = std::mem::replace(&mut self.transitions_seen_until, t);
         let query = self.scheduled.get_or_insert_with(|| world.query::<(Entity, &ParameterTransition)>());
+        let mut fresh = Vec::new();
         for (entity, transition) in query.iter(world) {
             if self.running.contains_key(&entity) {
                 continue;
             }
+            fresh.push(entity);
             let Some(network) = self.networks.iter().find(|n| n.names.contains_key(&transition.target))
             else {
                 continue;
@@ -53,13 +58,23 @@ impl Telemetry {
             };
             self.running.insert(entity, label);
         }
-        let crossed = |instant: f64| t - dt < instant - 1e-9 * dt && instant <= t + 1e-9 * dt;
-        if !self.running.values().any(|l| crossed(l.start) || crossed(l.start + l.duration)) {
+        // The steps since the last look: `(since, t]`, and `[since, t]` for a fresh transition.
+        let tolerance = 1e-9 * dt;
+        let crossed = |entity: &Entity, instant: f64| {
+            let after = if fresh.contains(entity) {
+                since - tolerance <= instant
+            } else {
+                since < instant - tolerance
+            };
+            after && instant <= t + tolerance
+        };
+        let started: Vec<&TransitionLabel> =
+            self.running.iter().filter(|(e, l)| crossed(e, l.start)).map(|(_, l)| l).collect();
+        let ended: Vec<&TransitionLabel> =
+            self.running.iter().filter(|(e, l)| crossed(e, l.start + l.duration)).map(|(_, l)| l).collect();
+        if started.is_empty() && ended.is_empty() {
             return;
         }
-        let started: Vec<&TransitionLabel> = self.running.values().filter(|l| crossed(l.start)).collect();
-        let ended: Vec<&TransitionLabel> =
-            self.running.values().filter(|l| crossed(l.start + l.duration)).collect();
         let lines: Vec<(Vec<String>, String, rerun::TextLogLevel)> = group_lines(&started, "starts")
             .into_iter()
             .map(|(p, l)| (p, l, rerun::TextLogLevel::INFO.into()))
