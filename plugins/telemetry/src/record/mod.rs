@@ -79,7 +79,7 @@ type NetworkRoots = (With<CpgNetwork>, With<NetworkLayout>);
 /// up to date by observers ([`watch_world`]): whether a network root may have
 /// appeared or gone since the last look, and how many entities hold a
 /// [`ParameterTransition`]. A step without a sample, without transitions
-/// and with the networks known then costs a resource read.
+/// and with the networks known then costs three resource reads.
 #[derive(Resource)]
 pub(crate) struct TelemetryWatch {
     network_roots_changed: bool,
