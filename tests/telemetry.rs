@@ -15,6 +15,7 @@ use serpens::telemetry::rerun::external::arrow::array::{
     Array as _, FixedSizeListArray, Float32Array, StringArray,
 };
 use serpens::telemetry::rerun::log::{Chunk, LogMsg};
+use serpens::telemetry::rerun::sink::MemorySinkStorage;
 use serpens::telemetry::{Recording, RecordingOptions, TIMELINE, Telemetry, TelemetryPlugin};
 
 fn scene(name: &str) -> PathBuf {
@@ -84,6 +85,19 @@ fn contents(messages: impl IntoIterator<Item = LogMsg>) -> Contents {
     c
 }
 
+/// A simulation of `scene` (with physics or not) recording to memory
+/// through the plugin `configure` makes; the storage holds what it sends.
+fn recorded_to_memory(
+    scene: &Scene,
+    physics: bool,
+    configure: impl FnOnce(TelemetryPlugin) -> TelemetryPlugin,
+) -> (Simulation, MemorySinkStorage) {
+    let mut sim = Simulation::new(scene, physics).unwrap();
+    let (recording, storage) = Recording::memory(&scene.name).unwrap();
+    sim.record_to(configure(TelemetryPlugin::new(recording)));
+    (sim, storage)
+}
+
 /// `duration` s of the preset `name` recorded to memory at `sample_hz`, sent
 /// every 5 simulated seconds (not by wall time: the batches are the same on any machine).
 fn memory_run(name: &str, duration: f64, sample_hz: f64) -> Contents {
@@ -98,9 +112,7 @@ fn memory_run_with(
     configure: impl FnOnce(TelemetryPlugin) -> TelemetryPlugin,
 ) -> Contents {
     let scene = Scene::load(scene(name)).unwrap();
-    let mut sim = Simulation::new(&scene, scene.simulation().physics).unwrap();
-    let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(configure(TelemetryPlugin::new(recording)));
+    let (mut sim, storage) = recorded_to_memory(&scene, scene.simulation().physics, configure);
     let steps = (duration / scene.simulation().dt).round() as u64;
     for _ in 0..steps {
         sim.step().unwrap();
@@ -239,10 +251,9 @@ fn networks_spawned_and_despawned_mid_run_are_recorded_while_they_run() {
 fn a_flush_mid_run_puts_every_sample_so_far_in_the_stream() {
     // Chunks are built and sent on a thread of their own; `flush` waits for it.
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
-    let mut sim = Simulation::new(&scene, true).unwrap();
-    let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    let plugin = TelemetryPlugin::new(recording).sample_hz(50.0);
-    sim.record_to(plugin.with_flush_seconds(1000.0).with_flush_interval(Duration::MAX));
+    let (mut sim, storage) = recorded_to_memory(&scene, true, |p| {
+        p.sample_hz(50.0).with_flush_seconds(1000.0).with_flush_interval(Duration::MAX)
+    });
     sim.run(1.0).unwrap();
     let mut telemetry = sim.world_mut().resource_mut::<Telemetry>();
     telemetry.flush();
@@ -309,9 +320,7 @@ fn a_change_issued_mid_run_logs_its_start_and_end() {
     use serpens::model::network::{NamedParameter, UnitParameter};
     use serpens::model::transition::TransitionShape;
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
-    let mut sim = Simulation::new(&scene, false).unwrap();
-    let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(TelemetryPlugin::new(recording).sample_hz(10.0));
+    let (mut sim, storage) = recorded_to_memory(&scene, false, |p| p.sample_hz(10.0));
     sim.run(1.05).unwrap();
     let (root, now) = (sim.network(0), sim.time());
     let frequency = NamedParameter::Unit("yaw".into(), UnitParameter::Frequency);
@@ -638,9 +647,7 @@ fn plot_draws_one_robot_of_a_run_of_several() {
 #[test]
 fn the_recording_holds_the_network_as_a_graph() {
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
-    let mut sim = Simulation::new(&scene, true).unwrap();
-    let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(TelemetryPlugin::new(recording).sample_hz(50.0));
+    let (mut sim, storage) = recorded_to_memory(&scene, true, |p| p.sample_hz(50.0));
     sim.step().unwrap();
     let world = sim.world_mut();
     let neurons = world.query::<&serpens::cpg::Phase>().iter(world).count();
@@ -681,9 +688,7 @@ fn graph_labels_follow_a_transition_and_only_then() {
 #[test]
 fn contacts_are_recorded_with_forces_that_carry_the_robot() {
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
-    let mut sim = Simulation::new(&scene, true).unwrap();
-    let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(TelemetryPlugin::new(recording).sample_hz(50.0).with_contacts(true));
+    let (mut sim, storage) = recorded_to_memory(&scene, true, |p| p.sample_hz(50.0).with_contacts(true));
     for _ in 0..240 {
         sim.step().unwrap();
     }
@@ -730,9 +735,7 @@ fn contacts_are_recorded_with_forces_that_carry_the_robot() {
 fn a_network_of_thousands_of_neurons_is_recorded_without_a_graph() {
     let text = r#"( simulation: (physics: false), units: [(name: "long", axis: Yaw, joints: 1100)] )"#;
     let scene = Scene::parse(text, "long.ron").unwrap();
-    let mut sim = Simulation::new(&scene, false).unwrap();
-    let (recording, storage) = Recording::memory(&scene.name).unwrap();
-    sim.record_to(TelemetryPlugin::new(recording).sample_hz(50.0));
+    let (mut sim, storage) = recorded_to_memory(&scene, false, |p| p.sample_hz(50.0));
     sim.step().unwrap();
     sim.finish_recording().unwrap();
     let c = contents(storage.take());

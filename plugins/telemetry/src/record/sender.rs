@@ -83,12 +83,12 @@ impl ColumnSender {
         }
         let job = match &self.queue {
             Some(queue) => {
-                self.pending.fetch_add(1, Ordering::Acquire);
+                self.pending.fetch_add(1, Ordering::Relaxed);
                 match queue.send(Job::Sends(sends)) {
                     Ok(()) => return,
                     // The thread is gone (it panicked): send here instead.
                     Err(mpsc::SendError(job)) => {
-                        self.pending.fetch_sub(1, Ordering::Release);
+                        self.pending.fetch_sub(1, Ordering::Relaxed);
                         job
                     }
                 }
