@@ -19,6 +19,7 @@ mod layout;
 pub mod paths;
 mod record;
 mod recording;
+mod rrd_writer;
 mod terrain;
 
 use std::sync::Mutex;

@@ -18,6 +18,8 @@ use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, MemorySinkStorage,
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use serpens_files::PartialFile;
 
+use crate::rrd_writer::{RrdWriter, RrdWriterHandle};
+
 /// The viewer's default gRPC endpoint (`rerun` listens there).
 pub const DEFAULT_VIEWER_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 
@@ -79,6 +81,7 @@ pub struct RecordingOptions {
 pub struct Recording {
     stream: RecordingStream,
     file: Option<PartialFile>,
+    file_writer: Option<RrdWriterHandle>,
     viewer_lost: Option<Arc<AtomicBool>>,
     viewer_warned: bool,
     warnings: Vec<String>,
@@ -199,17 +202,18 @@ impl Recording {
             sinks.push(Box::new(WatchedViewerSink { inner: GrpcSink::new(uri), lost: lost.clone() }));
             viewer_lost = Some(lost);
         }
+        let mut file_writer = None;
         if let Some(f) = &file {
-            let sink_options = rerun::sink::FileSinkOptions { write_footer: !options.no_footer };
-            let sink = rerun::sink::FileSink::with_options(f.partial_path(), sink_options)
-                .map_err(|e| TelemetryError::File(format!("{}: {e}", f.path().display())))?;
+            let (sink, handle) = RrdWriter::create(f.partial_path(), !options.no_footer)
+                .map_err(|e| TelemetryError::File(format!("{}: cannot write: {e}", f.path().display())))?;
             sinks.push(Box::new(sink));
+            file_writer = Some(handle);
         }
         let stream = match sinks.len() {
             0 => RecordingStream::disabled(),
             _ => builder(&options.name).set_sinks(sinks).map_err(cannot_start)?,
         };
-        Ok(Self { stream, file, viewer_lost, viewer_warned: false, warnings, viewer })
+        Ok(Self { stream, file, file_writer, viewer_lost, viewer_warned: false, warnings, viewer })
     }
 
     /// A recording kept in memory (tests, embedders that post-process).
@@ -220,7 +224,15 @@ impl Recording {
 
     /// A recording on an existing stream (an embedder's own sinks).
     pub fn from_stream(stream: RecordingStream) -> Self {
-        Self { stream, file: None, viewer_lost: None, viewer_warned: false, warnings: vec![], viewer: None }
+        Self {
+            stream,
+            file: None,
+            file_writer: None,
+            viewer_lost: None,
+            viewer_warned: false,
+            warnings: vec![],
+            viewer: None,
+        }
     }
 
     /// The stream to log to.
@@ -251,18 +263,32 @@ impl Recording {
         std::mem::take(&mut self.warnings)
     }
 
+    /// The simulation has stopped stepping: the file writer may encode what
+    /// is left on every core (what finishing waits for).
+    pub(crate) fn run_ended(&self) {
+        if let Some(writer) = &self.file_writer {
+            writer.run_ended();
+        }
+    }
+
     /// Flush everything, write the file's footer and move it into place.
     pub fn finish(mut self) -> Result<FinishedRecording, TelemetryError> {
+        self.run_ended();
         let flushed = self.stream.flush_blocking();
         // A viewer that went away is often noticed only by this last flush.
         let warnings = self.take_warnings();
-        let Self { stream, file, .. } = self;
+        let Self { stream, file, file_writer, .. } = self;
         // Dropping the last handle shuts the sinks down: the file writer
         // writes the footer and closes the file.
         drop(stream);
         let Some(file) = file else { return Ok(FinishedRecording { file: None, warnings }) };
         let target = file.path().to_path_buf();
-        flushed.map_err(|e| TelemetryError::File(format!("{}: write failed: {e}", target.display())))?;
+        let write_failed =
+            |e: String| TelemetryError::File(format!("{}: write failed: {e}", target.display()));
+        flushed.map_err(|e| write_failed(e.to_string()))?;
+        if let Some(failure) = file_writer.and_then(|w| w.failure()) {
+            return Err(write_failed(failure));
+        }
         file.finish().map_err(|e| TelemetryError::File(e.to_string()))?;
         Ok(FinishedRecording { file: Some(target), warnings })
     }

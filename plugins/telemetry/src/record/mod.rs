@@ -410,6 +410,8 @@ pub fn finish_telemetry(world: &mut World) -> Result<FinishedRecording, Telemetr
     let Some(mut telemetry) = world.remove_resource::<Telemetry>() else {
         return Ok(FinishedRecording::default());
     };
+    // From here on the simulation thread only waits: the file writer may use its core.
+    telemetry.recording.run_ended();
     telemetry.send_columns();
     // The sender thread ends and lets go of its handle on the stream.
     let error = telemetry.sender.close();
