@@ -20,6 +20,13 @@ use serpens_files::PartialFile;
 
 use crate::rrd_writer::{RrdWriter, RrdWriterHandle};
 
+/// An `.rrd` file being written: the temporary file its writer fills, moved
+/// into place when the recording finishes.
+struct RrdFile {
+    partial: PartialFile,
+    writer: RrdWriterHandle,
+}
+
 /// The viewer's default gRPC endpoint (`rerun` listens there).
 pub const DEFAULT_VIEWER_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 
@@ -80,8 +87,7 @@ pub struct RecordingOptions {
 /// An open recording stream and what finishing it takes.
 pub struct Recording {
     stream: RecordingStream,
-    file: Option<PartialFile>,
-    file_writer: Option<RrdWriterHandle>,
+    file: Option<RrdFile>,
     viewer_lost: Option<Arc<AtomicBool>>,
     viewer_warned: bool,
     warnings: Vec<String>,
@@ -174,7 +180,7 @@ impl Recording {
                 viewer = Some(url);
             }
         }
-        let file = match (&options.file, &viewer, &options.fallback_file) {
+        let partial = match (&options.file, &viewer, &options.fallback_file) {
             (Some(path), _, _) => Some(
                 PartialFile::create(path, options.create_dirs)
                     .map_err(|e| TelemetryError::File(e.to_string()))?
@@ -188,7 +194,7 @@ impl Recording {
             _ => None,
         };
         if viewer.is_none() && options.file.is_none() && (options.connect.is_some() || options.spawn) {
-            if let Some(f) = &file {
+            if let Some(f) = &partial {
                 warnings.push(format!("recording to {} instead", f.path().display()));
             } else {
                 warnings.push("telemetry of this run goes nowhere".to_string());
@@ -202,18 +208,22 @@ impl Recording {
             sinks.push(Box::new(WatchedViewerSink { inner: GrpcSink::new(uri), lost: lost.clone() }));
             viewer_lost = Some(lost);
         }
-        let mut file_writer = None;
-        if let Some(f) = &file {
-            let (sink, handle) = RrdWriter::create(f.partial_path(), !options.no_footer)
-                .map_err(|e| TelemetryError::File(format!("{}: cannot write: {e}", f.path().display())))?;
-            sinks.push(Box::new(sink));
-            file_writer = Some(handle);
-        }
+        let file = match partial {
+            Some(partial) => {
+                let (sink, writer) =
+                    RrdWriter::create(partial.partial_path(), !options.no_footer).map_err(|e| {
+                        TelemetryError::File(format!("{}: cannot write: {e}", partial.path().display()))
+                    })?;
+                sinks.push(Box::new(sink));
+                Some(RrdFile { partial, writer })
+            }
+            None => None,
+        };
         let stream = match sinks.len() {
             0 => RecordingStream::disabled(),
             _ => builder(&options.name).set_sinks(sinks).map_err(cannot_start)?,
         };
-        Ok(Self { stream, file, file_writer, viewer_lost, viewer_warned: false, warnings, viewer })
+        Ok(Self { stream, file, viewer_lost, viewer_warned: false, warnings, viewer })
     }
 
     /// A recording kept in memory (tests, embedders that post-process).
@@ -224,15 +234,7 @@ impl Recording {
 
     /// A recording on an existing stream (an embedder's own sinks).
     pub fn from_stream(stream: RecordingStream) -> Self {
-        Self {
-            stream,
-            file: None,
-            file_writer: None,
-            viewer_lost: None,
-            viewer_warned: false,
-            warnings: vec![],
-            viewer: None,
-        }
+        Self { stream, file: None, viewer_lost: None, viewer_warned: false, warnings: vec![], viewer: None }
     }
 
     /// The stream to log to.
@@ -242,7 +244,7 @@ impl Recording {
 
     /// The `.rrd` file this recording ends up in, if any.
     pub fn file(&self) -> Option<&Path> {
-        self.file.as_ref().map(|f| f.path())
+        self.file.as_ref().map(|f| f.partial.path())
     }
 
     /// The viewer URL this recording streams to, if one was reached.
@@ -266,8 +268,8 @@ impl Recording {
     /// The simulation has stopped stepping: the file writer may encode what
     /// is left on every core (what finishing waits for).
     pub(crate) fn run_ended(&self) {
-        if let Some(writer) = &self.file_writer {
-            writer.run_ended();
+        if let Some(file) = &self.file {
+            file.writer.run_ended();
         }
     }
 
@@ -277,19 +279,21 @@ impl Recording {
         let flushed = self.stream.flush_blocking();
         // A viewer that went away is often noticed only by this last flush.
         let warnings = self.take_warnings();
-        let Self { stream, file, file_writer, .. } = self;
+        let Self { stream, file, .. } = self;
         // Dropping the last handle shuts the sinks down: the file writer
         // writes the footer and closes the file.
         drop(stream);
-        let Some(file) = file else { return Ok(FinishedRecording { file: None, warnings }) };
-        let target = file.path().to_path_buf();
+        let Some(RrdFile { partial, writer }) = file else {
+            return Ok(FinishedRecording { file: None, warnings });
+        };
+        let target = partial.path().to_path_buf();
         let write_failed =
             |e: String| TelemetryError::File(format!("{}: write failed: {e}", target.display()));
         flushed.map_err(|e| write_failed(e.to_string()))?;
-        if let Some(failure) = file_writer.and_then(|w| w.failure()) {
+        if let Some(failure) = writer.failure() {
             return Err(write_failed(failure));
         }
-        file.finish().map_err(|e| TelemetryError::File(e.to_string()))?;
+        partial.finish().map_err(|e| TelemetryError::File(e.to_string()))?;
         Ok(FinishedRecording { file: Some(target), warnings })
     }
 }
