@@ -21,9 +21,13 @@
 //!
 //! An app that embeds the CPG and the physics builds without the Rerun SDK:
 //!
+//! (the README's "Embedding" section has the whole set, with the profile
+//! lines for fast debug builds; `examples/dependent/` is a crate built that
+//! way)
+//!
 //! ```toml
 //! [dependencies]
-//! serpens = { version = "0.1", default-features = false, features = ["physics"] }
+//! serpens = { path = "…/serpens", default-features = false, features = ["physics"] }   # or git = "…"
 //! bevy_ecs = { version = "0.20", default-features = false, features = ["std"] }
 //! bevy_app = { version = "0.20", default-features = false, features = ["std"] }
 //! ```
@@ -32,8 +36,10 @@
 //! use bevy_app::App;
 //! use serpens::prelude::*;
 //!
-//! let scene = serpens::scene::presets::find("sidewinding").unwrap().scene().unwrap();
+//! let scene = Scene::find("sidewinding").unwrap();
 //! let mut app = App::new();
+//! // With the `telemetry` feature (as here) the group holds the Rerun plugin
+//! // too, a live viewer by default; with `physics` alone, `for_scene(&scene)`.
 //! app.add_plugins(SerpensPlugins::for_scene(&scene).build().disable::<serpens::telemetry::TelemetryPlugin>());
 //! let spawned = spawn_scene(app.world_mut(), &scene).unwrap();
 //! for _ in 0..240 {

@@ -353,3 +353,35 @@ fn the_runtime_change_example_speeds_the_snake_up() {
     };
     assert!(speed("12–16 s") > 1.5 * speed("4–8 s"), "{out}");
 }
+
+/// The lines between `ANCHOR: name` and `ANCHOR_END: name` of `text`,
+/// without their common indentation.
+fn anchored(text: &str, name: &str) -> String {
+    let start = text.find(&format!("ANCHOR: {name}\n")).unwrap_or_else(|| panic!("no ANCHOR: {name}"));
+    let body = &text[text[start..].find('\n').unwrap() + start + 1..];
+    let end = body.find(&format!("ANCHOR_END: {name}")).unwrap();
+    let lines: Vec<&str> = body[..body[..end].rfind('\n').unwrap() + 1].lines().collect();
+    let indent = lines.iter().filter(|l| !l.trim().is_empty()).map(|l| l.len() - l.trim_start().len()).min();
+    lines.iter().map(|l| format!("{}\n", l.get(indent.unwrap_or(0)..).unwrap_or(""))).collect()
+}
+
+#[test]
+fn the_readmes_embedding_lines_are_the_dependent_crates_that_ci_builds() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let read = |p: &str| std::fs::read_to_string(root.join(p)).unwrap();
+    let (readme, cargo, main) =
+        (read("README.md"), read("examples/dependent/Cargo.toml"), read("examples/dependent/src/main.rs"));
+    for (file, text, name, fence) in [
+        ("Cargo.toml", &cargo, "cargo", "```toml\n"),
+        ("src/main.rs", &main, "app", "```rust\n"),
+        ("src/main.rs", &main, "bare_world", "```rust\n"),
+    ] {
+        let block = format!("{fence}{}```\n", anchored(text, name));
+        assert!(
+            readme.contains(&block),
+            "README.md lacks examples/dependent/{file}'s `{name}` lines verbatim:\n{block}"
+        );
+    }
+    // Outside the workspace: its own root, not a member of this one.
+    assert!(cargo.contains("\n[workspace]\n"));
+}

@@ -162,6 +162,19 @@ impl Scene {
         Self::parse_named(preset.text, &preset.origin(), Some(preset.name.to_string()), &References::Presets)
     }
 
+    /// The scene `name` names, as the command line finds it: the file at that
+    /// path when one exists, otherwise the preset of that name compiled into
+    /// serpens (`serpens list`), so `Scene::find("sidewinding")` works from
+    /// any directory.
+    ///
+    /// ```
+    /// let scene = serpens_scene::Scene::find("sidewinding").unwrap();
+    /// assert_eq!(scene.robots().len(), 1);
+    /// ```
+    pub fn find(name: impl AsRef<Path>) -> Result<Scene, SceneErrors> {
+        Self::from_source(presets::Source::find(name.as_ref(), presets::PresetKind::Scene))
+    }
+
     /// The scene a command names: a file, or a preset (see [`presets::Source`]).
     pub fn from_source(source: presets::Source<'_>) -> Result<Scene, SceneErrors> {
         match source {
