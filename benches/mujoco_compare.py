@@ -4,6 +4,7 @@
     pip install mujoco==4.0.1
     cargo build --release
     python3 benches/mujoco_compare.py gaits [SCENE ...] [--variant LABEL=FIELDS] [--csv FILE]
+                                             [--mujoco-substeps 4,16] [--mujoco-cone elliptic]
     python3 benches/mujoco_compare.py timing [SCENE] [--pairs 8]
     python3 benches/mujoco_compare.py instructions [SCENE]      # needs valgrind
 
@@ -150,12 +151,16 @@ def serpens_metrics(model, table):
     return metrics(times, com, heading, u, q)
 
 
-def mujoco_replay(model, table, substeps=1):
-    """Replay the commands in MuJoCo (each held for `substeps` MuJoCo steps of dt/substeps);
-    its metrics, and the wall time of each mj_step (s)."""
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+
+
+def mujoco_replay(model, table, substeps=1, cone="pyramidal"):
+    """Replay the commands in MuJoCo (each held for `substeps` MuJoCo steps of dt/substeps,
+    with its `cone` friction cone); its metrics, and the wall time of each mj_step (s)."""
     u, ctrl = commands(model, table)
     dt = model.opt.timestep
     model.opt.timestep = dt / substeps
+    model.opt.cone = CONES[cone]
     data = mujoco.MjData(model)
     links = [model.body("link%d" % i).id for i in range(model.nbody - 1)]
     qadr = [model.jnt_qposadr[model.joint("%s_%s" % n).id] for n in joint_names(model)]
@@ -193,9 +198,9 @@ def gaits(a):
             name = os.path.splitext(os.path.basename(scene))[0]
             model, table = serpens_trace(a.serpens, scene, a.duration, tmp, name)
             entry = {"scene": name, "serpens": serpens_metrics(model, table)}
-            entry["mujoco"], _ = mujoco_replay(model, table)
+            entry["mujoco"], _ = mujoco_replay(model, table, 1, a.mujoco_cone)
             for n in mujoco_substeps:
-                entry["mujoco_%d" % n], _ = mujoco_replay(model, table, n)
+                entry["mujoco_%d" % n], _ = mujoco_replay(model, table, n, a.mujoco_cone)
             for label, fields in variants:
                 variant = os.path.join(tmp, "%s_%s.ron" % (name, label))
                 with open(scene) as f, open(variant, "w") as out:
@@ -327,6 +332,8 @@ def main():
     g.add_argument("--variant", action="append", default=[], metavar="LABEL=FIELDS",
                    help="also run serpens with these body fields, e.g. 'substeps2=solver_iterations: 2,'")
     g.add_argument("--mujoco-substeps", help="also replay in MuJoCo at dt/N, e.g. 4,16")
+    g.add_argument("--mujoco-cone", choices=sorted(CONES), default="pyramidal",
+                   help="MuJoCo's friction cone (its default: pyramidal; elliptic is Coulomb's disc)")
     g.add_argument("--csv", help="write the results to this file, one row per scene and run")
     t = sub.add_parser("timing", help="µs per step, alternating pairs")
     t.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")

@@ -138,17 +138,25 @@ fn with_physics_the_csv_gains_the_robot_columns() {
     );
     let text = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    // t, 2 RGL, 12 × (pgl, mnl, out), 12 × (angle, torque), com.x/y/z, heading.
-    assert_eq!(header.len(), 1 + 2 + 36 + 24 + 4);
+    // t, 2 RGL, 12 × (pgl, mnl, out), 12 × (angle, velocity, torque), com.x/y/z, heading.
+    assert_eq!(header.len(), 1 + 2 + 36 + 36 + 4);
     assert_eq!(
-        header[39..43],
-        ["joint.pitch.0.angle", "joint.pitch.0.torque", "joint.pitch.1.angle", "joint.pitch.1.torque"]
+        header[39..45],
+        [
+            "joint.pitch.0.angle",
+            "joint.pitch.0.velocity",
+            "joint.pitch.0.torque",
+            "joint.pitch.1.angle",
+            "joint.pitch.1.velocity",
+            "joint.pitch.1.torque"
+        ]
     );
-    assert_eq!(header[63..], ["com.x", "com.y", "com.z", "heading"]);
+    assert_eq!(header[75..], ["com.x", "com.y", "com.z", "heading"]);
     assert_eq!(text.lines().count(), 1 + 101);
     let last: Vec<f64> = text.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     // The robot rests on the ground (z up): its COM is about half a link high.
-    assert!((0.0..0.1).contains(&last[65]), "com.z = {}", last[65]);
+    let z = last[header.iter().position(|c| *c == "com.z").unwrap()];
+    assert!((0.0..0.1).contains(&z), "com.z = {z}");
 }
 
 #[test]

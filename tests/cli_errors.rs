@@ -370,8 +370,9 @@ fn a_sweep_stopped_by_sigterm_and_resumed_gives_the_uninterrupted_table() {
     let d = dir.path();
     std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
     let values: Vec<String> = (1..=12).map(|k| format!("{}", 0.1 * k as f64)).collect();
+    // Long enough runs (~0.5 s each in a debug build) that the signal at 2.5 s comes mid-sweep.
     let sweep = format!(
-        r#"(scene: "s.ron", duration: 6.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
+        r#"(scene: "s.ron", duration: 24.0, axes: [(target: Unit("yaw", Amplitude), values: [{}])])"#,
         values.join(", ")
     );
     std::fs::write(d.join("grid.ron"), sweep).unwrap();

@@ -1,7 +1,8 @@
 //! serpens against MuJoCo on the exported model, driven by the same joint
-//! commands (`benches/mujoco_compare.py gaits`): the gait metrics agree within
-//! the tolerances measured for the default physics (README, "The same robot
-//! in MuJoCo"). Needs Python with `mujoco` (`.ci/run` installs it and sets
+//! commands (`benches/mujoco_compare.py gaits`): the gait metrics of serpens'
+//! defaults agree with converged MuJoCo (its elliptic, Coulomb friction cone
+//! at dt/16) within the tolerances measured (README, "The same robot in
+//! MuJoCo"). Needs Python with `mujoco` (`.ci/run` installs it and sets
 //! `SERPENS_REQUIRE_MUJOCO=1`, which makes its absence a failure); elsewhere
 //! the test says it skipped.
 
@@ -27,6 +28,7 @@ fn compare(scenes: &[&str]) -> Vec<(String, String, [f64; 2])> {
         .arg(env!("CARGO_BIN_EXE_serpens"))
         .arg("gaits")
         .args(scenes.iter().map(|s| root.join("scenes").join(format!("{s}.ron"))))
+        .args(["--mujoco-cone", "elliptic", "--mujoco-substeps", "16"])
         .arg("--csv")
         .arg(&table);
     let out = cmd.output().expect("python3 runs");
@@ -53,16 +55,32 @@ fn the_3d_gaits_agree_with_mujoco_on_the_same_commands() {
         eprintln!("skipped: Python's `mujoco` is not installed (pip install mujoco==4.0.1)");
         return;
     }
-    let results = compare(&["sidewinding", "lateral_rolling", "spinning"]);
-    let ratio = |name: &str, k: usize| {
-        let get = |run: &str| results.iter().find(|(n, r, _)| n == name && r == run).unwrap().2[k];
-        get("serpens") / get("mujoco")
+    let gaits = [
+        "sidewinding",
+        "lateral_rolling",
+        "spinning",
+        "sidewinding_2x10",
+        "three_units",
+        "rolling_to_sidewinding",
+    ];
+    let results = compare(&gaits);
+    let get = |name: &str, run: &str, k: usize| {
+        results.iter().find(|(n, r, _)| n == name && r == run).unwrap().2[k]
     };
-    // Measured with the default physics: 0.99, 1.10 and 1.00 (turn rate).
-    let sidewinding = ratio("sidewinding", 0);
-    assert!((sidewinding - 1.0).abs() <= 0.10, "sidewinding speed serpens / MuJoCo = {sidewinding}");
-    let rolling = ratio("lateral_rolling", 0);
-    assert!((rolling - 1.0).abs() <= 0.15, "lateral rolling speed serpens / MuJoCo = {rolling}");
-    let spinning = ratio("spinning", 1);
-    assert!((spinning - 1.0).abs() <= 0.05, "spinning turn rate serpens / MuJoCo = {spinning}");
+    // Measured with the default physics against MuJoCo's elliptic cone at dt/16:
+    // speeds 1.000, 1.035, 1.023, 0.966, 0.969; spinning's turn rate 1.002.
+    for name in gaits.iter().filter(|n| **n != "spinning") {
+        let ratio = get(name, "serpens", 0) / get(name, "mujoco_16", 0);
+        assert!((ratio - 1.0).abs() <= 0.05, "{name}: speed serpens / converged MuJoCo = {ratio:.3}");
+    }
+    let turn = get("spinning", "serpens", 1) / get("spinning", "mujoco_16", 1);
+    assert!((turn - 1.0).abs() <= 0.03, "spinning: turn rate serpens / converged MuJoCo = {turn:.3}");
+    // Heading rates (°/s): 0.73 vs 1.30 and 0.06 vs −0.24.
+    for name in ["sidewinding", "sidewinding_2x10"] {
+        let (ours, theirs) = (get(name, "serpens", 1), get(name, "mujoco_16", 1));
+        assert!(
+            (ours - theirs).abs() <= 1.0,
+            "{name}: heading rate {ours:.2} °/s, converged MuJoCo {theirs:.2} °/s"
+        );
+    }
 }

@@ -295,3 +295,56 @@ fn a_series_elastic_joint_applies_the_spring_law_and_sags_by_both_compliances() 
     );
     assert!(sag(&elastic) > 5.0 * sag(&rigid), "the spring yields: {} vs {}", sag(&elastic), sag(&rigid));
 }
+
+/// A joint's reported velocity is the step's final one: the multibody's own
+/// generalized velocity of that joint, after every step (a velocity one
+/// substep old lags it by a substep of acceleration: 0.09 rad/s RMS, 3 rad/s
+/// at worst on sidewinding).
+#[test]
+fn a_joints_velocity_is_the_multibodys_joint_velocity_at_the_end_of_the_step() {
+    let mut sim = run(&preset("sidewinding"), 1.0);
+    let joints =
+        sim.world().get::<serpens::physics::RobotJoints>(sim.robot().unwrap()).unwrap().entities().to_vec();
+    let (mut worst, mut rms, mut n) = (0.0_f64, 0.0, 0.0);
+    for _ in 0..480 {
+        sim.step().unwrap();
+        let physics = sim.world().resource::<Physics>();
+        for &entity in &joints {
+            let joint = sim.world().get::<serpens::physics::Joint>(entity).unwrap();
+            let serpens::physics::JointHandle::Multibody(handle) = joint.handle else {
+                panic!("a multibody")
+            };
+            let (multibody, link) = physics.world.multibody_joints.get(handle).unwrap();
+            let generalized = multibody.joint_velocity(multibody.link(link).unwrap())[0] as f64;
+            let reported = sim.world().get::<serpens::physics::JointState>(entity).unwrap().velocity;
+            worst = worst.max((reported - generalized).abs());
+            rms += generalized * generalized;
+            n += 1.0;
+        }
+    }
+    let rms = (rms / n).sqrt();
+    assert!(rms > 0.3, "the joints move: {rms} rad/s RMS");
+    assert!(worst < 1e-4, "reported vs generalized joint velocity: {worst} rad/s at worst");
+}
+
+/// The friction is isotropic: the same sidewinding started facing another
+/// direction is the same gait turned (speed within 0.5 %, heading rate within
+/// 0.2 °/s). A friction force that depends on the world axes is not.
+#[test]
+fn sidewinding_is_the_same_gait_whichever_way_the_robot_starts() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let facing = |heading: f64| {
+        let end = text.trim_end().rfind(')').unwrap();
+        let turned = format!("{}    robots: [(name: \"turned\", heading: {heading})],\n)", &text[..end]);
+        metrics(&Scene::parse(&turned, path.to_str().unwrap()).unwrap(), SECONDS)
+    };
+    let reference = facing(0.0);
+    for heading in [0.7, 2.0] {
+        let turned = facing(heading);
+        let speed = turned.speed / reference.speed - 1.0;
+        let rate = turned.heading_rate - reference.heading_rate;
+        assert!(speed.abs() < 0.005, "facing {heading} rad: speed {:+.2} %", 100.0 * speed);
+        assert!(rate.abs() < 0.2, "facing {heading} rad: heading rate {rate:+.3} °/s");
+    }
+}

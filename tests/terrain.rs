@@ -333,3 +333,65 @@ fn the_terrain_metrics_follow_their_definitions() {
     assert!(u.slip > 0.8, "lateral undulation slip {}", u.slip);
     assert!(u.progress.is_none() && u.goal_time.is_none(), "no course, no progress");
 }
+
+/// The unactuated robot (its motors holding it straight) on a slope of
+/// `angle` falling towards heading `fall` (rad), ground friction `mu`: its
+/// centre of mass at 1, 1.5 and 2 s.
+fn robot_on_slope(angle: f64, fall: f64, mu: f64) -> [[f64; 3]; 3] {
+    // The plane rises along `direction`, so it falls along `direction + π`.
+    let direction = fall + std::f64::consts::PI;
+    let text = format!(
+        r#"(
+    name: "slope",
+    simulation: (dt: 0.004166666666666667, duration: 2.0, physics: true),
+    units: [
+        (name: "pitch", axis: Pitch, joints: 6, amplitude: 0.0),
+        (name: "yaw", axis: Yaw, joints: 6, amplitude: 0.0),
+    ],
+    couplings: [(between: ("pitch", "yaw"), weight: 80.0, phase_bias: 0.7853981633974483)],
+    body: (
+        order: ["pitch", "yaw", "pitch", "yaw", "pitch", "yaw", "pitch", "yaw", "pitch", "yaw", "pitch", "yaw"],
+        link: (length: 0.07, width: 0.05, height: 0.05, mass: 0.15),
+        friction: (coefficient: 0.8),
+    ),
+    ground: (surface: Slope(angle: {angle}, direction: {direction}), friction: {mu}),
+)"#
+    );
+    let scene = Scene::parse(&text, "slope.ron").unwrap();
+    let mut sim = serpens::sim::Simulation::new(&scene, true).unwrap();
+    let com = |sim: &serpens::sim::Simulation| {
+        sim.world().get::<serpens::physics::RobotMetrics>(sim.robot().unwrap()).unwrap().com
+    };
+    let mut samples = [[0.0; 3]; 3];
+    for (sample, until) in samples.iter_mut().zip([1.0, 1.5, 2.0]) {
+        while sim.time() < until - 1e-9 {
+            sim.step().unwrap();
+        }
+        *sample = com(&sim);
+    }
+    samples
+}
+
+#[test]
+fn the_robot_slides_down_the_fall_line_as_coulomb_says_at_any_heading() {
+    let (angle, mu) = (0.25_f64, 0.15);
+    let coulomb = 9.81 * (angle.sin() - mu * angle.cos());
+    for degrees in [0.0_f64, 30.0, 45.0, 60.0] {
+        let fall = degrees.to_radians();
+        let [a, b, c] = robot_on_slope(angle, fall, mu);
+        // s(t) = s₀ + v₀t + ½at², sampled every 0.5 s; along the slope, not its ground projection.
+        let d2 = |i: usize| (c[i] - 2.0 * b[i] + a[i]) / 0.25;
+        let acceleration = (d2(0).powi(2) + d2(1).powi(2) + d2(2).powi(2)).sqrt();
+        assert!(
+            (acceleration / coulomb - 1.0).abs() < 0.01,
+            "fall line at {degrees}°: {acceleration:.4} m/s², Coulomb {coulomb:.4}"
+        );
+        let off = (c[1] - a[1]).atan2(c[0] - a[0]) - fall;
+        let off = off.sin().atan2(off.cos()).to_degrees();
+        assert!(off.abs() < 1.0, "fall line at {degrees}°: it slid {off:.2}° off the fall line");
+    }
+    // Above the friction angle it holds (μ = 0.3 > tan 0.25 = 0.255).
+    let [a, _, c] = robot_on_slope(angle, 45f64.to_radians(), 0.3);
+    let moved = ((c[0] - a[0]).powi(2) + (c[1] - a[1]).powi(2)).sqrt();
+    assert!(moved < 0.002, "μ above tan θ: it moved {moved} m in 1 s");
+}

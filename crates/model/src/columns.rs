@@ -5,7 +5,7 @@
 //! several): the RGL phases `rgl.U.theta`; per joint `k` of unit `U` the PGL
 //! phase `pgl.U.k.theta`, the motoneuron output `mnl.U.k.y` and the masked
 //! command `out.U.k`; with physics, the joint angle `joint.U.k.angle`,
-//! torque `joint.U.k.torque` (and a series-elastic joint's motor angle
+//! velocity `joint.U.k.velocity`, torque `joint.U.k.torque` (and a series-elastic joint's motor angle
 //! `joint.U.k.motor`), then `com.x`, `com.y`, `com.z` and `heading`.
 //!
 //! ```
@@ -56,6 +56,8 @@ pub enum JointColumn {
     Command,
     /// Measured joint angle `joint.U.k.angle` (rad).
     Angle,
+    /// Measured joint velocity `joint.U.k.velocity` (rad/s), at the step's end.
+    Velocity,
     /// Motor torque `joint.U.k.torque` (N·m).
     Torque,
     /// A series-elastic joint's motor angle `joint.U.k.motor` (rad).
@@ -70,6 +72,7 @@ impl JointColumn {
             JointColumn::Output => ("mnl", Some("y")),
             JointColumn::Command => ("out", None),
             JointColumn::Angle => ("joint", Some("angle")),
+            JointColumn::Velocity => ("joint", Some("velocity")),
             JointColumn::Torque => ("joint", Some("torque")),
             JointColumn::MotorAngle => ("joint", Some("motor")),
         }
@@ -107,7 +110,7 @@ mod tests {
     #[test]
     fn every_joint_column_reads_back_its_index_and_no_other_quantity() {
         use JointColumn::*;
-        let all = [PatternPhase, Output, Command, Angle, Torque, MotorAngle];
+        let all = [PatternPhase, Output, Command, Angle, Velocity, Torque, MotorAngle];
         for a in all {
             let name = a.name("yaw", 11);
             for b in all {

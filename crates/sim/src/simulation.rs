@@ -231,7 +231,7 @@ impl Simulation {
     }
 
     /// Column names of the CSV: `t`, the CPG's, then with
-    /// physics the joints' angle and torque (and a series-elastic joint's
+    /// physics the joints' angle, velocity and torque (and a series-elastic joint's
     /// motor angle `joint.U.k.motor`), the COM and the heading. With
     /// several robots, each robot's columns in turn, prefixed `<robot>.`.
     pub fn columns(&self) -> Vec<String> {
@@ -368,7 +368,10 @@ impl Member {
         if let Some((_, joints)) = &self.robot {
             for (u, unit) in self.layout.units.iter().zip(joints) {
                 for (k, &joint) in unit.iter().enumerate() {
-                    cols.extend([JointColumn::Angle, JointColumn::Torque].map(|c| c.name(&u.name, k)));
+                    cols.extend(
+                        [JointColumn::Angle, JointColumn::Velocity, JointColumn::Torque]
+                            .map(|c| c.name(&u.name, k)),
+                    );
                     if world.get::<SeriesElasticDrive>(joint).is_some() {
                         cols.push(JointColumn::MotorAngle.name(&u.name, k));
                     }
@@ -392,7 +395,7 @@ impl Member {
             for unit in joints {
                 for &joint in unit {
                     let state = world.get::<JointState>(joint).copied().unwrap_or_default();
-                    row.extend([state.angle, state.torque]);
+                    row.extend([state.angle, state.velocity, state.torque]);
                     if let Some(drive) = world.get::<SeriesElasticDrive>(joint) {
                         row.push(drive.angle);
                     }
