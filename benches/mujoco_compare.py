@@ -4,7 +4,7 @@
     pip install mujoco==4.0.1
     cargo build --release
     python3 benches/mujoco_compare.py gaits [SCENE ...] [--variant LABEL=FIELDS] [--csv FILE]
-                                             [--mujoco-substeps 4,16] [--mujoco-cone elliptic]
+                                             [--serpens-dt 2,4] [--mujoco-substeps 4,16] [--mujoco-cone elliptic]
     python3 benches/mujoco_compare.py timing [SCENE] [--pairs 8]
     python3 benches/mujoco_compare.py instructions [SCENE]      # needs valgrind
 
@@ -24,6 +24,13 @@ relative to the body, and the worst per-joint tracking RMS `u − q`.
 scene's `body` (the convergence check: `--variant 'sub2=solver_iterations: 2,'
 --variant 'pgs8=pgs_iterations: 8,'`; a converged metric does not move when
 they double).
+
+A scene with anisotropic friction (lateral undulation) has no MJCF
+equivalent: its replay turns MuJoCo's sliding friction off and applies
+serpens' elliptic cone to each link as an external force from MuJoCo's
+contact normal forces (`ScaleFriction`; an explicit force, capped so that it
+never reverses a link's sliding within a step, so it has no stiction).
+`--serpens-dt 2,4` also runs serpens at dt/2 and dt/4.
 
 `timing` alternates, pair by pair, serpens' step loop alone (`serpens run
 --timing`: CPG, physics, writeback and metrics, without process start-up,
@@ -57,6 +64,7 @@ import tempfile
 import time
 
 import mujoco
+import numpy
 
 STEADY_AFTER = 2.0
 PRESETS = [
@@ -81,6 +89,16 @@ def with_body(scene_text, extra):
         return re.sub(r"^(\s*body: \()$", r"\1 " + extra, scene_text, count=1, flags=re.M)
     end = scene_text.rstrip().rfind(")")
     return scene_text[:end] + "    body: (" + extra + "),\n" + scene_text[end:]
+
+
+def with_step_divided(scene_text, n):
+    """The scene with its simulation step `dt` divided by `n`."""
+    def divided(match):
+        return "dt: %r" % (float(match.group(1)) / n)
+    text, count = re.subn(r"\bdt: ([0-9.eE+-]+)", divided, scene_text, count=1)
+    if not count:
+        sys.exit("no `dt:` in the scene's simulation settings")
+    return text
 
 
 def serpens_trace(serpens, scene, duration, tmp, name):
@@ -154,13 +172,96 @@ def serpens_metrics(model, table):
 CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 
-def mujoco_replay(model, table, substeps=1, cone="pyramidal"):
+def scale_friction(xml):
+    """The scene's anisotropic friction `(normal, tangential)`, from the export's comment, or None."""
+    with open(xml) as f:
+        match = re.search(r"anisotropic friction \(normal ([^,]+), tangential ([^)]+)\)", f.read())
+    return (float(match.group(1)), float(match.group(2))) if match else None
+
+
+class ScaleFriction:
+    """serpens' anisotropic friction replayed in MuJoCo as external forces (MuJoCo's contact
+    frame does not follow a geom's axis, so its cones cannot express it). MuJoCo's own sliding
+    friction is turned off; at each contact of a link with the ground or an obstacle, with
+    `λₙ` its normal force of the last step, `v` the link's velocity in the contact plane and
+    `e∥`, `e⊥` the link's axis projected onto that plane and the direction across it, the
+    force on the link is the elliptic cone's sliding force
+    `F = −λₙ (μ∥² v∥ e∥ + μ⊥² v⊥ e⊥) / √(μ∥² v∥² + μ⊥² v⊥²)` (each `μ` the smaller of the
+    link's and the other geom's, as serpens combines them), applied at the link's centre,
+    each component capped at `m |v_c| / (k dt)` for a link with `k` such contacts so that
+    the explicit force never reverses the sliding within a step."""
+
+    def __init__(self, model, coefficients):
+        self.normal, self.tangential = coefficients
+        self.links = {model.body("link%d" % i).id for i in range(model.nbody - 1)}
+        self.own = {g: float(model.geom_friction[g][0]) for g in range(model.ngeom)}
+        for g in range(model.ngeom):
+            model.geom_friction[g][0] = 0.0
+        self.model = model
+
+    def restore(self):
+        for g, mu in self.own.items():
+            self.model.geom_friction[g][0] = mu
+
+    def apply(self, data, dt):
+        model = self.model
+        data.qfrc_applied[:] = 0.0
+        touching = {}
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            g1, g2 = contact.geom1, contact.geom2
+            b1, b2 = model.geom_bodyid[g1], model.geom_bodyid[g2]
+            if (b1 in self.links) == (b2 in self.links):
+                continue
+            link, other = (b1, g2) if b1 in self.links else (b2, g1)
+            touching.setdefault(link, []).append((i, other))
+        force6 = numpy.zeros(6)
+        velocity = numpy.zeros(6)
+        for link, contacts in touching.items():
+            mass = model.body_mass[link]
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, link, velocity, 0)
+            v = velocity[3:6]
+            axis = [data.xmat[link][0], data.xmat[link][3], data.xmat[link][6]]
+            total = [0.0, 0.0, 0.0]
+            for i, other in contacts:
+                mujoco.mj_contactForce(model, data, i, force6)
+                normal_force = force6[0]
+                if normal_force <= 0.0:
+                    continue
+                n = data.contact[i].frame[0:3]
+                along = [a - n[k] * sum(x * y for x, y in zip(axis, n)) for k, a in enumerate(axis)]
+                length = math.sqrt(sum(x * x for x in along))
+                mu_other = self.own[other]
+                mu_along, mu_across = min(self.tangential, mu_other), min(self.normal, mu_other)
+                if length < 1e-3:
+                    mu_along = mu_across
+                    along = [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0]
+                    along = [a - n[k] * sum(x * y for x, y in zip(along, n)) for k, a in enumerate(along)]
+                    length = math.sqrt(sum(x * x for x in along))
+                e1 = [a / length for a in along]
+                e2 = [n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]]
+                v1, v2 = (sum(x * y for x, y in zip(v, e)) for e in (e1, e2))
+                norm = math.hypot(mu_along * v1, mu_across * v2)
+                if norm == 0.0:
+                    continue
+                cap = mass / (len(contacts) * dt)
+                f1 = -math.copysign(min(normal_force * mu_along ** 2 * abs(v1) / norm, cap * abs(v1)), v1)
+                f2 = -math.copysign(min(normal_force * mu_across ** 2 * abs(v2) / norm, cap * abs(v2)), v2)
+                total = [t + f1 * a + f2 * b for t, a, b in zip(total, e1, e2)]
+            mujoco.mj_applyFT(model, data, numpy.array(total), numpy.zeros(3), data.xipos[link], link,
+                              data.qfrc_applied)
+
+
+def mujoco_replay(model, table, substeps=1, cone="pyramidal", scales=None):
     """Replay the commands in MuJoCo (each held for `substeps` MuJoCo steps of dt/substeps,
-    with its `cone` friction cone); its metrics, and the wall time of each mj_step (s)."""
+    with its `cone` friction cone, and with `scales = (normal, tangential)` serpens'
+    anisotropic friction as external forces, see `ScaleFriction`); its metrics, and the wall
+    time of each mj_step (s)."""
     u, ctrl = commands(model, table)
     dt = model.opt.timestep
     model.opt.timestep = dt / substeps
     model.opt.cone = CONES[cone]
+    friction = ScaleFriction(model, scales) if scales else None
     data = mujoco.MjData(model)
     links = [model.body("link%d" % i).id for i in range(model.nbody - 1)]
     qadr = [model.jnt_qposadr[model.joint("%s_%s" % n).id] for n in joint_names(model)]
@@ -176,6 +277,8 @@ def mujoco_replay(model, table, substeps=1, cone="pyramidal"):
     for n, command in enumerate(ctrl, start=1):
         data.ctrl[:] = command
         for _ in range(substeps):
+            if friction:
+                friction.apply(data, model.opt.timestep)
             start = time.perf_counter()
             mujoco.mj_step(model, data)
             walls.append(time.perf_counter() - start)
@@ -185,12 +288,18 @@ def mujoco_replay(model, table, substeps=1, cone="pyramidal"):
         heading.append(unwrap(heading[-1], h))
         angles.append(q)
     model.opt.timestep = dt
+    if friction:
+        friction.restore()
     return metrics(times, com, heading, u, angles), walls
 
 
 def gaits(a):
     scenes = a.scenes or ["scenes/%s.ron" % p for p in PRESETS]
-    variants = [v.split("=", 1) for v in a.variant]
+    # Each variant: (label, the scene text → the variant's text).
+    variants = [(label, lambda text, fields=fields: with_body(text, fields))
+                for label, fields in (v.split("=", 1) for v in a.variant)]
+    variants += [("dt/%d" % n, lambda text, n=n: with_step_divided(text, n))
+                 for n in ([int(s) for s in a.serpens_dt.split(",")] if a.serpens_dt else [])]
     mujoco_substeps = [int(s) for s in a.mujoco_substeps.split(",")] if a.mujoco_substeps else []
     results = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -198,15 +307,17 @@ def gaits(a):
             name = os.path.splitext(os.path.basename(scene))[0]
             model, table = serpens_trace(a.serpens, scene, a.duration, tmp, name)
             entry = {"scene": name, "serpens": serpens_metrics(model, table)}
-            entry["mujoco"], _ = mujoco_replay(model, table, 1, a.mujoco_cone)
+            scales = scale_friction(os.path.join(tmp, name + ".xml"))
+            entry["mujoco"], _ = mujoco_replay(model, table, 1, a.mujoco_cone, scales)
             for n in mujoco_substeps:
-                entry["mujoco_%d" % n], _ = mujoco_replay(model, table, n, a.mujoco_cone)
-            for label, fields in variants:
-                variant = os.path.join(tmp, "%s_%s.ron" % (name, label))
+                entry["mujoco_%d" % n], _ = mujoco_replay(model, table, n, a.mujoco_cone, scales)
+            for label, transform in variants:
+                file = "%s_%s" % (name, label.replace("/", "_"))
+                variant = os.path.join(tmp, file + ".ron")
                 with open(scene) as f, open(variant, "w") as out:
-                    out.write(with_body(f.read(), fields))
+                    out.write(transform(f.read()))
                 # The variant lives in tmp: its relative paths must not matter (presets have none).
-                m, t = serpens_trace(a.serpens, variant, a.duration, tmp, "%s_%s" % (name, label))
+                m, t = serpens_trace(a.serpens, variant, a.duration, tmp, file)
                 entry[label] = serpens_metrics(m, t)
             results.append(entry)
             print(render(entry, [v[0] for v in variants], mujoco_substeps), flush=True)
@@ -331,6 +442,7 @@ def main():
     g.add_argument("--duration", type=float)
     g.add_argument("--variant", action="append", default=[], metavar="LABEL=FIELDS",
                    help="also run serpens with these body fields, e.g. 'substeps2=solver_iterations: 2,'")
+    g.add_argument("--serpens-dt", help="also run serpens at dt/N, e.g. 2,4")
     g.add_argument("--mujoco-substeps", help="also replay in MuJoCo at dt/N, e.g. 4,16")
     g.add_argument("--mujoco-cone", choices=sorted(CONES), default="pyramidal",
                    help="MuJoCo's friction cone (its default: pyramidal; elliptic is Coulomb's disc)")

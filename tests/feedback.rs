@@ -128,20 +128,32 @@ fn a_sensory_input_slows_a_neuron_as_adlers_equation_says() {
 #[test]
 fn phase_feedback_feeds_each_joints_torque_into_its_neuron() {
     let closed = scene("lateral_undulation_torque_feedback");
-    let (_, sim) = run(&closed, 6.0);
+    let (_, mut sim) = run(&closed, 5.0);
+    // Over the last second, every joint's filtered torque leaves zero (an
+    // instant may catch one crossing it).
+    let mut loudest = std::collections::HashMap::new();
+    for _ in 0..240 {
+        sim.step().unwrap();
+        for e in sim.world().iter_entities() {
+            if let Some(state) = e.get::<PhaseFeedbackState>() {
+                let peak = loudest.entry(e.id()).or_insert(0.0_f64);
+                *peak = peak.max(state.signal.abs());
+            }
+        }
+    }
     let world = sim.world();
     let spec = &closed.network().phase_feedback[0];
-    let feedbacks: Vec<(&PhaseFeedback, &PhaseFeedbackState)> = world
+    let feedbacks: Vec<(Entity, &PhaseFeedback, &PhaseFeedbackState)> = world
         .iter_entities()
-        .filter_map(|e| Some((e.get::<PhaseFeedback>()?, e.get::<PhaseFeedbackState>()?)))
+        .filter_map(|e| Some((e.id(), e.get::<PhaseFeedback>()?, e.get::<PhaseFeedbackState>()?)))
         .collect();
     assert_eq!(feedbacks.len(), 6, "one per yaw joint");
-    for (feedback, state) in feedbacks {
+    for (entity, feedback, state) in feedbacks {
         let PhaseSensor::JointTorque(joint) = feedback.sensor else { panic!("a torque feedback") };
         let torque = world.get::<JointState>(joint).unwrap().torque;
         let input = world.get::<PhaseInput>(feedback.neuron).unwrap().0;
         assert_eq!(input, spec.sigma * state.signal, "the neuron gets σ·F̄");
-        assert!(state.signal.abs() > 0.01, "joint {:?} senses its torque", feedback.joint);
+        assert!(loudest[&entity] > 0.01, "joint {:?} senses its torque", feedback.joint);
         // 50 ms of low-pass: the filtered torque follows the torque of a 0.3 Hz gait closely.
         assert!((state.signal - torque).abs() < 0.25, "F̄ {} vs τ {torque}", state.signal);
     }

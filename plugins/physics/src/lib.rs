@@ -52,8 +52,7 @@ pub use lookup::{JointLookup, joint_of};
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER, SlipSums};
 pub use robot::{Placement, build_robot, link_centre, spawn_robot, spawn_robot_at, start_clearance};
 pub use systems::{
-    MAX_LINK_SPEED, apply_anisotropic_friction, drive_joint_motors, link_pose, revolute_angle, step_physics,
-    update_metrics, write_back,
+    MAX_LINK_SPEED, drive_joint_motors, link_pose, revolute_angle, step_physics, update_metrics, write_back,
 };
 pub use world::{LinkFailure, Physics, PhysicsError, PhysicsFault, PhysicsFaulted};
 
@@ -61,7 +60,11 @@ pub use world::{LinkFailure, Physics, PhysicsError, PhysicsFault, PhysicsFaulted
 /// [`drive_joint_motors`] runs).
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PhysicsSystems {
-    /// Directional friction forces.
+    /// Forces of an app's own on the links before the step (empty in serpens: its
+    /// friction, isotropic or anisotropic, is rapier's contact friction).
+    Forces,
+    /// Renamed [`PhysicsSystems::Forces`]: friction left it for the contact solver.
+    #[deprecated(since = "0.2.0", note = "renamed `PhysicsSystems::Forces`")]
     Friction,
     /// The rapier step.
     Step,
@@ -92,9 +95,11 @@ impl PhysicsPlugin {
         world.insert_resource(Physics::new(dt));
         world.init_resource::<PhysicsFault>();
         register_message::<PhysicsFaulted>(world);
+        #[allow(deprecated)]
         schedule.configure_sets(
             (
                 PhysicsSystems::Friction,
+                PhysicsSystems::Forces,
                 PhysicsSystems::Step,
                 PhysicsSystems::Writeback,
                 PhysicsSystems::Metrics,
@@ -104,7 +109,6 @@ impl PhysicsPlugin {
         );
         schedule.add_systems((
             drive_joint_motors.in_set(CpgSystems::Actuate),
-            apply_anisotropic_friction.in_set(PhysicsSystems::Friction),
             step_physics.in_set(PhysicsSystems::Step),
             (write_back, announce_fault::<PhysicsFault>.run_if(resource_changed::<PhysicsFault>))
                 .chain()

@@ -108,8 +108,12 @@ pub fn build_robot(world: &mut World, robot: Entity, network: Entity, body: &Bod
         let params = &mut p.world.integration_parameters;
         params.length_unit = params.length_unit.min(scale);
         let (l, w, h) = (body.link.length as f32, body.link.width as f32, body.link.height as f32);
-        let isotropic =
-            if body.friction.anisotropic.is_some() { 0.0 } else { body.friction.coefficient as f32 };
+        // Coulomb friction in rapier's contact solver: isotropic, or an elliptic cone in
+        // each link's frame (`tangential` along its x axis, `normal` across it).
+        let friction = |collider: ColliderBuilder| match body.friction.anisotropic {
+            None => collider.friction(body.friction.coefficient as f32),
+            Some(a) => collider.friction(a.tangential as f32).friction_anisotropy(Vector::X, a.normal as f32),
+        };
         let groups = p.link_groups(p.robots);
         p.robots += 1;
         let centre = |i: usize| link_centre(body, placement, i);
@@ -122,9 +126,8 @@ pub fn build_robot(world: &mut World, robot: Entity, network: Entity, body: &Bod
                     .rotation(Vector::new(0.0, 0.0, placement.heading as f32))
                     .can_sleep(false);
                 let handle = p.world.bodies.insert(rb);
-                let collider = ColliderBuilder::cuboid(0.5 * l, 0.5 * w, 0.5 * h)
+                let collider = friction(ColliderBuilder::cuboid(0.5 * l, 0.5 * w, 0.5 * h))
                     .mass(body.link.mass as f32)
-                    .friction(isotropic)
                     .friction_combine_rule(CoefficientCombineRule::Min)
                     .collision_groups(groups)
                     .build();

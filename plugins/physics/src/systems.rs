@@ -3,12 +3,12 @@
 //! | set | system | does |
 //! |---|---|---|
 //! | `CpgSystems::Actuate` | [`drive_joint_motors`] | each joint motor tracks its motoneuron's `u`, `u̇` |
-//! | [`PhysicsSystems::Friction`] | [`apply_anisotropic_friction`] | directional ground friction forces per link |
+//! | [`PhysicsSystems::Forces`] | — | an app's own forces on the links (friction, isotropic or anisotropic, is rapier's contact friction) |
 //! | [`PhysicsSystems::Step`] | [`step_physics`] | one rapier step of `dt` |
 //! | [`PhysicsSystems::Writeback`] | [`write_back`] | link poses; joint angle, rate and torque (motor law, or spring law if series-elastic); divergence guard |
 //! | [`PhysicsSystems::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy, progress, slip |
 //!
-//! [`PhysicsSystems::Friction`]: crate::PhysicsSystems::Friction
+//! [`PhysicsSystems::Forces`]: crate::PhysicsSystems::Forces
 //! [`PhysicsSystems::Step`]: crate::PhysicsSystems::Step
 //! [`PhysicsSystems::Writeback`]: crate::PhysicsSystems::Writeback
 //! [`PhysicsSystems::Metrics`]: crate::PhysicsSystems::Metrics
@@ -117,51 +117,6 @@ pub fn drive_joint_motors(
             }
         };
         set_motor(&mut physics, joint.handle, target, rate, stiffness, damping);
-    }
-}
-
-/// Directional Coulomb friction: per link in ground contact with normal
-/// force `N` (from the last step's contact impulses), forces along and across
-/// the link opposing its sliding, `F = −sign(v)·min(μ·N, m·|v|/dt)` — never
-/// more than what stops the link within the step.
-pub fn apply_anisotropic_friction(
-    mut physics: ResMut<Physics>,
-    clock: Res<SimClock>,
-    robots: Query<(&Robot, &RobotLinks)>,
-    links: Query<&Link>,
-) {
-    let dt = clock.dt();
-    let p = &mut *physics;
-    for (robot, robot_links) in &robots {
-        let Some(aniso) = robot.body.friction.anisotropic else { continue };
-        let mass = robot.body.link.mass;
-        for &entity in robot_links.entities() {
-            let Ok(link) = links.get(entity) else { continue };
-            let normal_impulse: f32 = p
-                .world
-                .narrow_phase
-                .contact_pairs_with(link.collider)
-                .filter(|pair| p.is_terrain(pair.collider1) || p.is_terrain(pair.collider2))
-                .map(|pair| pair.total_impulse().z.abs())
-                .sum();
-            let normal_force = normal_impulse as f64 / dt;
-            let Some(rb) = p.world.bodies.get_mut(link.body) else { continue };
-            rb.reset_forces(false);
-            if normal_force <= 0.0 {
-                continue;
-            }
-            let along = *rb.rotation() * Vector::X;
-            let along = Vector::new(along.x, along.y, 0.0).normalize_or_zero();
-            let across = Vector::new(-along.y, along.x, 0.0);
-            let v = rb.linvel();
-            let mut force = Vector::ZERO;
-            for (dir, mu) in [(along, aniso.tangential), (across, aniso.normal)] {
-                let speed = v.dot(dir) as f64;
-                let magnitude = (mu * normal_force).min(mass * speed.abs() / dt);
-                force -= dir * (magnitude * speed.signum()) as f32;
-            }
-            rb.add_force(force, true);
-        }
     }
 }
 
