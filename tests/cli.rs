@@ -395,3 +395,31 @@ fn timing_reports_the_step_loop_and_the_recordings_finish() {
     assert!(number(&out, "timing:", "us/step") > 0.0, "{out}");
     assert!(!out.contains("recording finished"), "nothing recorded, nothing finished:\n{out}");
 }
+
+/// Output names as long as the filesystem accepts (255 bytes) are written:
+/// the hidden temporary file beside each fits too.
+#[test]
+fn outputs_with_the_longest_names_the_filesystem_accepts_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = |ext: &str| format!("{}.{ext}", "n".repeat(255 - 1 - ext.len()));
+    let (csv, rrd, xml) =
+        (dir.path().join(long("csv")), dir.path().join(long("rrd")), dir.path().join(long("xml")));
+    let out = serpens()
+        .arg("run")
+        .arg(scene("sidewinding.ron"))
+        .args(["--duration", "0.5", "--quiet", "--csv"])
+        .arg(&csv)
+        .arg("--rrd")
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out =
+        serpens().arg("export-mjcf").arg(scene("sidewinding.ron")).arg("-o").arg(&xml).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    for file in [&csv, &rrd, &xml] {
+        assert!(std::fs::metadata(file).unwrap().len() > 0, "{}", file.display());
+    }
+    // Nothing else is left beside them.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+}

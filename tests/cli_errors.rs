@@ -271,6 +271,34 @@ fn hostile_inputs_are_refused_without_aborting_hanging_or_echoing() {
     }
 }
 
+/// The table `--resume` reads back follows the input rules: a FIFO or a link
+/// to a device is refused at once (it used to hang, or read without end).
+#[test]
+fn resume_refuses_a_table_that_is_not_a_regular_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    std::fs::write(
+        d.join("grid.ron"),
+        r#"(scene: "s.ron", duration: 2.5, axes: [(target: Unit("yaw", Amplitude), values: [0.5])])"#,
+    )
+    .unwrap();
+    let fifo =
+        std::process::Command::new("mkfifo").arg(d.join("fifo.csv")).status().is_ok_and(|s| s.success());
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.csv")).unwrap();
+    for table in ["zero.csv", "fifo.csv"].into_iter().filter(|t| fifo || *t == "zero.csv") {
+        let started = std::time::Instant::now();
+        let out = serpens(d)
+            .args(["sweep", "grid.ron", "--quiet", "--csv", table, "--resume"])
+            .timeout(std::time::Duration::from_secs(60))
+            .output()
+            .unwrap();
+        let (code, line) = failure(out);
+        assert_eq!((code, line.contains("not a regular file")), (2, true), "{table}: {line}");
+        assert!(started.elapsed().as_secs() < 10, "{table}: refused only after {:?}", started.elapsed());
+    }
+}
+
 #[test]
 fn more_threads_than_runs_are_not_started_and_a_huge_csv_still_plots() {
     let dir = tempfile::tempdir().unwrap();
@@ -492,6 +520,29 @@ fn sweep_values_are_checked_as_the_scene_fields_they_set() {
         .unwrap();
     let (code, line) = failure(serpens(d).args(["sweep", "tau.ron"]).output().unwrap());
     assert_eq!((code, line.contains("axes[0].values[0]: must be > 0")), (2, true), "{line}");
+    // A target that names nothing movable is refused before any run, as a
+    // transition's is: joint 0 has no pair lag, the unit no third harmonic.
+    for (axis, expected) in [
+        (r#"(target: Joint("yaw", 0, Lag), values: [0.5])"#, "axes[0].target: joint 0 has no previous joint"),
+        (
+            r#"(target: Unit("yaw", HarmonicSin(3)), values: [0.1])"#,
+            "axes[0].target: joint 0 of unit `yaw` has no harmonic of order 3",
+        ),
+    ] {
+        std::fs::write(d.join("nothing.ron"), sweep(axis)).unwrap();
+        let (code, line) = failure(serpens(d).args(["sweep", "nothing.ron"]).output().unwrap());
+        assert_eq!((code, line.contains(expected)), (2, true), "{line}");
+    }
+    let scene = std::fs::read_to_string(d.join("s.ron")).unwrap();
+    let end = scene.trim_end().rfind(')').unwrap();
+    let with = format!("{}    parameters: [(target: Joint(\"yaw\", 0, Lag), value: 0.5)],\n)", &scene[..end]);
+    std::fs::write(d.join("lag0.ron"), with).unwrap();
+    let (code, line) = failure(serpens(d).args(["run", "lag0.ron"]).output().unwrap());
+    assert_eq!(
+        (code, line.contains("parameters[0].target: joint 0 has no previous joint")),
+        (2, true),
+        "{line}"
+    );
     // A value beyond the joint limit runs, and its row says so.
     std::fs::write(d.join("reach.ron"), sweep(r#"(target: Unit("yaw", Amplitude), values: [1e9])"#)).unwrap();
     let out = serpens(d).args(["sweep", "reach.ron", "--quiet"]).output().unwrap();
@@ -526,4 +577,47 @@ fn a_csv_of_dash_streams_to_standard_output_and_the_summary_to_standard_error() 
     assert_eq!(stdout.lines().count(), 1 + 251, "t = 0 to 2.5 s at 100 Hz");
     assert!(stderr.contains("mean velocity"), "the summary is on stderr: {stderr}");
     assert_eq!(leftovers(d, &[]), Vec::<String>::new(), "no file named `-`");
+}
+
+/// A scene's name becomes CSV columns (an optimization's `<scene>.<term>`):
+/// one taken from a file name with a comma or a quote is refused at load,
+/// with what to do.
+#[test]
+fn a_file_name_that_would_break_a_csv_header_is_refused_as_the_scenes_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("figure8.ron"), d.join("a,b.ron")).unwrap();
+    let text = std::fs::read_to_string(preset("figure8.ron")).unwrap();
+    assert!(text.contains("name: \"figure8\""), "figure8.ron names itself");
+    std::fs::write(d.join("a,b.ron"), text.replace("    name: \"figure8\",\n", "")).unwrap();
+    let (code, line) = failure(serpens(d).args(["check", "a,b.ron"]).output().unwrap());
+    assert_eq!(code, 2, "{line}");
+    assert!(line.contains("name: `a,b` must not contain ','") && line.contains("give it one"), "{line}");
+}
+
+/// `--resume` keeps only rows that are runs of this sweep: a table with the
+/// same header but other axis values (another grid, a grid grown along one
+/// axis of two) is refused, not taken as done.
+#[test]
+fn resume_refuses_the_table_of_another_grid_with_the_same_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(preset("sidewinding.ron"), d.join("s.ron")).unwrap();
+    let grid = |yaw: &str, pitch: &str| {
+        format!(
+            r#"(scene: "s.ron", duration: 2.5, physics: false, axes: [(target: Unit("yaw", Amplitude), values: [{yaw}]), (target: Unit("pitch", Amplitude), values: [{pitch}])])"#
+        )
+    };
+    std::fs::write(d.join("grid.ron"), grid("0.5, 0.6", "0.2")).unwrap();
+    let out = serpens(d).args(["sweep", "grid.ron", "--quiet", "--csv", "t.csv"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The pitch axis grown: run 1 is now (0.5, 0.3), not (0.6, 0.2).
+    std::fs::write(d.join("grid.ron"), grid("0.5, 0.6", "0.2, 0.3")).unwrap();
+    let before = std::fs::read(d.join("t.csv")).unwrap();
+    let out =
+        serpens(d).args(["sweep", "grid.ron", "--quiet", "--csv", "t.csv", "--resume"]).output().unwrap();
+    let (code, line) = failure(out);
+    assert_eq!(code, 2, "{line}");
+    assert!(line.contains("is run 1 with (0.6, 0.2), but this sweep's run 1 is (0.5, 0.3)"), "{line}");
+    assert_eq!(std::fs::read(d.join("t.csv")).unwrap(), before, "the table is left as it was");
 }

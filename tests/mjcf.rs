@@ -71,7 +71,8 @@ print('mujoco', m.njnt - 1, m.nu, m.nbody - 1, '%.4f' % m.jnt_range[1][1])
 #[test]
 fn a_hostile_scene_name_is_escaped_and_stays_a_literal_name() {
     let dir = tempfile::tempdir().unwrap();
-    let name = r#"a"/><include file="/etc/passwd"/><x y="&<'--"#;
+    // (A `"` or `,` is refused at load: names become CSV columns.)
+    let name = r#"a'/><include file='/etc/passwd'/><x y='&<>--"#;
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"))
         .unwrap()
         .replacen("name: \"sidewinding\"", &format!("name: {name:?}"), 1);

@@ -183,10 +183,12 @@ fn bad_optimization_files_are_refused_with_their_field() {
     let good = std::fs::read_to_string(optimization(d, 2)).unwrap();
     let cases = [
         ("range: (0.3, 1.0)", "range: (1.0, 0.3)", "axes[0].range: must have lo < hi, got (1, 0.3)"),
+        ("Unit(\"yaw\", Amplitude)", "Unit(\"roll\", Amplitude)", "axes[0].target: unknown unit `roll` (in "),
+        // A target that exists but cannot move is refused as a transition's is.
         (
             "Unit(\"yaw\", Amplitude)",
-            "Unit(\"roll\", Amplitude)",
-            "axes[0].target: Unit(\"roll\", Amplitude) names nothing in",
+            "Joint(\"yaw\", 0, Lag)",
+            "axes[0].target: joint 0 has no previous joint in its unit",
         ),
         ("(Speed, 1.0)", "(Speed, 0.0)", "objective[0].1: a weight must be a finite number ≠ 0"),
         ("population: 6", "population: 1", "population: must be 2 … 10000, got 1"),
@@ -204,5 +206,48 @@ fn bad_optimization_files_are_refused_with_their_field() {
         assert!(stderr.starts_with("error: ") && stderr.contains(expected), "{to}: {stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
         assert!(!d.join("bad/log.csv").exists(), "{to}: a log of a refused search");
+    }
+}
+
+/// Every output is checked before the search runs, and the best scenes'
+/// names built from a scene's name stay one file in `--out`, whatever the
+/// name (`..`, `/`, 300 characters).
+#[test]
+fn outputs_are_checked_before_the_search_and_odd_scene_names_stay_in_the_output_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let quick = optimization(d, 1);
+    // An output directory that is a file: refused at once, nothing evaluated.
+    std::fs::write(d.join("taken"), "").unwrap();
+    let started = std::time::Instant::now();
+    let out = serpens(d).arg("optimize").arg(&quick).args(["--out", "taken", "--quiet"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(started.elapsed().as_secs() < 5, "refused only after {:?}", started.elapsed());
+    // A best scene's path taken by a directory: refused before the search
+    // (it used to run the whole search and then fail to write), nothing left.
+    std::fs::create_dir_all(d.join("out2/best_sidewinding.ron")).unwrap();
+    let started = std::time::Instant::now();
+    let out = serpens(d).arg("optimize").arg(&quick).args(["--out", "out2", "--quiet"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("best_sidewinding.ron"), "{stderr}");
+    assert!(started.elapsed().as_secs() < 5, "refused only after {:?}", started.elapsed());
+    assert_eq!(std::fs::read_dir(d.join("out2")).unwrap().count(), 1, "only the directory that was there");
+    let text = std::fs::read_to_string(d.join("s.ron")).unwrap();
+    for name in ["../../escape", &"n".repeat(300)] {
+        std::fs::write(d.join("s.ron"), text.replace("name: \"sidewinding\"", &format!("name: \"{name}\"")))
+            .unwrap();
+        let out_dir = d.join("out");
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let out = serpens(d).arg("optimize").arg(&quick).args(["--out", "out", "--quiet"]).output().unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let mut files: Vec<String> = std::fs::read_dir(&out_dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        files.sort();
+        assert_eq!(files.len(), 3, "{files:?}");
+        assert!(files.iter().any(|f| f.starts_with("best_") && f.ends_with(".ron")), "{files:?}");
+        assert!(!d.parent().unwrap().join("escape.ron").exists());
     }
 }

@@ -194,6 +194,15 @@ fn bad_terrain_is_refused_with_its_field_path() {
     assert!(e.contains("ground.surface.file:") && e.contains("missing.csv: cannot read"), "{e}");
     let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n0,NaN,0\n")]);
     assert!(e.contains("g.csv: line 2, column 2: a height must be finite, got NaN"), "{e}");
+    // Finite heights that overflow once scaled are refused, never written as `inf`.
+    let e = load(
+        r#"(surface: Heights(file: "g.csv", cell: 0.1, scale: 1e300))"#,
+        &[("g.csv", "0,0,0\n0,1e10,0\n")],
+    );
+    assert!(
+        e.contains("ground.surface.file:") && e.contains("g.csv: row 2, column 2: the height times `scale`"),
+        "{e}"
+    );
     let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n0,0\n")]);
     assert!(e.contains("line 2 has 2 heights, the first row 3: the grid must be rectangular"), "{e}");
     let e = load(r#"(surface: Heights(file: "g.csv", cell: 0.1))"#, &[("g.csv", "0,0,0\n")]);

@@ -232,7 +232,18 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let out = args.out.clone().unwrap_or_else(|| Path::new("runs/optimize").join(&stem));
     std::fs::create_dir_all(&out).map_err(|e| bad_input(format!("{}: cannot create: {e}", out.display())))?;
     let log = out.join("log.csv");
-    let bests: Vec<PathBuf> = opt.scenes.iter().map(|s| out.join(format!("best_{}.ron", s.name))).collect();
+    let bests: Vec<PathBuf> =
+        opt.scenes.iter().map(|s| out.join(format!("best_{}.ron", file_component(&s.name)))).collect();
+    for (i, best) in bests.iter().enumerate() {
+        if let Some(j) = bests[..i].iter().position(|b| b == best) {
+            return Err(bad_input(format!(
+                "scenes `{}` and `{}` would both write {}: give one of them another `name:`",
+                opt.scenes[j].name,
+                opt.scenes[i].name,
+                best.display()
+            )));
+        }
+    }
     let chart = out.join("progress.png");
     let outputs: Vec<(&str, &Path)> = std::iter::once(("the log", log.as_path()))
         .chain(bests.iter().map(|b| ("a best scene", b.as_path())))
@@ -249,7 +260,8 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let index = |g: usize, c: usize| if g == 0 { 0 } else { 1 + (g - 1) * lambda + c };
     let header = header(&opt);
     let (kept, leftovers) = if args.resume {
-        resumed_rows("optimization", &log, &header, &(0..evaluations).collect::<Vec<usize>>())?
+        // Each kept candidate is checked against the search's own as it is replayed.
+        resumed_rows("optimization", &log, &header, &(0..evaluations).collect::<Vec<usize>>(), |_| vec![])?
     } else {
         Default::default()
     };
@@ -259,6 +271,11 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
         .build()
         .map_err(|e| run_failure(format!("cannot start worker threads: {e}")))?;
     let sink = OutputFile::create(&log).map_err(bad_input)?;
+    // Every output is opened (its hidden temporary created beside it) before
+    // the search runs: an unwritable one fails now, not after the work.
+    let mut best_files: Vec<OutputFile> =
+        bests.iter().map(|b| OutputFile::create(b).map_err(bad_input)).collect::<Result<_, _>>()?;
+    let chart_file = OutputFile::create(&chart).map_err(bad_input)?;
     let mut table = Table::new(Some(sink), &header, evaluations).map_err(run_failure)?;
     for (&i, row) in &kept {
         table.put(i, row.clone()).map_err(run_failure)?;
@@ -350,7 +367,7 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let Some(best) = &progress.best else {
         return Err(run_failure(format!("no candidate could be evaluated; {} says why", log.display())));
     };
-    for (scene, path) in opt.scenes.iter().zip(&bests) {
+    for (scene, file) in opt.scenes.iter().zip(best_files.drain(..)) {
         let text = scene.to_ron_with(&opt.parameters(&best.values)).map_err(run_failure)?;
         let header = format!(
             "// best_{} — {} with the best parameters `serpens optimize {}` found\n\
@@ -362,7 +379,7 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
             best.generation,
             best.candidate,
         );
-        write_file(path, format!("{header}{text}\n").as_bytes())?;
+        write_file(file, format!("{header}{text}\n").as_bytes())?;
     }
     let generations: Vec<f64> = (0..=opt.generations).map(|g| g as f64).collect();
     let series = [
@@ -383,7 +400,7 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
         (1200, 700),
     )
     .map_err(run_failure)?;
-    write_file(&chart, &png)?;
+    write_file(chart_file, &png)?;
     if !args.quiet {
         emit(&summary(
             &opt,
@@ -397,11 +414,28 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Write `bytes` to `path` atomically.
-fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let mut file = OutputFile::create(path).map_err(bad_input)?;
+/// Write `bytes` to an output opened before the search, and move it into place.
+fn write_file(mut file: OutputFile, bytes: &[u8]) -> Result<(), Failure> {
     file.write_all(bytes).map_err(run_failure)?;
     file.finish().map_err(run_failure)
+}
+
+/// A scene's name as one file-name component of `best_<name>.ron`: path
+/// separators and control characters become `_`, a leading `.` too (no
+/// `..`, no hidden file), and at most 200 bytes of it (room for the rest of
+/// the name and its temporary within the filesystem's 255).
+fn file_component(name: &str) -> String {
+    let mut component: String =
+        name.chars().map(|c| if c == '/' || c == '\\' || c.is_control() { '_' } else { c }).collect();
+    if component.starts_with('.') {
+        component.replace_range(..1, "_");
+    }
+    let mut end = component.len().min(200);
+    while !component.is_char_boundary(end) {
+        end -= 1;
+    }
+    component.truncate(end);
+    component
 }
 
 /// The end-of-search summary: scores, parameters start → best, files.

@@ -268,7 +268,9 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     header.push("status".into());
     // Resumed from the finished table and from what killed runs left in temporary files.
     let (kept, leftovers) = match (&args.csv, args.resume) {
-        (Some(csv), true) => resumed_rows("sweep", csv, &header, &runs)?,
+        (Some(csv), true) => resumed_rows("sweep", csv, &header, &runs, |i| {
+            sweep.runs[i].iter().map(f64::to_string).collect()
+        })?,
         _ => Default::default(),
     };
     let out = args.csv.as_deref().map(OutputFile::create).transpose().map_err(bad_input)?;
@@ -327,10 +329,11 @@ pub(crate) fn resumed_rows(
     csv: &std::path::Path,
     header: &[String],
     runs: &[usize],
+    cells_of: impl Fn(usize) -> Vec<String>,
 ) -> Result<(std::collections::BTreeMap<usize, String>, Vec<PathBuf>), Failure> {
     let leftovers = serpens_files::leftover_partials(csv);
     let sources = csv.exists().then_some(csv).into_iter().chain(leftovers.iter().map(|p| p.as_path()));
-    Ok((earlier_rows(what, sources, &header.join(","), runs)?, leftovers))
+    Ok((earlier_rows(what, sources, &header.join(","), runs, cells_of)?, leftovers))
 }
 
 /// The end of a streamed table: the progress bar cleared, a failed write
@@ -358,17 +361,21 @@ pub(crate) fn finish_table(
 /// The rows of earlier tables of this `what` (a sweep, an optimization: same
 /// `header`; the finished table, or what a killed run left in its temporary
 /// file), by the row number in their first column; each must be one of
-/// `runs` (sorted). A last line without its newline (cut by the kill) is left out.
+/// `runs` (sorted) and, after its number, hold the cells `cells_of(run)`
+/// says that run has (a sweep's axis values: a table of the same header but
+/// another grid is not this sweep's). A last line without its newline (cut
+/// by the kill) is left out.
 pub(crate) fn earlier_rows<'a>(
     what: &str,
     tables: impl IntoIterator<Item = &'a std::path::Path>,
     header: &str,
     runs: &[usize],
+    cells_of: impl Fn(usize) -> Vec<String>,
 ) -> Result<std::collections::BTreeMap<usize, String>, Failure> {
     let mut rows = std::collections::BTreeMap::new();
     for csv in tables {
         let fail = |why: String| bad_input(format!("--resume: {}: {why}", csv.display()));
-        let text = std::fs::read_to_string(csv).map_err(|e| fail(format!("cannot read: {e}")))?;
+        let text = serpens_scene::read_table(csv).map_err(fail)?;
         let whole = match text.rfind('\n') {
             Some(end) => &text[..=end],
             None => "",
@@ -391,6 +398,16 @@ pub(crate) fn earlier_rows<'a>(
                     if runs.binary_search(&i).is_ok()
                         && line.split(',').count() == header.split(',').count() =>
                 {
+                    let expected = cells_of(i);
+                    let found: Vec<&str> = line.split(',').skip(1).take(expected.len()).collect();
+                    if found != expected {
+                        return Err(fail(format!(
+                            "line {} is run {i} with ({}), but this {what}'s run {i} is ({}): the table is another {what}'s",
+                            n + 2,
+                            found.join(", "),
+                            expected.join(", ")
+                        )));
+                    }
                     rows.insert(i, line.to_string());
                 }
                 _ => return Err(fail(format!("line {} is not a row of this {what} (or this shard)", n + 2))),

@@ -65,9 +65,29 @@ pub struct PartialFile {
     finished: bool,
 }
 
-/// The hidden temporary file of `target`'s file name written by process `pid`.
+/// The longest file name the filesystems serpens writes to accept (bytes).
+const NAME_MAX: usize = 255;
+
+/// The hidden temporary file of `target`'s file name written by process `pid`:
+/// `.NAME.partial-PID`, within [`NAME_MAX`] bytes for any PID — a name too
+/// long for that keeps its first bytes and a hash of the whole
+/// (`.NAME…~HASH.partial-PID`), so every name the filesystem accepts can be
+/// written, and the same target always gets the same temporary name.
 fn partial_name(name: &std::ffi::OsStr, pid: u32) -> String {
-    format!(".{}.partial-{pid}", name.to_string_lossy())
+    const SUFFIX: usize = ".partial-".len() + 10; // u32::MAX has 10 digits
+    let name = name.to_string_lossy();
+    let room = NAME_MAX - 1 - SUFFIX;
+    if name.len() <= room {
+        return format!(".{name}.partial-{pid}");
+    }
+    // FNV-1a: stable across runs and versions, unlike std's hasher.
+    let hash =
+        name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+    let mut keep = room - 17;
+    while !name.is_char_boundary(keep) {
+        keep -= 1;
+    }
+    format!(".{}~{hash:016x}.partial-{pid}", &name[..keep])
 }
 
 /// The temporary files of `target` left by processes that no longer run
@@ -226,6 +246,24 @@ mod tests {
         let (ours, _file) = PartialFile::create(&target, false).unwrap();
         assert_eq!(leftover_partials(&target), [dead]);
         drop(ours);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_name_as_long_as_the_filesystem_allows_is_written_through_a_temporary_that_fits() {
+        let dir = temp_dir("long");
+        // 255 bytes, with multi-byte characters across the cut.
+        let name = format!("{}{}.csv", "é".repeat(100), "x".repeat(51));
+        assert_eq!(name.len(), NAME_MAX);
+        let target = dir.join(&name);
+        write(&target, "t\n0\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "t\n0\n");
+        let temporary = partial_name(std::ffi::OsStr::new(&name), u32::MAX);
+        assert!(temporary.len() <= NAME_MAX, "{} bytes", temporary.len());
+        assert_eq!(temporary, partial_name(std::ffi::OsStr::new(&name), u32::MAX), "stable");
+        // A killed writer's temporary of that name is found again.
+        std::fs::write(dir.join(&temporary), "t\n").unwrap();
+        assert_eq!(leftover_partials(&target), [dir.join(&temporary)]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
     use std::io::Write;

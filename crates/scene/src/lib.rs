@@ -206,6 +206,15 @@ impl Scene {
         if !errors.is_empty() {
             return Err(fail(errors));
         }
+        // A name taken from the file's stem names columns as a `name:` does.
+        if file.name.is_none()
+            && let Some(problem) = stem.as_deref().and_then(validate::unfit_for_columns)
+        {
+            return Err(fail(vec![SceneError::Semantic(SpecError {
+                path: "name".into(),
+                message: format!("{problem} (the file's name, as the scene has no `name:`; give it one)"),
+            })]));
+        }
         let name = file.name.clone().or(stem).unwrap_or_else(|| "scene".into());
         let dt = file.simulation.dt;
         let unstable = |path: String, network: &NetworkSpec| {
@@ -279,13 +288,11 @@ impl Scene {
                     message,
                 })])
             };
-            let Some(target) = resolve_target(&scene.file, &p.target) else {
-                return Err(at("target", format!("{:?} names nothing in this scene", p.target)));
-            };
+            let target = scene.resolve(&p.target).map_err(|m| at("target", m))?;
             if let Some(problem) = validate::value_problem(&p.target, p.value) {
                 return Err(at("value", problem));
             }
-            scene = scene.with_parameter(target, p.value).map_err(|m| at("target", m))?;
+            scene.set_parameter(target, p.value).map_err(|m| at("target", m))?;
         }
         Ok(scene)
     }
@@ -342,6 +349,15 @@ impl Scene {
         &self.robots[0].network
     }
 
+    /// The parameter `named` names in the (first) robot's network, or why it
+    /// names nothing or cannot move (an unknown unit, joint or coupling, a
+    /// pair parameter of joint 0, a harmonic a joint lacks): the one check
+    /// behind `parameters`, sweep axes and optimization axes, the rules the
+    /// network's own transitions follow ([`NetworkSpec::resolve`]).
+    pub fn resolve(&self, named: &NamedParameter) -> Result<TransitionTarget, String> {
+        self.network().resolve(named)
+    }
+
     /// The (first) robot's body, resolved: joint order, axes, links, motors, friction.
     pub fn body(&self) -> &BodySpec {
         &self.robots[0].body
@@ -358,15 +374,24 @@ impl Scene {
     /// belongs to would be ambiguous.
     pub fn with_parameter(&self, target: TransitionTarget, value: f64) -> Result<Scene, String> {
         let mut scene = self.clone();
-        let [robot] = scene.robots.as_mut_slice() else {
+        scene.set_parameter(target, value)?;
+        Ok(scene)
+    }
+
+    /// [`Self::with_parameter`] in place: a scene's `parameters` are applied
+    /// one after the other without a copy of the scene each (linear in their
+    /// number).
+    fn set_parameter(&mut self, target: TransitionTarget, value: f64) -> Result<(), String> {
+        if self.robots.len() != 1 {
             return Err(self.several_robots("a parameter is set only in a scene of one robot"));
-        };
-        let network = &mut robot.network;
+        }
+        let dt = self.simulation().dt;
+        let network = &mut self.robots[0].network;
         if !network.set_parameter(target, value) {
             return Err(format!("{target:?} names nothing in this scene"));
         }
         network.validate().map_err(|e| e.to_string())?;
-        let (dt, max_dt) = (self.simulation().dt, network.max_stable_dt());
+        let max_dt = network.max_stable_dt();
         if dt > max_dt {
             let (value, dt, max_dt) = (
                 serpens_model::readable(value),
@@ -375,7 +400,7 @@ impl Scene {
             );
             return Err(format!("with {value}, dt = {dt} s is unstable (RK4 needs dt ≤ {max_dt} s)"));
         }
-        Ok(scene)
+        Ok(())
     }
 
     /// "`origin` places N robots; `why`": why a command that varies one
@@ -407,7 +432,22 @@ pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 /// or socket) of at most [`MAX_INPUT_BYTES`], UTF-8, a leading byte-order mark
 /// skipped. Errors say what is wrong, without the path.
 pub fn read_input(path: &Path) -> Result<String, String> {
-    let bytes = read_input_bytes(path)?;
+    read_text_at_most(path, MAX_INPUT_BYTES)
+}
+
+/// Largest table `--resume` reads back (a sweep's or an optimization's log), in bytes.
+pub const MAX_TABLE_BYTES: u64 = 1 << 30;
+
+/// A table to resume from, read as every input is (a regular file, UTF-8),
+/// up to [`MAX_TABLE_BYTES`]: a FIFO, a device or a link to one is refused
+/// at once instead of hanging or reading without end.
+pub fn read_table(path: &Path) -> Result<String, String> {
+    read_text_at_most(path, MAX_TABLE_BYTES)
+}
+
+/// The UTF-8 text of a regular file of at most `max` bytes (a BOM dropped).
+fn read_text_at_most(path: &Path, max: u64) -> Result<String, String> {
+    let bytes = read_bytes_at_most(path, max)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let bytes = e.as_bytes();
@@ -425,6 +465,11 @@ pub fn read_input(path: &Path) -> Result<String, String> {
 /// The bytes of an input file, refused (with why) if it is not a regular
 /// file or longer than [`MAX_INPUT_BYTES`].
 pub fn read_input_bytes(path: &Path) -> Result<Vec<u8>, String> {
+    read_bytes_at_most(path, MAX_INPUT_BYTES)
+}
+
+/// The bytes of a regular file of at most `max` bytes, or why not.
+fn read_bytes_at_most(path: &Path, max: u64) -> Result<Vec<u8>, String> {
     use std::io::Read as _;
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
     if meta.is_dir() {
@@ -433,15 +478,15 @@ pub fn read_input_bytes(path: &Path) -> Result<Vec<u8>, String> {
     if !meta.is_file() {
         return Err("is not a regular file (a pipe, device or socket): name a file".into());
     }
-    let too_large = |size: u64| format!("is {size} bytes long; an input may have at most {MAX_INPUT_BYTES}");
-    if meta.len() > MAX_INPUT_BYTES {
+    let too_large = |size: u64| format!("is {size} bytes long; an input may have at most {max}");
+    if meta.len() > max {
         return Err(too_large(meta.len()));
     }
     let mut bytes = Vec::new();
     std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
+        .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
         .map_err(|e| format!("cannot read: {e}"))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
+    if bytes.len() as u64 > max {
         return Err(too_large(bytes.len() as u64));
     }
     Ok(bytes)
@@ -531,6 +576,20 @@ fn read_heights(
             "{}: {n_rows} × {columns} heights; a heightfield needs at least 2 × 2",
             path.display()
         )));
+    }
+    // After scaling, every height must still be a number the physics (f32)
+    // and an exported MJCF can hold: a finite height times a large `scale`
+    // overflows.
+    for (r, row) in rows.iter().enumerate() {
+        if let Some((c, h)) = row.iter().enumerate().find(|(_, h)| !(**h as f32).is_finite()) {
+            return Err(semantic(format!(
+                "{}: row {}, column {}: the height times `scale` ({scale}) is {h}, beyond ±{:e} (single precision)",
+                path.display(),
+                r + 1,
+                c + 1,
+                f32::MAX
+            )));
+        }
     }
     let origin = [-((columns - 1) as f64) * cell / 2.0, -((n_rows - 1) as f64) * cell / 2.0];
     Ok(Heightfield { rows: n_rows, columns, cell, origin, heights: rows.concat() })

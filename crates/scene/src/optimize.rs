@@ -29,7 +29,7 @@ use serpens_model::network::SpecError;
 use serpens_model::network::TransitionTarget;
 
 use crate::sweep::label;
-use crate::{NamedParameter, ParameterSettings, Scene, SceneError, SceneErrors, parse_ron, resolve_target};
+use crate::{NamedParameter, ParameterSettings, Scene, SceneError, SceneErrors, parse_ron};
 
 /// Most evaluations (generations × population × scenes) an optimization may ask for.
 pub const MAX_EVALUATIONS: usize = 1_000_000;
@@ -219,16 +219,16 @@ impl Optimization {
         }
         let mut axes = Vec::new();
         for (i, axis) in file.axes.iter().enumerate() {
-            let targets: Vec<Option<TransitionTarget>> =
-                scenes.iter().map(|s| resolve_target(&s.file, &axis.target)).collect();
-            for (scene, target) in scenes.iter().zip(&targets) {
-                if target.is_none() {
-                    err(
-                        format!("axes[{i}].target"),
-                        format!("{:?} names nothing in {}", axis.target, scene.origin),
-                    );
-                }
-            }
+            let targets: Vec<Option<TransitionTarget>> = scenes
+                .iter()
+                .map(|scene| match scene.resolve(&axis.target) {
+                    Ok(target) => Some(target),
+                    Err(problem) => {
+                        err(format!("axes[{i}].target"), format!("{problem} (in {})", scene.origin));
+                        None
+                    }
+                })
+                .collect();
             let (lo, hi) = axis.range;
             for (field, v) in [("range.0", lo), ("range.1", hi)] {
                 if let Some(problem) = crate::validate::value_problem(&axis.target, v) {

@@ -25,7 +25,7 @@ use serpens_model::network::TransitionTarget;
 
 use serpens_model::random::SplitMix64;
 
-use crate::{NamedParameter, Scene, SceneError, SceneErrors, parse_ron, resolve_target};
+use crate::{NamedParameter, Scene, SceneError, SceneErrors, parse_ron};
 
 /// Most runs a sweep may have (grid or samples).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -146,12 +146,9 @@ impl Sweep {
         }
         let mut axes = Vec::new();
         for (i, axis) in file.axes.iter().enumerate() {
-            match resolve_target(&base.file, &axis.target) {
-                Some(t) => axes.push((label(&axis.target), t)),
-                None => err(
-                    format!("axes[{i}].target"),
-                    format!("{:?} names nothing in {}", axis.target, base.origin),
-                ),
+            match base.resolve(&axis.target) {
+                Ok(t) => axes.push((label(&axis.target), t)),
+                Err(problem) => err(format!("axes[{i}].target"), format!("{problem} (in {})", base.origin)),
             }
             // Each value as the scene's own field would be checked.
             let range = axis.range.map(|(lo, hi)| [("range.0", lo), ("range.1", hi)]);

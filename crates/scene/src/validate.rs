@@ -109,7 +109,7 @@ pub(crate) fn joint_order(file: &SceneFile) -> Vec<usize> {
 /// Why a unit or robot name cannot name CSV columns (`rgl.<unit>.theta`,
 /// `<robot>.…`), if it cannot: a comma, a quote or a line break would
 /// split or break the header.
-fn unfit_for_columns(name: &str) -> Option<String> {
+pub(crate) fn unfit_for_columns(name: &str) -> Option<String> {
     name.chars().find(|c| matches!(c, ',' | '"') || c.is_control()).map(|c| {
         let what = if c.is_control() { "a control character " } else { "" };
         format!(
@@ -132,9 +132,10 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     if let Some(name) = &file.name {
         if name.trim().is_empty() {
             p.add("name", "must not be empty");
-        } else if let Some(c) = name.chars().find(|c| c.is_control()) {
-            // The scene's name is printed and names the recording (not a CSV column).
-            p.add("name", format!("`{}` must not contain a control character {c:?}", name.escape_debug()));
+        } else if let Some(problem) = unfit_for_columns(name) {
+            // The scene's name is printed, names the recording and, in an
+            // optimization's log, its columns (`<scene>.<term>`).
+            p.add("name", problem);
         }
     }
     let total_joints = file.units.iter().map(|u| u.joints).fold(0usize, usize::saturating_add);
