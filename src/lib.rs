@@ -67,12 +67,12 @@ pub use serpens_sim as sim;
 pub use serpens_telemetry as telemetry;
 
 mod plugins;
-pub use plugins::{ExitOnFaultPlugin, SerpensPlugins};
+pub use plugins::{ExitOnFaultPlugin, NEVER_STEPPED_AFTER, NeverStepped, SerpensPlugins};
 
 /// The plugins, the model's types, spawning and run-time control, and
 /// `bevy_ecs`'s own prelude.
 pub mod prelude {
-    pub use crate::{ExitOnFaultPlugin, SerpensPlugins};
+    pub use crate::{ExitOnFaultPlugin, NeverStepped, SerpensPlugins};
     pub use bevy_app::PluginGroup;
     pub use bevy_ecs::prelude::*;
     pub use serpens_cpg::prelude::*;
@@ -81,11 +81,13 @@ pub mod prelude {
     pub use serpens_model::prelude::*;
     #[cfg(feature = "physics")]
     pub use serpens_physics::{
-        JointLookup, JointState, PhysicsFaulted, PhysicsPlugin, PhysicsSystems, Placement, Robot,
-        RobotMetrics, spawn_robot, spawn_robot_at,
+        JointLookup, JointState, LinkPose, PhysicsFaulted, PhysicsPlugin, PhysicsSystems, Placement, Robot,
+        RobotLinks, RobotMetrics, head_pose, spawn_robot, spawn_robot_at,
     };
     #[cfg(feature = "scene")]
     pub use serpens_scene::Scene;
     #[cfg(feature = "physics")]
-    pub use serpens_sim::{SceneEntities, Simulation, SpawnSceneExt, spawn_scene};
+    pub use serpens_sim::{
+        SceneEntities, Simulation, SpawnError, SpawnSceneExt, spawn_scene, spawn_scene_at,
+    };
 }

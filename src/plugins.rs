@@ -68,16 +68,46 @@ impl PluginGroup for SerpensPlugins {
 
 /// Ends the app with an error ([`AppExit`] code 1) when the CPG or the
 /// physics stops, so that `App::run` does not carry on silently; the
-/// fault's message is printed to stderr.
+/// fault's message is printed to stderr. It also says, once, when the
+/// simulation has not stepped in [`NEVER_STEPPED_AFTER`] app updates — the
+/// schedule it runs in never runs (e.g. `FixedUpdate` without bevy_time's
+/// `TimePlugin`): [`NeverStepped`], and a warning on stderr.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ExitOnFaultPlugin;
+
+/// App updates without a simulation step after which [`ExitOnFaultPlugin`]
+/// says that the simulation's schedule does not run.
+pub const NEVER_STEPPED_AFTER: u32 = 100;
+
+/// The simulation has not stepped in this many app updates: its schedule
+/// (`CpgPlugin::in_schedule`) never runs.
+#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NeverStepped(pub u32);
 
 impl Plugin for ExitOnFaultPlugin {
     fn build(&self, app: &mut App) {
         // Registered here too, so that disabling a plugin of the group leaves a valid app.
         app.add_message::<CpgFaulted>().add_systems(Last, exit_on_cpg_fault);
+        app.add_message::<NeverStepped>().add_systems(Last, say_if_never_stepped);
         #[cfg(feature = "physics")]
         app.add_message::<serpens_physics::PhysicsFaulted>().add_systems(Last, exit_on_physics_fault);
+    }
+}
+
+fn say_if_never_stepped(
+    clock: Option<Res<serpens_cpg::SimClock>>,
+    mut updates: Local<u32>,
+    mut said: MessageWriter<NeverStepped>,
+) {
+    if clock.is_some_and(|c| c.steps() > 0) || *updates > NEVER_STEPPED_AFTER {
+        return;
+    }
+    *updates += 1;
+    if *updates == NEVER_STEPPED_AFTER {
+        eprintln!(
+            "warning: {NEVER_STEPPED_AFTER} app updates and the simulation has not stepped: the schedule it runs in never runs (FixedUpdate needs bevy_time's TimePlugin, or run it yourself)"
+        );
+        said.write(NeverStepped(*updates));
     }
 }
 

@@ -385,3 +385,53 @@ fn the_readmes_embedding_lines_are_the_dependent_crates_that_ci_builds() {
     // Outside the workspace: its own root, not a member of this one.
     assert!(cargo.contains("\n[workspace]\n"));
 }
+
+/// A second scene in a world: at a placement of its own (not on top of the
+/// first robot, which is refused), on the same terrain (another terrain
+/// under robots already there is refused, not silently swapped).
+#[test]
+fn a_second_scene_is_placed_beside_the_first_and_never_swaps_the_terrain() {
+    let scene = preset("sidewinding");
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    CpgPlugin::new(scene.simulation().dt).add_to(&mut world, &mut schedule);
+    PhysicsPlugin.add_to(&mut world, &mut schedule);
+    let first = spawn_scene(&mut world, &scene).unwrap();
+    let entities = world.entities().len();
+    let refused = spawn_scene(&mut world, &scene).unwrap_err();
+    assert!(matches!(refused, SpawnError::Overlap { .. }), "{refused}");
+    assert!(refused.to_string().contains("would start inside a robot already in the world"), "{refused}");
+    assert_eq!(world.entities().len(), entities, "nothing of the refused scene stays");
+    let beside = Placement { origin: [0.0, 1.0], heading: std::f64::consts::FRAC_PI_2 };
+    let second = spawn_scene_at(&mut world, &scene, beside).unwrap();
+    let head =
+        |spawned: &SceneEntities| head_pose(&world, spawned.robots[0].robot.unwrap()).unwrap().translation;
+    assert!(head(&first)[1].abs() < 1e-6 && (head(&second)[1] - 1.0).abs() < 1e-6);
+    let slope = preset("terrain_slope");
+    let far = Placement { origin: [5.0, 5.0], heading: 0.0 };
+    assert_eq!(spawn_scene_at(&mut world, &slope, far).unwrap_err(), SpawnError::TerrainConflict);
+    assert_eq!(world.resource::<Physics>().terrain(), scene.terrain(), "the first scene's ground stays");
+}
+
+/// `FixedUpdate` with bevy_app alone never runs (it needs bevy_time's
+/// `TimePlugin`): the app says so once after `NEVER_STEPPED_AFTER` updates,
+/// instead of staying silent; in `Update` it steps and says nothing.
+#[test]
+fn a_schedule_that_never_runs_is_reported() {
+    let scene = preset("sidewinding");
+    let said = |fixed: bool| {
+        let mut app = app_for(&scene, fixed);
+        spawn_scene(app.world_mut(), &scene).unwrap();
+        let mut messages = Vec::new();
+        for _ in 0..serpens::NEVER_STEPPED_AFTER + 10 {
+            app.update();
+            let mut reader = app.world_mut().resource_mut::<Messages<NeverStepped>>();
+            messages.extend(reader.drain());
+        }
+        (messages, app.world().resource::<SimClock>().steps())
+    };
+    let (messages, steps) = said(true);
+    assert_eq!((messages, steps), (vec![NeverStepped(serpens::NEVER_STEPPED_AFTER)], 0));
+    let (messages, steps) = said(false);
+    assert_eq!((messages.len(), steps), (0, u64::from(serpens::NEVER_STEPPED_AFTER) + 10));
+}

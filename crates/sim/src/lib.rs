@@ -16,4 +16,6 @@ pub mod simulation;
 pub mod spawn;
 
 pub use simulation::{Simulation, SimulationError, step_count};
-pub use spawn::{RobotEntities, SceneEntities, SpawnError, SpawnScene, SpawnSceneExt, spawn_scene};
+pub use spawn::{
+    RobotEntities, SceneEntities, SpawnError, SpawnScene, SpawnSceneExt, spawn_scene, spawn_scene_at,
+};

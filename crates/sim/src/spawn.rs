@@ -26,7 +26,7 @@ use bevy_ecs::prelude::*;
 use serpens_cpg::{SimClock, spawn_network_at};
 use serpens_feedback::{FeedbackError, spawn_feedback};
 use serpens_model::network::SpecErrors;
-use serpens_physics::{Physics, Placement, RobotMetrics, build_robot};
+use serpens_physics::{LinkPose, Physics, Placement, RobotMetrics, build_robot, link_centre};
 use serpens_scene::Scene;
 
 /// The entities of one spawned robot.
@@ -73,6 +73,16 @@ pub enum SpawnError {
         /// What is wrong.
         error: FeedbackError,
     },
+    /// The world already holds robots on another terrain: a scene's terrain
+    /// replaces nothing under robots already there.
+    TerrainConflict,
+    /// A robot would start inside a robot already in the world.
+    Overlap {
+        /// The robot.
+        robot: String,
+        /// The nearest existing link centre to one of its links (m).
+        distance: f64,
+    },
 }
 
 impl std::fmt::Display for SpawnError {
@@ -87,6 +97,13 @@ impl std::fmt::Display for SpawnError {
             ),
             SpawnError::Network { errors, .. } => write!(f, "{errors}"),
             SpawnError::Feedback { error, .. } => write!(f, "{error}"),
+            SpawnError::TerrainConflict => f.write_str(
+                "the world's robots stand on another terrain: spawn scenes of one terrain into one world",
+            ),
+            SpawnError::Overlap { robot, distance } => write!(
+                f,
+                "robot `{robot}` would start inside a robot already in the world (link centres {distance:.3} m apart): place it elsewhere with spawn_scene_at"
+            ),
         }
     }
 }
@@ -95,13 +112,43 @@ impl std::error::Error for SpawnError {}
 
 /// Spawn every robot of `scene` (see the module docs) and return their entities.
 pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<SceneEntities, SpawnError> {
+    spawn_scene_at(world, scene, Placement::default())
+}
+
+/// [`spawn_scene`] with the whole scene moved: every robot's start turned by
+/// `placement.heading` about the origin, then shifted by `placement.origin`
+/// (a second copy of a scene beside the first). Refused, with nothing
+/// spawned, if a robot would start inside one already in the world, or if
+/// the world's robots stand on another terrain.
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use serpens_cpg::CpgPlugin;
+/// use serpens_physics::{PhysicsPlugin, Placement};
+/// use serpens_sim::{SpawnError, spawn_scene, spawn_scene_at};
+///
+/// let scene = serpens_scene::presets::find("sidewinding").unwrap().scene().unwrap();
+/// let (mut world, mut schedule) = (World::new(), Schedule::default());
+/// CpgPlugin::new(scene.simulation().dt).add_to(&mut world, &mut schedule);
+/// PhysicsPlugin.add_to(&mut world, &mut schedule);
+/// spawn_scene(&mut world, &scene).unwrap();
+/// // The same spot again: refused.
+/// assert!(matches!(spawn_scene(&mut world, &scene), Err(SpawnError::Overlap { .. })));
+/// // A metre to the side: a second robot.
+/// spawn_scene_at(&mut world, &scene, Placement { origin: [0.0, 1.0], heading: 0.0 }).unwrap();
+/// ```
+pub fn spawn_scene_at(
+    world: &mut World,
+    scene: &Scene,
+    placement: Placement,
+) -> Result<SceneEntities, SpawnError> {
     let physics = world.contains_resource::<Physics>();
     let robots: Vec<(Entity, Option<Entity>)> = scene
         .robots()
         .iter()
         .map(|_| (world.spawn_empty().id(), physics.then(|| world.spawn_empty().id())))
         .collect();
-    let spawned = spawn_scene_into(world, scene, &robots);
+    let spawned = spawn_scene_into(world, scene, &robots, placement);
     if spawned.is_err() {
         for &(network, robot) in &robots {
             for entity in std::iter::once(network).chain(robot) {
@@ -118,21 +165,51 @@ fn spawn_scene_into(
     world: &mut World,
     scene: &Scene,
     reserved: &[(Entity, Option<Entity>)],
+    moved: Placement,
 ) -> Result<SceneEntities, SpawnError> {
     let dt = world.get_resource::<SimClock>().ok_or(SpawnError::NoClock)?.dt();
     if dt != scene.simulation().dt {
         return Err(SpawnError::StepMismatch { scene: scene.simulation().dt, world: dt });
+    }
+    // Each robot's start, the whole scene turned and shifted by `moved`.
+    let (sin, cos) = moved.heading.sin_cos();
+    let placements: Vec<Placement> = scene
+        .robots()
+        .iter()
+        .map(|r| {
+            let [x, y] = r.origin;
+            Placement {
+                origin: [moved.origin[0] + cos * x - sin * y, moved.origin[1] + sin * x + cos * y],
+                heading: r.heading + moved.heading,
+            }
+        })
+        .collect();
+    if let Some(physics) = world.get_resource::<Physics>() {
+        if physics.robot_count() > 0 && physics.terrain() != scene.terrain() {
+            return Err(SpawnError::TerrainConflict);
+        }
+        let existing: Vec<[f64; 3]> =
+            world.iter_entities().filter_map(|e| e.get::<LinkPose>()).map(|p| p.translation).collect();
+        for (r, &placement) in scene.robots().iter().zip(&placements) {
+            let nearest = (0..r.body.link_count())
+                .map(|i| link_centre(&r.body, placement, i))
+                .flat_map(|(x, y)| existing.iter().map(move |p| (p[0] - x).hypot(p[1] - y)))
+                .fold(f64::INFINITY, f64::min);
+            // Closer than a link is wide: the two bodies would start interpenetrating.
+            if nearest < r.body.link.width {
+                return Err(SpawnError::Overlap { robot: r.name.clone(), distance: nearest });
+            }
+        }
     }
     if let Some(mut physics) = world.get_resource_mut::<Physics>() {
         physics.robot_collisions = scene.simulation().robot_collisions;
         physics.set_terrain(scene.terrain().clone());
     }
     let mut robots = Vec::new();
-    for (r, &(network, robot)) in scene.robots().iter().zip(reserved) {
+    for ((r, &(network, robot)), &placement) in scene.robots().iter().zip(reserved).zip(&placements) {
         spawn_network_at(world, network, &r.network)
             .map_err(|errors| SpawnError::Network { robot: r.name.clone(), errors })?;
         if let Some(robot) = robot {
-            let placement = Placement { origin: r.origin, heading: r.heading };
             build_robot(world, robot, network, &r.body, placement);
             if let Some(mut metrics) = world.get_mut::<RobotMetrics>(robot) {
                 metrics.course = scene.course();
@@ -165,7 +242,7 @@ impl Command for SpawnScene {
                 }
             }
         }
-        spawn_scene_into(world, &self.scene, &reserved).map(|_| ())
+        spawn_scene_into(world, &self.scene, &reserved, Placement::default()).map(|_| ())
     }
 }
 

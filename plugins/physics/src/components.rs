@@ -45,6 +45,34 @@ impl RobotLinks {
     pub fn entities(&self) -> &[Entity] {
         &self.0
     }
+
+    /// The head link (the first), whose [`LinkPose`] is the robot's head pose.
+    pub fn head(&self) -> Option<Entity> {
+        self.0.first().copied()
+    }
+}
+
+/// The pose and velocity of `robot`'s head link after the last step (or as
+/// placed), the most common thing a user reads: `None` if `robot` is not a
+/// robot.
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use serpens_cpg::{CpgPlugin, spawn_network};
+/// use serpens_model::body::BodySpec;
+/// use serpens_physics::{Placement, PhysicsPlugin, head_pose, spawn_robot_at};
+///
+/// let (mut world, mut schedule) = (World::new(), Schedule::default());
+/// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+/// PhysicsPlugin.add_to(&mut world, &mut schedule);
+/// let network = spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+/// let body = BodySpec::interleaved(&[2, 2], &[serpens_model::body::PITCH_AXIS, serpens_model::body::YAW_AXIS]);
+/// let robot = spawn_robot_at(&mut world, network, &body, Placement { origin: [1.0, 2.0], heading: 0.0 });
+/// let head = head_pose(&world, robot).unwrap();
+/// assert!((head.translation[0] - 1.0).abs() < 1e-6 && (head.translation[1] - 2.0).abs() < 1e-6);
+/// ```
+pub fn head_pose(world: &World, robot: Entity) -> Option<LinkPose> {
+    world.get::<RobotLinks>(robot)?.head().and_then(|head| world.get::<LinkPose>(head)).copied()
 }
 
 /// The robot a joint belongs to.

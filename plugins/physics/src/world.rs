@@ -69,6 +69,11 @@ impl Physics {
         self.terrain = terrain;
     }
 
+    /// How many robots have been built in this world.
+    pub fn robot_count(&self) -> u32 {
+        self.robots
+    }
+
     /// The terrain of the world.
     pub fn terrain(&self) -> &Terrain {
         &self.terrain
