@@ -16,6 +16,12 @@ pub const MAX_JOINTS: usize = 100_000;
 /// exhaustion: each costs kilobytes in the network, the body and the kernel).
 pub const MAX_TOTAL_JOINTS: usize = 100_000;
 
+/// Most joints of a robot whose joints are a multibody (the default): its
+/// dense mass matrix, inverse and per-link jacobians take about
+/// `127 B · joints²` (measured: 134 MB at 1 000 joints, 509 MB at 2 000), and
+/// its step time grows faster still. Longer chains run as impulse joints.
+pub const MAX_MULTIBODY_JOINTS: usize = 2_000;
+
 /// Most parameter schedules a scene's transitions may expand to: a unit's
 /// transition moves its rhythm neuron and every joint of the unit, each a
 /// schedule of about half a kilobyte, so this bounds their memory (≈ 0.5 GB)
@@ -144,6 +150,19 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         p.add(
             "units",
             format!("at most {MAX_TOTAL_JOINTS} joints in all, got {total_joints} (memory grows with each)"),
+        );
+    } else if file.simulation.physics
+        && file.body.joints == serpens_model::body::JointModel::Multibody
+        && total_joints > MAX_MULTIBODY_JOINTS
+        && file.units.iter().all(|u| u.joints <= MAX_JOINTS)
+    {
+        // Refused before the body is built: its memory grows as the square.
+        let gigabytes = 127.0 * (total_joints as f64).powi(2) / 1e9;
+        p.add(
+            "body.joints",
+            format!(
+                "a multibody of {total_joints} joints would need about {gigabytes:.1} GB (it grows as the square of the joints); at most {MAX_MULTIBODY_JOINTS}: use `joints: Impulse` for longer chains"
+            ),
         );
     }
 
