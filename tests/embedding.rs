@@ -435,3 +435,41 @@ fn a_schedule_that_never_runs_is_reported() {
     let (messages, steps) = said(false);
     assert_eq!((messages.len(), steps), (0, u64::from(serpens::NEVER_STEPPED_AFTER) + 10));
 }
+
+/// Coupled units lock to a common frequency: a change of one unit's alone
+/// pulls the pair only part of the way, while `ChangeEveryUnit` reaches the
+/// frequency it sets.
+#[test]
+fn a_frequency_change_of_every_unit_reaches_its_target_where_one_units_does_not() {
+    let spec = preset("sidewinding").network().clone();
+    let rates = |every: bool| {
+        let mut world = World::new();
+        let mut schedule = Schedule::default();
+        CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+        let root = spawn_network(&mut world, &spec).unwrap();
+        if every {
+            ChangeEveryUnit::new(UnitParameter::Frequency, 0.6, 1.0).apply_to(&mut world, root).unwrap();
+        } else {
+            let yaw = NamedParameter::Unit("yaw".into(), UnitParameter::Frequency);
+            ChangeParameter::new(yaw, 0.6, 1.0).apply_to(&mut world, root).unwrap();
+        }
+        let mut phases = |world: &mut World| -> Vec<f64> {
+            NetworkSnapshot::read(world, root).unwrap().units.iter().map(|u| u.rhythm_phase).collect()
+        };
+        for _ in 0..(8 * 240) {
+            schedule.run(&mut world);
+        }
+        let before = phases(&mut world);
+        for _ in 0..(2 * 240) {
+            schedule.run(&mut world);
+        }
+        let after = phases(&mut world);
+        after.iter().zip(&before).map(|(a, b)| (a - b) / (2.0 * std::f64::consts::TAU)).collect::<Vec<f64>>()
+    };
+    for rate in rates(true) {
+        assert!((rate - 0.6).abs() < 1e-3, "every unit changed: {rate} Hz, not 0.6");
+    }
+    for rate in rates(false) {
+        assert!((0.35..0.55).contains(&rate), "one unit changed: the pair locks in between, {rate} Hz");
+    }
+}

@@ -35,7 +35,7 @@
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::EntityCommand;
-use serpens_model::network::{NamedParameter, NetworkSpec, ScheduledTransition};
+use serpens_model::network::{NamedParameter, NetworkSpec, ScheduledTransition, UnitParameter};
 use serpens_model::transition::{Transition, TransitionShape};
 
 use crate::clock::SimClock;
@@ -176,6 +176,92 @@ pub fn transitions(
             ParameterTransition::new(target, parameter, transition)
         })
         .collect()
+}
+
+/// A run-time change of one parameter of every unit of the network together,
+/// with one curve and one start: one [`ChangeParameter`] per unit. For the
+/// frequency of coupled units, which lock to a common frequency — moving one
+/// unit's alone pulls the pair only part of the way there.
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use serpens_cpg::prelude::*;
+/// use serpens_model::prelude::*;
+///
+/// let (mut world, mut schedule) = (World::new(), Schedule::default());
+/// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+/// let root = spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
+/// let transitions = ChangeEveryUnit::new(UnitParameter::Frequency, 0.6, 2.0).apply_to(&mut world, root).unwrap();
+/// assert_eq!(transitions.len(), 2 * (1 + 2), "both units: the RGL neuron and two PGL neurons each");
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChangeEveryUnit {
+    /// The parameter, of every unit.
+    pub parameter: UnitParameter,
+    /// Its new value.
+    pub to: f64,
+    /// `D` (s).
+    pub duration: f64,
+    /// The curve (default: the sigmoid, as [`ChangeParameter`]).
+    pub shape: TransitionShape,
+    /// When it starts (default [`Start::Now`]).
+    pub start: Start,
+}
+
+impl ChangeEveryUnit {
+    /// Move `parameter` of every unit to `to` over `duration` seconds, from now, on the sigmoid.
+    pub fn new(parameter: UnitParameter, to: f64, duration: f64) -> Self {
+        Self { parameter, to, duration, shape: TransitionShape::default(), start: Start::Now }
+    }
+
+    /// Start at `start` instead of now.
+    pub fn start(mut self, start: Start) -> Self {
+        self.start = start;
+        self
+    }
+
+    /// Another curve.
+    pub fn shape(mut self, shape: TransitionShape) -> Self {
+        self.shape = shape;
+        self
+    }
+
+    /// Spawn every unit's transitions in the network at `root`; returns them.
+    /// Nothing is spawned if any unit's change cannot be made.
+    pub fn apply_to(&self, world: &mut World, root: Entity) -> Result<Vec<Entity>, ControlError> {
+        let Some(SpawnedFrom(spec)) = world.get::<SpawnedFrom>(root) else {
+            return Err(ControlError::NotANetwork(root));
+        };
+        let changes: Vec<ChangeParameter> = spec
+            .units
+            .iter()
+            .map(|unit| ChangeParameter {
+                parameter: NamedParameter::Unit(unit.name.clone(), self.parameter),
+                to: self.to,
+                duration: self.duration,
+                shape: self.shape,
+                start: self.start,
+            })
+            .collect();
+        for change in &changes {
+            spec.resolve(&change.parameter)
+                .map_err(|message| ControlError::Parameter { network: spec.name.clone(), message })?;
+        }
+        let mut spawned = Vec::new();
+        for change in &changes {
+            spawned.extend(change.apply_to(world, root)?);
+        }
+        Ok(spawned)
+    }
+}
+
+impl EntityCommand for ChangeEveryUnit {
+    type Out = Result<(), ControlError>;
+
+    fn apply(self, entity: EntityWorldMut) -> Result<(), ControlError> {
+        let root = entity.id();
+        self.apply_to(entity.into_world_mut(), root).map(|_| ())
+    }
 }
 
 /// From a system: `commands.entity(root).queue(change)`; an error goes to

@@ -43,7 +43,7 @@ pub mod transitions;
 
 pub use clock::{Sampler, SimClock};
 pub use components::*;
-pub use control::{ChangeParameter, ControlError, SpawnedFrom, Start};
+pub use control::{ChangeEveryUnit, ChangeParameter, ControlError, SpawnedFrom, Start};
 pub use fault::{CpgError, CpgErrorKind, CpgFault};
 pub use integrate::{apply_startup_mask, integrate_cpg};
 pub use kernel::CpgKernel;
@@ -62,8 +62,9 @@ pub use transitions::{
 pub mod prelude {
     pub use crate::components::*;
     pub use crate::{
-        ChangeParameter, CpgError, CpgErrorKind, CpgFault, CpgFaulted, CpgKernel, CpgPlugin, CpgSystems,
-        NetworkSnapshot, NeuronParameter, ParameterTransition, Sampler, SimClock, SimSchedule, SpawnNetwork,
-        SpawnNetworkExt, Start, TransitionEnded, TransitionStarted, despawn_network, spawn_network,
+        ChangeEveryUnit, ChangeParameter, CpgError, CpgErrorKind, CpgFault, CpgFaulted, CpgKernel, CpgPlugin,
+        CpgSystems, NetworkSnapshot, NeuronParameter, ParameterTransition, Sampler, SimClock, SimSchedule,
+        SpawnNetwork, SpawnNetworkExt, Start, TransitionEnded, TransitionStarted, despawn_network,
+        spawn_network,
     };
 }
