@@ -197,33 +197,27 @@ pub fn transitions(
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChangeEveryUnit {
     /// The parameter, of every unit.
-    pub parameter: UnitParameter,
-    /// Its new value.
-    pub to: f64,
-    /// `D` (s).
-    pub duration: f64,
-    /// The curve (default: the sigmoid, as [`ChangeParameter`]).
-    pub shape: TransitionShape,
-    /// When it starts (default [`Start::Now`]).
-    pub start: Start,
+    parameter: UnitParameter,
+    /// The value, duration, curve and start of every unit's change (its
+    /// unit's name replaced by each unit's in turn).
+    each: ChangeParameter,
 }
 
 impl ChangeEveryUnit {
     /// Move `parameter` of every unit to `to` over `duration` seconds, from now, on the sigmoid.
     pub fn new(parameter: UnitParameter, to: f64, duration: f64) -> Self {
-        Self { parameter, to, duration, shape: TransitionShape::default(), start: Start::Now }
+        let each = ChangeParameter::new(NamedParameter::Unit(String::new(), parameter), to, duration);
+        Self { parameter, each }
     }
 
     /// Start at `start` instead of now.
-    pub fn start(mut self, start: Start) -> Self {
-        self.start = start;
-        self
+    pub fn start(self, start: Start) -> Self {
+        Self { each: self.each.start(start), ..self }
     }
 
     /// Another curve.
-    pub fn shape(mut self, shape: TransitionShape) -> Self {
-        self.shape = shape;
-        self
+    pub fn shape(self, shape: TransitionShape) -> Self {
+        Self { each: self.each.shape(shape), ..self }
     }
 
     /// Spawn every unit's transitions in the network at `root`; returns them.
@@ -237,10 +231,7 @@ impl ChangeEveryUnit {
             .iter()
             .map(|unit| ChangeParameter {
                 parameter: NamedParameter::Unit(unit.name.clone(), self.parameter),
-                to: self.to,
-                duration: self.duration,
-                shape: self.shape,
-                start: self.start,
+                ..self.each.clone()
             })
             .collect();
         for change in &changes {
