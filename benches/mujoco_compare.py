@@ -221,34 +221,36 @@ class ScaleFriction:
             mass = model.body_mass[link]
             mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, link, velocity, 0)
             v = velocity[3:6]
-            axis = [data.xmat[link][0], data.xmat[link][3], data.xmat[link][6]]
-            total = [0.0, 0.0, 0.0]
+            axis = data.xmat[link].reshape(3, 3)[:, 0]
+            total = numpy.zeros(3)
             for i, other in contacts:
                 mujoco.mj_contactForce(model, data, i, force6)
                 normal_force = force6[0]
                 if normal_force <= 0.0:
                     continue
                 n = data.contact[i].frame[0:3]
-                along = [a - n[k] * sum(x * y for x, y in zip(axis, n)) for k, a in enumerate(axis)]
-                length = math.sqrt(sum(x * x for x in along))
+
+                def in_plane(u):
+                    return u - n * numpy.dot(u, n)
+
+                along = in_plane(axis)
                 mu_other = self.own[other]
                 mu_along, mu_across = min(self.tangential, mu_other), min(self.normal, mu_other)
-                if length < 1e-3:
+                if numpy.linalg.norm(along) < 1e-3:
+                    # The axis along the normal: no direction in the plane, μ⊥ both ways.
                     mu_along = mu_across
-                    along = [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0]
-                    along = [a - n[k] * sum(x * y for x, y in zip(along, n)) for k, a in enumerate(along)]
-                    length = math.sqrt(sum(x * x for x in along))
-                e1 = [a / length for a in along]
-                e2 = [n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]]
-                v1, v2 = (sum(x * y for x, y in zip(v, e)) for e in (e1, e2))
+                    along = in_plane(numpy.array([1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0]))
+                e1 = along / numpy.linalg.norm(along)
+                e2 = numpy.cross(n, e1)
+                v1, v2 = numpy.dot(v, e1), numpy.dot(v, e2)
                 norm = math.hypot(mu_along * v1, mu_across * v2)
                 if norm == 0.0:
                     continue
                 cap = mass / (len(contacts) * dt)
                 f1 = -math.copysign(min(normal_force * mu_along ** 2 * abs(v1) / norm, cap * abs(v1)), v1)
                 f2 = -math.copysign(min(normal_force * mu_across ** 2 * abs(v2) / norm, cap * abs(v2)), v2)
-                total = [t + f1 * a + f2 * b for t, a, b in zip(total, e1, e2)]
-            mujoco.mj_applyFT(model, data, numpy.array(total), numpy.zeros(3), data.xipos[link], link,
+                total += f1 * e1 + f2 * e2
+            mujoco.mj_applyFT(model, data, total, numpy.zeros(3), data.xipos[link], link,
                               data.qfrc_applied)
 
 
