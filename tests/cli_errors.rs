@@ -620,4 +620,14 @@ fn resume_refuses_the_table_of_another_grid_with_the_same_header() {
     assert_eq!(code, 2, "{line}");
     assert!(line.contains("is run 1 with (0.6, 0.2), but this sweep's run 1 is (0.5, 0.3)"), "{line}");
     assert_eq!(std::fs::read(d.join("t.csv")).unwrap(), before, "the table is left as it was");
+    // The same grid over an edited scene: the rows' identity is not this sweep's.
+    std::fs::write(d.join("grid.ron"), grid("0.5, 0.6", "0.2")).unwrap();
+    let edited = std::fs::read_to_string(d.join("s.ron")).unwrap().replace("weight: 80.0", "weight: 20.0");
+    std::fs::write(d.join("s.ron"), edited).unwrap();
+    let out =
+        serpens(d).args(["sweep", "grid.ron", "--quiet", "--csv", "t.csv", "--resume"]).output().unwrap();
+    let (code, line) = failure(out);
+    assert_eq!(code, 2, "{line}");
+    assert!(line.contains("line 2 (run 0) has identity") && line.contains("another scene"), "{line}");
+    assert_eq!(std::fs::read(d.join("t.csv")).unwrap(), before, "the table is left as it was");
 }

@@ -1,7 +1,8 @@
 //! Fuzzing beyond the scene loader (whose own properties live in
-//! `crates/scene/tests/properties.rs`): `plot`'s CSV input and the command
-//! line's arguments. Whatever they are given: no panic, a documented exit
-//! code, an `error:` line when it fails.
+//! `crates/scene/tests/properties.rs`): `plot`'s CSV input, the command
+//! line's arguments and the tables `sweep --resume` is offered. Whatever they
+//! are given: no panic, a documented exit code, an `error:` line when it
+//! fails; a resumed sweep ends with its own table or refuses.
 //!
 //! ```sh
 //! SERPENS_FUZZ_CASES=10000 cargo test --release --test fuzz
@@ -143,6 +144,109 @@ proptest! {
         prop_assert!(matches!(code, Some(0..=2)), "{full:?}: exit {code:?}: {stderr}");
         if code != Some(0) {
             prop_assert!(stderr.lines().any(|l| l.starts_with("error:") || l.starts_with("error: ")) || stderr.contains("Usage"), "{full:?}: {stderr}");
+        }
+    }
+}
+
+/// A 6-run sweep without physics (`grid.ron` over `s.ron`) and the tables
+/// `--resume` may be offered: its own, finished; the same grid over an
+/// edited scene (another identity); another grid of the same header.
+struct ResumeTables {
+    scene: String,
+    grid: String,
+    own: String,
+    other_scene: String,
+    other_grid: String,
+}
+
+fn resume_tables() -> &'static ResumeTables {
+    static TABLES: OnceLock<ResumeTables> = OnceLock::new();
+    TABLES.get_or_init(|| {
+        let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"))
+            .unwrap();
+        let grid = |yaw: &str| {
+            format!(
+                r#"(scene: "s.ron", duration: 2.5, physics: false, axes: [(target: Unit("yaw", Amplitude), values: [{yaw}]), (target: Unit("pitch", Amplitude), values: [0.2, 0.3])])"#
+            )
+        };
+        let table = |scene: &str, grid: &str| {
+            let dir = tempfile::tempdir().unwrap();
+            std::fs::write(dir.path().join("s.ron"), scene).unwrap();
+            std::fs::write(dir.path().join("grid.ron"), grid).unwrap();
+            let out = assert_cmd::Command::cargo_bin("serpens")
+                .unwrap()
+                .current_dir(dir.path())
+                .args(["sweep", "grid.ron", "--quiet", "--csv", "t.csv"])
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            std::fs::read_to_string(dir.path().join("t.csv")).unwrap()
+        };
+        let own_grid = grid("0.5, 0.6, 0.7");
+        ResumeTables {
+            own: table(&scene, &own_grid),
+            other_scene: table(&scene.replace("weight: 80.0", "weight: 20.0"), &own_grid),
+            other_grid: table(&scene, &grid("0.5, 0.65, 0.7")),
+            scene,
+            grid: own_grid,
+        }
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Any table made of this sweep's rows, other sweeps' rows and garbage:
+    /// `--resume` either ends with exactly the uninterrupted table or
+    /// refuses (exit 2, an `error: --resume:` line, the table untouched).
+    /// (Rows whose results were edited by hand are not in the mix: nothing
+    /// in a row tells edited results from computed ones.)
+    #[test]
+    fn a_resumed_sweep_keeps_only_its_own_rows(
+        header in prop_oneof![3 => Just(0usize), 1 => Just(1usize), 1 => Just(2usize)],
+        rows in prop::collection::vec((0usize..4, 0usize..6), 0..9),
+        cut in prop::option::of(1usize..40),
+    ) {
+        let t = resume_tables();
+        let lines = |table: &str| table.lines().map(String::from).collect::<Vec<String>>();
+        let (own, other_scene, other_grid) = (lines(&t.own), lines(&t.other_scene), lines(&t.other_grid));
+        let mut text = match header {
+            0 => own[0].clone(),
+            1 => own[0].replace(",identity", ""),
+            _ => "run,yaw.Amplitude,status".to_string(),
+        } + "\n";
+        for (source, run) in rows {
+            let row = match source {
+                0 => own[1 + run].clone(),
+                1 => other_scene[1 + run].clone(),
+                2 => other_grid[1 + run].clone(),
+                _ => format!("{run},x"),
+            };
+            text += &(row + "\n");
+        }
+        if let Some(cut) = cut {
+            text.truncate(text.len().saturating_sub(cut));
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(d.join("s.ron"), &t.scene).unwrap();
+        std::fs::write(d.join("grid.ron"), &t.grid).unwrap();
+        std::fs::write(d.join("t.csv"), &text).unwrap();
+        let out = assert_cmd::Command::cargo_bin("serpens")
+            .unwrap()
+            .current_dir(d)
+            .args(["sweep", "grid.ron", "--quiet", "--csv", "t.csv", "--resume"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let table = std::fs::read_to_string(d.join("t.csv")).unwrap();
+        match out.status.code() {
+            Some(0) => prop_assert_eq!(&table, &t.own, "resumed from {:?}", text),
+            Some(2) => {
+                prop_assert!(stderr.lines().any(|l| l.starts_with("error: --resume:")), "{stderr}");
+                prop_assert_eq!(&table, &text, "a refused table is left as it was");
+            }
+            code => prop_assert!(false, "exit {code:?}: {stderr}"),
         }
     }
 }

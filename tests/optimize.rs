@@ -75,7 +75,7 @@ fn a_quick_search_improves_on_its_start_with_the_same_log_on_one_and_two_threads
     let header = log.lines().next().unwrap();
     assert_eq!(
         header,
-        "evaluation,generation,candidate,yaw.Amplitude,pitch.Amplitude,pitch-yaw.PhaseBias,pitch.Lag,sidewinding.speed,score,status"
+        "evaluation,generation,candidate,yaw.Amplitude,pitch.Amplitude,pitch-yaw.PhaseBias,pitch.Lag,sidewinding.speed,score,identity,status"
     );
     let scores = scores(&log);
     assert_eq!(scores.len(), 1 + 3 * 6, "the start and 3 generations of 6");
@@ -174,6 +174,19 @@ fn a_search_stopped_by_sigterm_and_resumed_gives_the_uninterrupted_log() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("of other parameters than this search's"), "{stderr}");
+    // Nor the log of the same search over another scene: its identity differs.
+    let seven = std::fs::read_to_string(d.join("quick.ron")).unwrap().replace("seed: 8", "seed: 7");
+    std::fs::write(d.join("quick.ron"), seven).unwrap();
+    let icy =
+        std::fs::read_to_string(d.join("s.ron")).unwrap().replace("coefficient: 0.8", "coefficient: 0.3");
+    std::fs::write(d.join("s.ron"), icy).unwrap();
+    let before = std::fs::read(d.join("part/log.csv")).unwrap();
+    let out =
+        serpens(d).args(["optimize", "quick.ron", "--out", "part", "--resume", "--quiet"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("line 2 (run 0) has identity") && stderr.contains("another scene"), "{stderr}");
+    assert_eq!(std::fs::read(d.join("part/log.csv")).unwrap(), before, "the log is left as it was");
 }
 
 #[test]

@@ -126,23 +126,31 @@ pub fn evaluate_many(
     })
 }
 
-/// The log's header: which evaluation, the parameters, each scene's terms, the score.
+/// The log's header: which evaluation, the parameters, each scene's terms,
+/// the score, the search's identity and the status.
 fn header(opt: &Optimization) -> Vec<String> {
     let mut header = vec!["evaluation".to_string(), "generation".into(), "candidate".into()];
     header.extend(opt.axes.iter().map(|a| a.label.clone()));
     for scene in &opt.scenes {
         header.extend(opt.objective.iter().map(|(term, _)| format!("{}.{}", scene.name, term.label())));
     }
-    header.extend(["score".to_string(), "status".into()]);
+    header.extend(["score".to_string(), "identity".into(), "status".into()]);
     header
 }
 
 /// The log row of evaluation `index` (generation, candidate) at `values`.
-fn row(index: usize, (generation, candidate): (usize, usize), values: &[f64], e: &Evaluation) -> String {
+fn row(
+    index: usize,
+    (generation, candidate): (usize, usize),
+    values: &[f64],
+    e: &Evaluation,
+    identity: &str,
+) -> String {
     let mut cells = vec![index.to_string(), generation.to_string(), candidate.to_string()];
     cells.extend(values.iter().map(f64::to_string));
     cells.extend(e.terms.iter().flatten().map(f64::to_string));
     cells.push(e.score.to_string());
+    cells.push(identity.to_string());
     cells.push(e.failure.as_deref().map_or("ok".into(), |f| f.replace([',', '\n'], ";")));
     cells.join(",")
 }
@@ -168,12 +176,13 @@ fn logged_evaluation(
         cell.parse::<f64>().map_err(|_| format!("evaluation {index} of the log has `{cell}` for a number"))
     };
     let from = 3 + values.len();
+    let score = from + scenes * terms;
     let terms = (0..scenes)
         .map(|k| cells[from + k * terms..from + (k + 1) * terms].iter().map(|c| number(c)).collect())
         .collect::<Result<Vec<Vec<f64>>, String>>()?;
-    let status = cells[cells.len() - 1];
+    let status = cells[score + 2];
     let failure = (status != "ok").then(|| status.to_string());
-    Ok(Evaluation { terms, score: number(cells[cells.len() - 2])?, failure })
+    Ok(Evaluation { terms, score: number(cells[score])?, failure })
 }
 
 /// The best candidate so far: its evaluation, values, generation and index.
@@ -259,9 +268,12 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
     // Evaluation 0 is the start; evaluation 1 + (g − 1) λ + c is candidate c of generation g.
     let index = |g: usize, c: usize| if g == 0 { 0 } else { 1 + (g - 1) * lambda + c };
     let header = header(&opt);
+    // The candidates' values are not in it: each logged one is checked
+    // against the search's own as the search is replayed.
+    let identity = crate::sweep::identity(&opt.scenes, &(&opt.axes, &opt.objective, opt.duration));
     let (kept, leftovers) = if args.resume {
-        // Each kept candidate is checked against the search's own as it is replayed.
-        resumed_rows("optimization", &log, &header, &(0..evaluations).collect::<Vec<usize>>(), |_| vec![])?
+        let all: Vec<usize> = (0..evaluations).collect();
+        resumed_rows("optimization", &log, &header, &all, &identity, |_| vec![])?
     } else {
         Default::default()
     };
@@ -325,7 +337,9 @@ pub(crate) fn run(args: OptimizeArgs) -> Result<(), Failure> {
         let candidates: Vec<Vec<f64>> = todo.iter().map(|&c| values[c].clone()).collect();
         let results = evaluate_many(&opt, &candidates, &pool, &interrupted, |k, e| {
             let (c, i) = (todo[k], index(g, todo[k]));
-            if let Err(err) = table.lock().expect("no writer panics").put(i, row(i, (g, c), &values[c], e)) {
+            if let Err(err) =
+                table.lock().expect("no writer panics").put(i, row(i, (g, c), &values[c], e, &identity))
+            {
                 // A full disk: stop, say so.
                 failed.lock().expect("no writer panics").get_or_insert(err);
                 interrupted.store(true, Ordering::SeqCst);

@@ -227,7 +227,7 @@ impl Table {
 }
 
 /// Run `i`'s row: its index, axis values, metrics and status.
-fn row_of(sweep: &Sweep, i: usize, result: &RunResult) -> String {
+fn row_of(sweep: &Sweep, i: usize, result: &RunResult, identity: &str) -> String {
     let mut cells = vec![i.to_string()];
     cells.extend(sweep.runs[i].iter().map(f64::to_string));
     let (metrics, status) = match result {
@@ -243,8 +243,27 @@ fn row_of(sweep: &Sweep, i: usize, result: &RunResult) -> String {
         Err(e) => (vec![f64::NAN; METRICS.len()], e.replace([',', '\n'], ";")),
     };
     cells.extend(metrics.iter().map(f64::to_string));
+    cells.push(identity.to_string());
     cells.push(status);
     cells.join(",")
+}
+
+/// A table's `identity` column: 16 hex digits of a stable hash of what
+/// decides its rows besides their own values — the resolved `scenes` (their
+/// networks, bodies, terrain and every field, but not the path they were
+/// read from) and the command's `settings`. Another scene, robot file,
+/// terrain or duration gives another identity, and `--resume` refuses the
+/// rows it wrote.
+pub(crate) fn identity(scenes: &[serpens_scene::Scene], settings: &impl std::fmt::Debug) -> String {
+    let scenes: Vec<serpens_scene::Scene> = scenes
+        .iter()
+        .cloned()
+        .map(|mut scene| {
+            scene.origin.clear();
+            scene
+        })
+        .collect();
+    format!("{:016x}", serpens_files::stable_hash(format!("{scenes:?} {settings:?}").as_bytes()))
 }
 
 /// The `serpens sweep` command.
@@ -265,10 +284,11 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     let mut header = vec!["run".to_string()];
     header.extend(sweep.axes.iter().map(|(label, _)| label.clone()));
     header.extend(METRICS.iter().map(|m| m.to_string()));
-    header.push("status".into());
+    header.extend(["identity".to_string(), "status".into()]);
+    let identity = identity(std::slice::from_ref(&sweep.base), &(&sweep.axes, sweep.duration, sweep.physics));
     // Resumed from the finished table and from what killed runs left in temporary files.
     let (kept, leftovers) = match (&args.csv, args.resume) {
-        (Some(csv), true) => resumed_rows("sweep", csv, &header, &runs, |i| {
+        (Some(csv), true) => resumed_rows("sweep", csv, &header, &runs, &identity, |i| {
             sweep.runs[i].iter().map(f64::to_string).collect()
         })?,
         _ => Default::default(),
@@ -297,7 +317,8 @@ pub(crate) fn run(args: SweepArgs) -> Result<(), Failure> {
     let threads = args.threads.map_or(0, |t| t.min(runs.len().max(1)).min(MAX_THREADS));
     run_many(&sweep, &todo, threads, &interrupted, |k, result| {
         let i = todo[k];
-        let written = table.lock().expect("no writer panics").put(position[&i], row_of(&sweep, i, result));
+        let written =
+            table.lock().expect("no writer panics").put(position[&i], row_of(&sweep, i, result, &identity));
         if let Err(e) = written {
             // A full disk: stop, say so.
             failed.lock().expect("no writer panics").get_or_insert(e);
@@ -329,11 +350,12 @@ pub(crate) fn resumed_rows(
     csv: &std::path::Path,
     header: &[String],
     runs: &[usize],
+    identity: &str,
     cells_of: impl Fn(usize) -> Vec<String>,
 ) -> Result<(std::collections::BTreeMap<usize, String>, Vec<PathBuf>), Failure> {
     let leftovers = serpens_files::leftover_partials(csv);
     let sources = csv.exists().then_some(csv).into_iter().chain(leftovers.iter().map(|p| p.as_path()));
-    Ok((earlier_rows(what, sources, &header.join(","), runs, cells_of)?, leftovers))
+    Ok((earlier_rows(what, sources, &header.join(","), runs, identity, cells_of)?, leftovers))
 }
 
 /// The end of a streamed table: the progress bar cleared, a failed write
@@ -363,13 +385,16 @@ pub(crate) fn finish_table(
 /// file), by the row number in their first column; each must be one of
 /// `runs` (sorted) and, after its number, hold the cells `cells_of(run)`
 /// says that run has (a sweep's axis values: a table of the same header but
-/// another grid is not this sweep's). A last line without its newline (cut
-/// by the kill) is left out.
+/// another grid is not this sweep's) and, before its status, this `what`'s
+/// [`identity`] (a table of the same grid over another scene is not this
+/// sweep's either).
+/// A last line without its newline (cut by the kill) is left out.
 pub(crate) fn earlier_rows<'a>(
     what: &str,
     tables: impl IntoIterator<Item = &'a std::path::Path>,
     header: &str,
     runs: &[usize],
+    identity: &str,
     cells_of: impl Fn(usize) -> Vec<String>,
 ) -> Result<std::collections::BTreeMap<usize, String>, Failure> {
     let mut rows = std::collections::BTreeMap::new();
@@ -406,6 +431,16 @@ pub(crate) fn earlier_rows<'a>(
                             n + 2,
                             found.join(", "),
                             expected.join(", ")
+                        )));
+                    }
+                    let written_by = line.rsplit(',').nth(1).unwrap_or_default();
+                    if written_by != identity {
+                        return Err(fail(format!(
+                            "line {} (run {i}) has identity {written_by}, this {what}'s is {identity}: \
+                             it was written for another scene or other settings (a scene, robot or \
+                             terrain file or the duration changed since); run without --resume \
+                             for a new table",
+                            n + 2
                         )));
                     }
                     rows.insert(i, line.to_string());

@@ -80,14 +80,19 @@ fn partial_name(name: &std::ffi::OsStr, pid: u32) -> String {
     if name.len() <= room {
         return format!(".{name}.partial-{pid}");
     }
-    // FNV-1a: stable across runs and versions, unlike std's hasher.
-    let hash =
-        name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+    let hash = stable_hash(name.as_bytes());
     let mut keep = room - 17;
     while !name.is_char_boundary(keep) {
         keep -= 1;
     }
     format!(".{}~{hash:016x}.partial-{pid}", &name[..keep])
+}
+
+/// FNV-1a of `bytes`, `h ← (h ⊕ b) · 0x100000001b3` from `0xcbf29ce484222325`:
+/// the same for the same bytes on every run, machine and version, unlike
+/// std's hasher (names of temporary files, identities of resumable tables).
+pub fn stable_hash(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
 }
 
 /// The temporary files of `target` left by processes that no longer run
