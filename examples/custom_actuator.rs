@@ -1,7 +1,7 @@
 //! Your own actuator back-end in place of rapier: the CPG plugin alone
 //! (`SerpensPlugins` with the physics disabled), and a first-order servo
 //! model per joint that reads the final joint commands in
-//! `CpgSystems::Actuate`, where the physics plugin's motors would run.
+//! `SimSystems::Actuate`, where the physics plugin's motors would run.
 //!
 //! ```text
 //! cargo run --release --example custom_actuator
@@ -75,9 +75,9 @@ fn main() {
     app.add_systems(
         bevy_app::Update,
         (
-            attach_servos.before(CpgSystems::Actuate),
-            drive_servos.in_set(CpgSystems::Actuate),
-            measure.after(CpgSystems::Actuate),
+            attach_servos.before(SimSystems::Actuate),
+            drive_servos.in_set(SimSystems::Actuate),
+            measure.after(SimSystems::Actuate),
         ),
     );
     for _ in 0..(20 * 240) {

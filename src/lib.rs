@@ -53,6 +53,7 @@
 
 #[cfg(feature = "cli")]
 pub use serpens_cli as cli;
+pub use serpens_core as core;
 pub use serpens_cpg as cpg;
 #[cfg(feature = "physics")]
 pub use serpens_feedback as feedback;
@@ -75,6 +76,7 @@ pub mod prelude {
     pub use crate::{ExitOnFaultPlugin, NeverStepped, SerpensPlugins};
     pub use bevy_app::PluginGroup;
     pub use bevy_ecs::prelude::*;
+    pub use serpens_core::prelude::*;
     pub use serpens_cpg::prelude::*;
     #[cfg(feature = "physics")]
     pub use serpens_feedback::{FeedbackPlugin, FeedbackSystems};
@@ -88,6 +90,6 @@ pub mod prelude {
     pub use serpens_scene::Scene;
     #[cfg(feature = "physics")]
     pub use serpens_sim::{
-        SceneEntities, Simulation, SpawnError, SpawnSceneExt, spawn_scene, spawn_scene_at,
+        SceneEntities, Simulation, SimulationOptions, SpawnError, SpawnSceneExt, spawn_scene, spawn_scene_at,
     };
 }

@@ -68,10 +68,11 @@ impl PluginGroup for SerpensPlugins {
 
 /// Ends the app with an error ([`AppExit`] code 1) when the CPG or the
 /// physics stops, so that `App::run` does not carry on silently; the
-/// fault's message is printed to stderr. It also says, once, when the
-/// simulation has not stepped in [`NEVER_STEPPED_AFTER`] app updates — the
-/// schedule it runs in never runs (e.g. `FixedUpdate` without bevy_time's
-/// `TimePlugin`): [`NeverStepped`], and a warning on stderr.
+/// fault's message is logged (`log::error!`, which Bevy's `LogPlugin`
+/// prints). It also says, once, when the simulation has not stepped in
+/// [`NEVER_STEPPED_AFTER`] app updates — the schedule it runs in never runs
+/// (e.g. `FixedUpdate` without bevy_time's `TimePlugin`): [`NeverStepped`],
+/// and a `log::warn!`.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ExitOnFaultPlugin;
 
@@ -95,7 +96,7 @@ impl Plugin for ExitOnFaultPlugin {
 }
 
 fn say_if_never_stepped(
-    clock: Option<Res<serpens_cpg::SimClock>>,
+    clock: Option<Res<serpens_core::SimClock>>,
     mut updates: Local<u32>,
     mut said: MessageWriter<NeverStepped>,
 ) {
@@ -104,8 +105,8 @@ fn say_if_never_stepped(
     }
     *updates += 1;
     if *updates == NEVER_STEPPED_AFTER {
-        eprintln!(
-            "warning: {NEVER_STEPPED_AFTER} app updates and the simulation has not stepped: the schedule it runs in never runs (FixedUpdate needs bevy_time's TimePlugin, or run it yourself)"
+        log::warn!(
+            "{NEVER_STEPPED_AFTER} app updates and the simulation has not stepped: the schedule it runs in never runs (FixedUpdate needs bevy_time's TimePlugin, or run it yourself)"
         );
         said.write(NeverStepped(*updates));
     }
@@ -113,7 +114,7 @@ fn say_if_never_stepped(
 
 fn exit_on_cpg_fault(mut faults: MessageReader<CpgFaulted>, mut exit: MessageWriter<AppExit>) {
     for CpgFaulted(error) in faults.read() {
-        eprintln!("error: the CPG stopped {error}");
+        log::error!("the CPG stopped {error}");
         exit.write(AppExit::from_code(1));
     }
 }
@@ -124,7 +125,7 @@ fn exit_on_physics_fault(
     mut exit: MessageWriter<AppExit>,
 ) {
     for serpens_physics::PhysicsFaulted(error) in faults.read() {
-        eprintln!("error: physics stopped {error}");
+        log::error!("physics stopped {error}");
         exit.write(AppExit::from_code(1));
     }
 }

@@ -21,7 +21,7 @@ fn sidewinding(body_fields: &str) -> Scene {
 }
 
 fn metrics(scene: &Scene) -> MetricsSummary {
-    let mut sim = Simulation::new(scene, true).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
     while sim.time() < SECONDS - 1e-9 {
         sim.step().unwrap();
     }

@@ -47,7 +47,7 @@ fn the_plugin_group_on_fixed_update_is_bit_identical_to_the_cli_loop() {
     // Feedback included: the heading controller spawns transitions at run time.
     let scene = preset("sidewinding_heading_hold");
     let steps = 4 * 240;
-    let mut sim = Simulation::new(&scene, true).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     for _ in 0..steps {
         sim.step().unwrap();
     }
@@ -256,8 +256,8 @@ fn despawning_a_robot_despawns_its_links_joints_and_network_and_its_rapier_bodie
 }
 
 #[test]
-#[should_panic(expected = "PhysicsPlugin needs CpgPlugin added before it")]
-fn a_plugin_without_the_cpg_says_what_is_missing() {
+#[should_panic(expected = "PhysicsPlugin needs the step added before it: CpgPlugin (or SimSchedulePlugin")]
+fn a_plugin_without_the_step_says_what_is_missing() {
     App::new().add_plugins(PhysicsPlugin);
 }
 
@@ -288,7 +288,7 @@ fn the_app_example_ends_where_serpens_run_ends() {
     let scene =
         serpens::scene::Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"))
             .unwrap();
-    let mut sim = Simulation::new(&scene, true).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     sim.run(3.0).unwrap();
     let expected = sim.world().get::<RobotMetrics>(sim.robot().unwrap()).unwrap().com;
     assert_eq!(com.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), expected.map(f64::to_bits), "{out}");
@@ -453,7 +453,7 @@ fn a_frequency_change_of_every_unit_reaches_its_target_where_one_units_does_not(
             let yaw = NamedParameter::Unit("yaw".into(), UnitParameter::Frequency);
             ChangeParameter::new(yaw, 0.6, 1.0).apply_to(&mut world, root).unwrap();
         }
-        let mut phases = |world: &mut World| -> Vec<f64> {
+        let phases = |world: &mut World| -> Vec<f64> {
             NetworkSnapshot::read(world, root).unwrap().units.iter().map(|u| u.rhythm_phase).collect()
         };
         for _ in 0..(8 * 240) {

@@ -23,7 +23,7 @@ fn scene(name: &str) -> Scene {
 /// cycle-averaged heading (rad) and the COM (m). Open-loop scenes get body
 /// sensors too, so both are measured the same way.
 fn run(scene: &Scene, duration: f64) -> (Vec<(f64, f64, [f64; 2])>, Simulation) {
-    let mut sim = Simulation::new(scene, true).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
     let robot = sim.robot().unwrap();
     if sim.world().get::<BodySensors>(robot).is_none() {
         sim.world_mut().entity_mut(robot).insert(BodySensors::new(1.0 / scene.network().units[0].frequency));

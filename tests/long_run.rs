@@ -32,7 +32,7 @@ fn record_an_hour(no_footer: bool) -> (Vec<u64>, u64) {
     let scene = Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("hour.rrd");
-    let mut sim = Simulation::new(&scene, true).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     let options = RecordingOptions {
         name: scene.name.clone(),
         file: Some(rrd.clone()),

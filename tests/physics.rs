@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serpens::physics::{MetricsSummary, Physics, PhysicsFault};
 use serpens::scene::Scene;
-use serpens::sim::Simulation;
+use serpens::sim::{Simulation, SimulationOptions};
 
 const SECONDS: f64 = 16.0;
 
@@ -17,7 +17,7 @@ fn preset(name: &str) -> Scene {
 
 /// Run a scene with physics for `seconds`; return the simulation.
 fn run(scene: &Scene, seconds: f64) -> Simulation {
-    let mut sim = Simulation::new(scene, true).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
     while sim.time() < seconds - 1e-9 {
         sim.step().unwrap();
     }
@@ -89,7 +89,7 @@ fn the_2d_gaits_move_along_the_body() {
 /// over all of it (8.5–12.5 s), and the COM speed before and after.
 fn transition_run(text: &str) -> (f64, f64, f64, f64) {
     let scene = Scene::parse(text, "transition.ron").unwrap();
-    let mut sim = Simulation::new(&scene, true).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     let dt = scene.simulation().dt;
     let (mut peak_torque, mut peak_acc) = (0.0f64, 0.0f64);
     let mut history: Vec<Vec<f64>> = Vec::new();
@@ -147,7 +147,7 @@ fn rolling_to_sidewinding_is_smooth_and_changes_the_gait() {
 fn runs_are_deterministic() {
     let scene = preset("sidewinding");
     let trace = || {
-        let mut sim = Simulation::new(&scene, true).unwrap();
+        let mut sim = Simulation::new(&scene).unwrap();
         let mut rows = Vec::new();
         for _ in 0..1200 {
             sim.step().unwrap();
@@ -189,7 +189,8 @@ fn the_cpg_columns_are_the_same_with_and_without_physics() {
     // The CPG never reads the robot: its part of every row is bit-identical.
     let scene = preset("sidewinding");
     let rows = |physics: bool| {
-        let mut sim = Simulation::new(&scene, physics).unwrap();
+        let mut sim =
+            Simulation::with_options(&scene, SimulationOptions::default().physics(physics)).unwrap();
         (0..600)
             .map(|_| {
                 sim.step().unwrap();

@@ -9,7 +9,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use serpens::scene::Scene;
-use serpens::sim::Simulation;
+use serpens::sim::{Simulation, SimulationOptions};
 use serpens::telemetry::rerun::StoreKind;
 use serpens::telemetry::rerun::external::arrow::array::{
     Array as _, FixedSizeListArray, Float32Array, StringArray,
@@ -92,7 +92,7 @@ fn recorded_to_memory(
     physics: bool,
     configure: impl FnOnce(TelemetryPlugin) -> TelemetryPlugin,
 ) -> (Simulation, MemorySinkStorage) {
-    let mut sim = Simulation::new(scene, physics).unwrap();
+    let mut sim = Simulation::with_options(scene, SimulationOptions::default().physics(physics)).unwrap();
     let (recording, storage) = Recording::memory(&scene.name).unwrap();
     sim.record_to(configure(TelemetryPlugin::new(recording)));
     (sim, storage)
@@ -367,7 +367,7 @@ fn a_recording_without_its_footer_decodes_and_verifies() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("long.rrd");
     let scene = Scene::load(scene("sidewinding.ron")).unwrap();
-    let mut sim = Simulation::new(&scene, true).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     let options = RecordingOptions {
         name: scene.name.clone(),
         file: Some(rrd.clone()),

@@ -133,7 +133,7 @@ fn a_snake_placed_on_a_platform_starts_on_top_of_it_and_sidewinds_off_it() {
     // A 5 cm box under the whole body (it extends from the head at x = 0 back to −0.91 m).
     let ground = "(obstacles: [Box(center: (-0.45, 0.0), size: (1.2, 0.6, 0.05))])";
     let scene = Scene::parse(&scene_text(ground), "platform.ron").unwrap_or_else(|e| panic!("{e}"));
-    let mut sim = serpens::sim::Simulation::new(&scene, true).unwrap();
+    let mut sim = serpens::sim::Simulation::new(&scene).unwrap();
     let com_z = |sim: &serpens::sim::Simulation| sim.metrics(scene.body().length(), 0.3).unwrap().com[2];
     sim.step().unwrap();
     // Links 5 cm high rest on the platform's top: their centres 2.5 cm above it.
@@ -163,7 +163,7 @@ fn a_snake_sidewinds_on_every_kind_of_ground() {
         "(obstacles: [Pegs(origin: (-1.0, 0.4), rows: 2, columns: 6, spacing: 0.3, radius: 0.02, height: 0.08)], friction: 0.8)",
     ] {
         let scene = Scene::parse(&scene_text(ground), "terrain.ron").unwrap_or_else(|e| panic!("{e}"));
-        let mut sim = serpens::sim::Simulation::new(&scene, true).unwrap();
+        let mut sim = serpens::sim::Simulation::new(&scene).unwrap();
         for _ in 0..(6.0 / scene.simulation().dt) as usize {
             sim.step().unwrap_or_else(|e| panic!("{ground}: {e}"));
         }
@@ -292,7 +292,7 @@ fn the_terrain_metrics_follow_their_definitions() {
     let course = "course: (direction: 1.5707963267948966, goal: 0.4),";
     let text = scene_text("(surface: Flat)").replacen("ground:", &format!("{course}\n    ground:"), 1);
     let scene = Scene::parse(&text, "course.ron").unwrap();
-    let mut sim = serpens::sim::Simulation::new(&scene, true).unwrap();
+    let mut sim = serpens::sim::Simulation::new(&scene).unwrap();
     let metrics = |sim: &serpens::sim::Simulation| {
         sim.world().get::<serpens::physics::RobotMetrics>(sim.robot().unwrap()).unwrap().clone()
     };
@@ -334,7 +334,7 @@ fn the_terrain_metrics_follow_their_definitions() {
     let undulation =
         Scene::load(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/lateral_undulation.ron"))
             .unwrap();
-    let mut sim = serpens::sim::Simulation::new(&undulation, true).unwrap();
+    let mut sim = serpens::sim::Simulation::new(&undulation).unwrap();
     while sim.time() < 6.0 - 1e-9 {
         sim.step().unwrap();
     }
@@ -367,7 +367,7 @@ fn robot_on_slope(angle: f64, fall: f64, mu: f64) -> [[f64; 3]; 3] {
 )"#
     );
     let scene = Scene::parse(&text, "slope.ron").unwrap();
-    let mut sim = serpens::sim::Simulation::new(&scene, true).unwrap();
+    let mut sim = serpens::sim::Simulation::new(&scene).unwrap();
     let com = |sim: &serpens::sim::Simulation| {
         sim.world().get::<serpens::physics::RobotMetrics>(sim.robot().unwrap()).unwrap().com
     };

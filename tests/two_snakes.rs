@@ -79,7 +79,7 @@ fn robots_scene(robots: &str, collisions: bool) -> Scene {
 
 /// Each robot's COM after `seconds`, in the scene's order.
 fn coms(scene: &Scene, seconds: f64) -> Vec<[f64; 3]> {
-    let mut sim = Simulation::new(scene, true).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
     for _ in 0..(seconds / scene.simulation().dt).round() as usize {
         sim.step().unwrap();
     }
@@ -127,18 +127,18 @@ fn without_robot_collisions_crossing_bodies_pass_through_each_other() {
 
 #[test]
 fn several_robots_prefix_their_csv_columns() {
-    let sim = Simulation::new(&scene("two_snakes"), true).unwrap();
+    let sim = Simulation::new(&scene("two_snakes")).unwrap();
     let columns = sim.columns();
     assert_eq!(columns[0], "t");
     assert_eq!(columns[1], "sidewinder.rgl.pitch.theta");
     assert_eq!(columns.last().unwrap(), "roller.heading");
-    let one = Simulation::new(&scene("sidewinding"), true).unwrap().columns().len();
+    let one = Simulation::new(&scene("sidewinding")).unwrap().columns().len();
     assert_eq!(columns.len(), 1 + 2 * (one - 1), "t once, then each robot's columns");
 }
 
 #[test]
 fn a_robot_that_explodes_is_named() {
-    let mut sim = Simulation::new(&scene("two_snakes"), true).unwrap();
+    let mut sim = Simulation::new(&scene("two_snakes")).unwrap();
     for _ in 0..240 {
         sim.step().unwrap();
     }

@@ -24,7 +24,7 @@ fn main() {
 fn warmed(name: &str, contacts: bool) -> Simulation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenes/{name}.ron"));
     let scene = Scene::load(&path).expect("preset loads");
-    let mut sim = Simulation::new(&scene, true).expect("valid scene");
+    let mut sim = Simulation::new(&scene).expect("valid scene");
     if contacts {
         let links = sim
             .world()

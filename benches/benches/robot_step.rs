@@ -15,7 +15,7 @@ use std::path::Path;
 
 use divan::Bencher;
 use serpens::scene::Scene;
-use serpens::sim::Simulation;
+use serpens::sim::{Simulation, SimulationOptions};
 
 fn main() {
     divan::main();
@@ -31,7 +31,8 @@ fn sidewinding(body_fields: &str) -> Scene {
 
 /// A simulation warmed up past the start-up mask, so the gait is running.
 fn warmed(scene: &Scene, physics: bool) -> Simulation {
-    let mut sim = Simulation::new(scene, physics).expect("valid scene");
+    let mut sim =
+        Simulation::with_options(scene, SimulationOptions::default().physics(physics)).expect("valid scene");
     for _ in 0..480 {
         sim.step().expect("runs");
     }

@@ -125,7 +125,7 @@ fn run(rrd: Option<&Path>, rule: SendRule) -> (f64, f64) {
     let started = Instant::now();
     let scene = Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sidewinding.ron"))
         .expect("the preset loads");
-    let mut sim = Simulation::new(&scene, true).expect("spawns");
+    let mut sim = Simulation::new(&scene).expect("spawns");
     if let Some(path) = rrd {
         let options =
             RecordingOptions { name: scene.name.clone(), file: Some(path.into()), ..Default::default() };

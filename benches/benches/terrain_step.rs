@@ -18,7 +18,7 @@ fn main() {
 /// The preset's simulation, warmed up past the start-up mask (the gait is running).
 fn warmed(preset: &str) -> Simulation {
     let scene = serpens::scene::presets::find(preset).expect("a preset").scene().expect("valid preset");
-    let mut sim = Simulation::new(&scene, true).expect("valid scene");
+    let mut sim = Simulation::new(&scene).expect("valid scene");
     for _ in 0..960 {
         sim.step().expect("runs");
     }

@@ -13,7 +13,7 @@ use serpens_scene::sweep::Sweep;
 use serpens_files::FileError;
 use serpens_sim::SimulationError;
 
-use crate::{Failure, Simulation, bad_input, emit, output::OutputFile, run_failure};
+use crate::{Failure, Simulation, SimulationOptions, bad_input, emit, output::OutputFile, run_failure};
 
 /// `serpens sweep` arguments.
 #[derive(Args, Debug)]
@@ -93,7 +93,7 @@ pub fn simulate(
     physics: bool,
     stop: &AtomicBool,
 ) -> Option<Result<Simulation, SimulationError>> {
-    let mut sim = match Simulation::new(scene, physics) {
+    let mut sim = match Simulation::with_options(scene, SimulationOptions::default().physics(physics)) {
         Ok(sim) => sim,
         Err(e) => return Some(Err(e)),
     };

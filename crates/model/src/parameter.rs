@@ -12,7 +12,6 @@
 //! [`NetworkSpec::expand_transition`](crate::network::NetworkSpec::expand_transition),
 //! and the spawned network's index of entities.
 
-use crate::network::RhythmCoupling;
 use crate::transition::Transition;
 
 /// A parameter of a whole unit.
@@ -149,31 +148,6 @@ pub enum NamedParameter {
     Coupling(String, String, CouplingParameter),
     /// A parameter of the start-up mask.
     Mask(MaskParameter),
-}
-
-/// Resolve `named` with `find` (unit name → index) among `couplings`.
-pub(crate) fn resolve_named(
-    named: &NamedParameter,
-    find: impl Fn(&str) -> Option<usize>,
-    couplings: &[RhythmCoupling],
-) -> Result<TransitionTarget, String> {
-    let unit = |name: &str| find(name).ok_or_else(|| format!("unknown unit `{name}`"));
-    Ok(match named {
-        NamedParameter::Unit(u, parameter) => {
-            TransitionTarget::Unit { unit: unit(u)?, parameter: *parameter }
-        }
-        NamedParameter::Joint(u, joint, parameter) => {
-            TransitionTarget::Joint { unit: unit(u)?, joint: *joint, parameter: *parameter }
-        }
-        NamedParameter::Mask(parameter) => TransitionTarget::Mask { parameter: *parameter },
-        NamedParameter::Coupling(a, b, parameter) => {
-            let (ia, ib) = (find(a), find(b));
-            match couplings.iter().position(|c| (Some(c.a), Some(c.b)) == (ia, ib)) {
-                Some(coupling) => TransitionTarget::Coupling { coupling, parameter: *parameter },
-                None => return Err(format!("no rhythm coupling from `{a}` to `{b}`")),
-            }
-        }
-    })
 }
 
 /// The joint parameter a unit parameter sets on each joint of the unit.

@@ -599,10 +599,6 @@ impl Default for BodySettings {
 /// What a transition moves: a parameter named by its units' names.
 pub use serpens_model::parameter::NamedParameter;
 
-/// The name [`NamedParameter`] had in the scene schema.
-#[deprecated(since = "0.2.0", note = "the scene schema uses `NamedParameter`")]
-pub type TargetSettings = NamedParameter;
-
 /// Shape of a transition.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum ShapeSettings {

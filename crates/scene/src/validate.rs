@@ -125,9 +125,33 @@ pub(crate) fn unfit_for_columns(name: &str) -> Option<String> {
     })
 }
 
-/// Every semantic problem of the file.
+/// Every semantic problem of `file`, each with its field path, in the file's order.
 pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
-    let mut p = Problems(Vec::new());
+    let mut problems = Problems(Vec::new());
+    let p = &mut problems;
+    let unit_index: BTreeMap<&str, usize> =
+        file.units.iter().enumerate().rev().map(|(i, u)| (u.name.as_str(), i)).collect();
+    let couplings = couplings(file);
+    check_simulation(p, file);
+    check_name(p, file);
+    check_size(p, file);
+    check_robots(p, file);
+    check_units(p, file, &unit_index);
+    check_couplings(p, file, &unit_index);
+    p.positive("mask.steepness", file.mask.steepness, " 1/s");
+    p.finite("mask.midpoint", file.mask.midpoint);
+    check_body(p, file, &unit_index);
+    check_transitions(p, file, &unit_index, &couplings);
+    check_feedback(p, file, &unit_index, &couplings);
+    check_phase_feedback(p, file, &unit_index);
+    check_names(p, file);
+    ground(p, &file.ground);
+    check_course(p, file);
+    problems.0
+}
+
+/// Check the step and the run's duration.
+fn check_simulation(p: &mut Problems, file: &SceneFile) {
     let sim = &file.simulation;
     p.positive("simulation.dt", sim.dt, " s");
     p.positive("simulation.duration", sim.duration, " s");
@@ -135,6 +159,11 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         let (dt, duration) = (serpens_model::readable(sim.dt), serpens_model::readable(sim.duration));
         p.add("simulation.dt", format!("{dt} s is longer than the whole run ({duration} s)"));
     }
+}
+
+/// Check the scene's name: printed, naming the recording and, in an
+/// optimization's log, its columns.
+fn check_name(p: &mut Problems, file: &SceneFile) {
     if let Some(name) = &file.name {
         if name.trim().is_empty() {
             p.add("name", "must not be empty");
@@ -144,6 +173,10 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             p.add("name", problem);
         }
     }
+}
+
+/// Check how many joints and units, within what memory allows.
+fn check_size(p: &mut Problems, file: &SceneFile) {
     let total_joints = file.units.iter().map(|u| u.joints).fold(0usize, usize::saturating_add);
     // (A unit beyond MAX_JOINTS is reported on its own.)
     if total_joints > MAX_TOTAL_JOINTS && file.units.iter().all(|u| u.joints <= MAX_JOINTS) {
@@ -173,6 +206,10 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     if file.units.is_empty() && own_robot_used {
         p.add("units", "a scene needs at least one functional unit");
     }
+}
+
+/// Check the robots placed (names, poses, scene files).
+fn check_robots(p: &mut Problems, file: &SceneFile) {
     if let Some(robots) = &file.robots {
         if robots.is_empty() {
             p.add("robots", "must place at least one robot (leave it out for one robot at the origin)");
@@ -198,8 +235,10 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             }
         }
     }
-    let unit_index: BTreeMap<&str, usize> =
-        file.units.iter().enumerate().rev().map(|(i, u)| (u.name.as_str(), i)).collect();
+}
+
+/// Check every unit: name, joints, axis, rhythm, shape, motoneuron, overrides.
+fn check_units(p: &mut Problems, file: &SceneFile, unit_index: &BTreeMap<&str, usize>) {
     for (u, unit) in file.units.iter().enumerate() {
         let at = format!("units[{u}]");
         if unit.name.trim().is_empty() {
@@ -260,54 +299,14 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         if let Some(phase) = unit.initial_phase {
             p.finite(format!("{at}.initial_phase"), phase);
         }
-        for (&k, o) in &unit.overrides {
-            let at = format!("{at}.overrides[{k}]");
-            if k >= unit.joints {
-                p.add(
-                    at.clone(),
-                    format!(
-                        "unit `{}` has {} joints (0 to {})",
-                        unit.name,
-                        unit.joints,
-                        unit.joints.saturating_sub(1)
-                    ),
-                );
-            }
-            for (field, value) in [
-                ("amplitude", o.amplitude),
-                ("offset", o.offset),
-                ("initial_phase", o.initial_phase),
-                ("lag", o.lag),
-                ("initial_y", o.initial_y),
-                ("initial_z", o.initial_z),
-            ] {
-                if let Some(v) = value {
-                    p.finite(format!("{at}.{field}"), v);
-                }
-            }
-            if let Some(w) = o.weight {
-                p.non_negative(format!("{at}.weight"), w, "");
-            }
-            if k == 0 && (o.weight.is_some() || o.lag.is_some()) {
-                p.add(
-                    format!("{at}.{}", if o.weight.is_some() { "weight" } else { "lag" }),
-                    "joint 0 has no previous joint in its unit; its drive from the RGL neuron is the unit's `drive_weight` and `drive_phase_bias`".to_string(),
-                );
-            }
-            if let Some(f) = o.frequency {
-                p.non_negative(format!("{at}.frequency"), f, " Hz");
-            }
-            if let Some(h) = &o.harmonics {
-                p.harmonics(&format!("{at}.harmonics"), h);
-            }
-            if let Some(m) = &o.motoneuron {
-                p.motoneuron(&format!("{at}.motoneuron"), &m.over(unit.motoneuron));
-            }
-        }
+        joint_overrides(p, &at, unit);
     }
+}
 
+/// Check the rhythm couplings the file gives (the default ones are made
+/// from the units themselves).
+fn check_couplings(p: &mut Problems, file: &SceneFile, unit_index: &BTreeMap<&str, usize>) {
     let known = |name: &str| unit_index.contains_key(name);
-    let couplings = couplings(file);
     // Only the couplings the file gives need checking; the default ones are
     // made from the units themselves.
     let given = file.couplings.as_deref().unwrap_or(&[]);
@@ -331,42 +330,12 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         p.non_negative(format!("{at}.weight"), c.weight, "");
         p.finite(format!("{at}.phase_bias"), c.phase_bias);
     }
+}
 
-    p.positive("mask.steepness", file.mask.steepness, " 1/s");
-    p.finite("mask.midpoint", file.mask.midpoint);
-
+/// Check the body: links, motors, limits, solver, series elastics, friction.
+fn check_body(p: &mut Problems, file: &SceneFile, unit_index: &BTreeMap<&str, usize>) {
     let body = &file.body;
-    if let Some(order) = &body.order {
-        let mut counts = vec![0usize; file.units.len()];
-        for (k, name) in order.iter().enumerate() {
-            match unit_index.get(name.as_str()) {
-                None => p.add(format!("body.order[{k}]"), format!("unknown unit `{name}`")),
-                Some(&u) => {
-                    counts[u] += 1;
-                    if counts[u] == file.units[u].joints + 1 {
-                        p.add(
-                            format!("body.order[{k}]"),
-                            format!(
-                                "unit `{name}` has only {} joints, but body.order names it more often",
-                                file.units[u].joints
-                            ),
-                        );
-                    }
-                }
-            }
-        }
-        for (u, unit) in file.units.iter().enumerate() {
-            if counts[u] < unit.joints {
-                p.add(
-                    "body.order",
-                    format!(
-                        "names unit `{}` {} times, but it has {} joints",
-                        unit.name, counts[u], unit.joints
-                    ),
-                );
-            }
-        }
-    }
+    body_order(p, file, unit_index);
     for (field, v) in [("length", body.link.length), ("width", body.link.width), ("height", body.link.height)]
     {
         p.positive(format!("body.link.{field}"), v, " m");
@@ -417,7 +386,15 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         p.non_negative("body.friction.anisotropic.normal", a.normal, "");
         p.non_negative("body.friction.anisotropic.tangential", a.tangential, "");
     }
+}
 
+/// Check the transitions: their memory, times, shapes, targets and values.
+fn check_transitions(
+    p: &mut Problems,
+    file: &SceneFile,
+    unit_index: &BTreeMap<&str, usize>,
+    couplings: &[CouplingSettings],
+) {
     // The memory the transitions will take, estimated from what each fans out to.
     let schedules = file
         .transitions
@@ -451,7 +428,7 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             }
         }
         let (positive, non_negative) =
-            check_target(&mut p, &format!("{at}.target"), &t.target, file, &unit_index, &couplings);
+            check_target(p, &format!("{at}.target"), &t.target, file, &unit_index, &couplings);
         if t.to.is_finite() {
             if positive && t.to <= 0.0 {
                 p.add(format!("{at}.to"), format!("τ and α must stay > 0, got {}", t.to));
@@ -461,12 +438,21 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             }
         }
     }
+}
+
+/// Check the feedback controllers: targets, gains, bounds, periods, signals.
+fn check_feedback(
+    p: &mut Problems,
+    file: &SceneFile,
+    unit_index: &BTreeMap<&str, usize>,
+    couplings: &[CouplingSettings],
+) {
     for (i, f) in file.feedback.iter().enumerate() {
         let at = format!("feedback[{i}]");
         if !file.simulation.physics {
             p.add(&at, "feedback needs the robot's sensors: simulation.physics is false");
         }
-        check_target(&mut p, &format!("{at}.output"), &f.output, file, &unit_index, &couplings);
+        check_target(p, &format!("{at}.output"), &f.output, file, &unit_index, &couplings);
         for (field, value) in [("kp", f.kp), ("ki", f.ki), ("min", f.min), ("max", f.max)] {
             p.finite(format!("{at}.{field}"), value);
         }
@@ -496,6 +482,10 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             }
         }
     }
+}
+
+/// Check the phase feedbacks: their units, gains and time constants.
+fn check_phase_feedback(p: &mut Problems, file: &SceneFile, unit_index: &BTreeMap<&str, usize>) {
     for (i, f) in file.phase_feedback.iter().enumerate() {
         let at = format!("phase_feedback[{i}]");
         if !file.simulation.physics {
@@ -515,6 +505,10 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
         p.positive(format!("{at}.time_constant"), f.time_constant, " s");
         p.non_negative(format!("{at}.start"), f.start, " s");
     }
+}
+
+/// Check every feedback's name fit for columns and unique.
+fn check_names(p: &mut Problems, file: &SceneFile) {
     let names = feedback_names(file);
     for (k, (name, at)) in names.iter().enumerate() {
         if let Some(why) = unfit_for_columns(name) {
@@ -523,14 +517,100 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
             p.add(format!("{at}.name"), format!("`{name}` names {first} already"));
         }
     }
-    ground(&mut p, &file.ground);
+}
+
+/// Check the course: a finite direction, a positive goal distance.
+fn check_course(p: &mut Problems, file: &SceneFile) {
     if let Some(course) = &file.course {
         p.finite("course.direction", course.direction);
         if let Some(goal) = course.goal {
             p.positive("course.goal", goal, " m");
         }
     }
-    p.0
+}
+
+/// Check that `body.order` names each unit as often as it has joints.
+fn body_order(p: &mut Problems, file: &SceneFile, unit_index: &BTreeMap<&str, usize>) {
+    let body = &file.body;
+    if let Some(order) = &body.order {
+        let mut counts = vec![0usize; file.units.len()];
+        for (k, name) in order.iter().enumerate() {
+            match unit_index.get(name.as_str()) {
+                None => p.add(format!("body.order[{k}]"), format!("unknown unit `{name}`")),
+                Some(&u) => {
+                    counts[u] += 1;
+                    if counts[u] == file.units[u].joints + 1 {
+                        p.add(
+                            format!("body.order[{k}]"),
+                            format!(
+                                "unit `{name}` has only {} joints, but body.order names it more often",
+                                file.units[u].joints
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        for (u, unit) in file.units.iter().enumerate() {
+            if counts[u] < unit.joints {
+                p.add(
+                    "body.order",
+                    format!(
+                        "names unit `{}` {} times, but it has {} joints",
+                        unit.name, counts[u], unit.joints
+                    ),
+                );
+            }
+        }
+    }
+}
+
+/// Check a unit's per-joint overrides (`at`: the unit's field path).
+fn joint_overrides(p: &mut Problems, at: &str, unit: &UnitSettings) {
+    for (&k, o) in &unit.overrides {
+        let at = format!("{at}.overrides[{k}]");
+        if k >= unit.joints {
+            p.add(
+                at.clone(),
+                format!(
+                    "unit `{}` has {} joints (0 to {})",
+                    unit.name,
+                    unit.joints,
+                    unit.joints.saturating_sub(1)
+                ),
+            );
+        }
+        for (field, value) in [
+            ("amplitude", o.amplitude),
+            ("offset", o.offset),
+            ("initial_phase", o.initial_phase),
+            ("lag", o.lag),
+            ("initial_y", o.initial_y),
+            ("initial_z", o.initial_z),
+        ] {
+            if let Some(v) = value {
+                p.finite(format!("{at}.{field}"), v);
+            }
+        }
+        if let Some(w) = o.weight {
+            p.non_negative(format!("{at}.weight"), w, "");
+        }
+        if k == 0 && (o.weight.is_some() || o.lag.is_some()) {
+            p.add(
+                format!("{at}.{}", if o.weight.is_some() { "weight" } else { "lag" }),
+                "joint 0 has no previous joint in its unit; its drive from the RGL neuron is the unit's `drive_weight` and `drive_phase_bias`".to_string(),
+            );
+        }
+        if let Some(f) = o.frequency {
+            p.non_negative(format!("{at}.frequency"), f, " Hz");
+        }
+        if let Some(h) = &o.harmonics {
+            p.harmonics(&format!("{at}.harmonics"), h);
+        }
+        if let Some(m) = &o.motoneuron {
+            p.motoneuron(&format!("{at}.motoneuron"), &m.over(unit.motoneuron));
+        }
+    }
 }
 
 /// Every feedback's name (its own, else `feedback<i>` or `phase<i>`) and

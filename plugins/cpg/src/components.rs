@@ -63,6 +63,14 @@ impl NetworkLayout {
     pub fn motoneuron(&self, unit: &str, k: usize) -> Option<Entity> {
         self.unit(unit)?.motoneurons.get(k).copied()
     }
+
+    /// The motoneurons as the [`CommandLayout`](serpens_core::CommandLayout)
+    /// that actuators read.
+    pub fn commands(&self) -> serpens_core::CommandLayout {
+        serpens_core::CommandLayout {
+            units: self.units.iter().map(|u| (u.name.clone(), u.motoneurons.clone())).collect(),
+        }
+    }
 }
 
 /// The entities of a network in its spec's graph order: how a
@@ -229,9 +237,9 @@ pub struct MotoneuronState {
     pub z: f64,
 }
 
-/// The masked joint command `u = y·σ(κ(t − μ))` and its rate `u̇`, ready for
-/// a joint motor (position target and velocity feed-forward). Final after
-/// `CpgSystems::Mask`: read it in `CpgSystems::Actuate`.
+/// The masked joint command `u = y·σ(κ(t − μ))` and its rate `u̇`, on every
+/// motoneuron (`serpens_core`'s, so that any actuator reads it). Final after
+/// `CpgSystems::Mask`: read it in `SimSystems::Actuate`.
 ///
 /// ```
 /// use bevy_ecs::prelude::*;
@@ -247,17 +255,11 @@ pub struct MotoneuronState {
 /// }
 /// let (mut world, mut schedule) = (World::new(), Schedule::default());
 /// CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
-/// schedule.add_systems(actuate.in_set(CpgSystems::Actuate));
+/// schedule.add_systems(actuate.in_set(SimSystems::Actuate));
 /// spawn_network(&mut world, &serpens_model::network::figure8()).unwrap();
 /// schedule.run(&mut world);
 /// ```
-#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
-pub struct MotorCommand {
-    /// `u` (rad).
-    pub position: f64,
-    /// `u̇` (rad/s).
-    pub velocity: f64,
-}
+pub use serpens_core::MotorCommand;
 
 /// Index of an interneuron in the dense kernel, maintained by the plugin
 /// (reassigned on every topology change).

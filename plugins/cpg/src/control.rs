@@ -38,9 +38,9 @@ use bevy_ecs::system::EntityCommand;
 use serpens_model::network::{NamedParameter, NetworkSpec, ScheduledTransition, UnitParameter};
 use serpens_model::transition::{Transition, TransitionShape};
 
-use crate::clock::SimClock;
 use crate::components::{InNetwork, NetworkIndex, NetworkLayout};
 use crate::transitions::ParameterTransition;
+use serpens_core::SimClock;
 
 /// The spec a network was spawned from: its topology, for run-time changes
 /// by name. Its parameter values are the ones at spawn time.

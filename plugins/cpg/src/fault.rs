@@ -1,5 +1,6 @@
 //! What stops the CPG: [`CpgError`], kept in [`CpgFault`] and announced
-//! once as [`CpgFaulted`](crate::CpgFaulted).
+//! once as [`CpgFaulted`] (by `serpens_core::announce_fault`, which also
+//! halts the step).
 
 use std::fmt;
 
@@ -74,3 +75,15 @@ impl std::error::Error for CpgError {}
 /// not integrate and the clock does not advance.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct CpgFault(pub Option<CpgError>);
+
+/// The CPG stopped: it no longer integrates and its clock stands still.
+/// Written once, in the step that failed; [`CpgFault`] keeps the error.
+#[derive(Message, Clone, Debug, PartialEq)]
+pub struct CpgFaulted(pub CpgError);
+
+impl serpens_core::Fault for CpgFault {
+    type Message = CpgFaulted;
+    fn announcement(&self) -> Option<CpgFaulted> {
+        self.0.clone().map(CpgFaulted)
+    }
+}

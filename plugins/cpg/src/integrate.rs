@@ -15,8 +15,9 @@
 //! 3. hand the running [`ParameterTransition`](crate::ParameterTransition)s to the kernel, which
 //!    evaluates them exactly at each RK4 stage;
 //! 4. take **one RK4 step** of `dt` over all `θ, y, z` ([`serpens_model::kernel`]);
-//! 5. **scatter** the new phases and motoneuron states back to the components
-//!    and advance the [`SimClock`].
+//! 5. **scatter** the new phases and motoneuron states back to the
+//!    components (the [`SimClock`] advances next, in
+//!    `SimSystems::Advance`).
 //!
 //! Networks share the kernel but not couplings, so they never interact
 //! unless a coupling names a neuron of another network.
@@ -32,7 +33,8 @@ use serpens_model::kernel::{DenseCpg, KernelFault, KernelMotoneuron, KernelNeuro
 use serpens_model::mask::StartupMask;
 use serpens_model::network::CouplingEdge;
 
-use crate::clock::SimClock;
+use serpens_core::{GaitFrequency, MotorCommand, SimClock};
+
 use crate::components::*;
 use crate::fault::{CpgError, CpgErrorKind, CpgFault};
 use crate::kernel::CpgKernel;
@@ -223,11 +225,11 @@ fn gather(
     same_structure
 }
 
-/// Rebuild if needed, gather, step, scatter, advance the clock (module docs).
+/// Rebuild if needed, gather, step, scatter (module docs).
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn integrate_cpg(
     mut kernel: ResMut<CpgKernel>,
-    mut clock: ResMut<SimClock>,
+    clock: Res<SimClock>,
     mut fault: ResMut<CpgFault>,
     mut interneurons: ParamSet<(InterneuronQuery, ChangedInterneurons, PhaseWrites)>,
     mut motoneurons: ParamSet<(MotoneuronQuery, ChangedMotoneurons, StateWrites)>,
@@ -291,11 +293,11 @@ pub fn integrate_cpg(
         let j = slot.0 as usize;
         *st = MotoneuronState { y: state[n + j], z: state[n + m + j] };
     });
-    clock.advance();
 }
 
 /// Joint commands `u = y·σ(κ(t − t_spawn − μ))`, `u̇ = ẏ·m + y·ṁ` (in
-/// [`crate::CpgSystems::Mask`]). A motoneuron outside any network is not masked.
+/// [`crate::CpgSystems::Mask`], at the clock's `t + dt`). A motoneuron
+/// outside any network is not masked.
 pub fn apply_startup_mask(
     kernel: Res<CpgKernel>,
     clock: Res<SimClock>,
@@ -310,4 +312,16 @@ pub fn apply_startup_mask(
         let (position, velocity) = serpens_model::mask::masked(state.y, state.z / gains.0.tau, f);
         *command = MotorCommand { position, velocity };
     });
+}
+
+/// Each network's [`GaitFrequency`]: its first unit's rhythm frequency `f`
+/// (Hz), for the metrics per cycle of whatever body it drives.
+pub fn publish_gait_frequency(
+    mut networks: Query<(&NetworkLayout, &mut GaitFrequency)>,
+    frequencies: Query<&IntrinsicFrequency>,
+) {
+    for (layout, mut gait) in &mut networks {
+        let f = layout.units.first().and_then(|u| frequencies.get(u.rhythm).ok()).map_or(0.0, |f| f.0);
+        gait.set_if_neq(GaitFrequency(f));
+    }
 }

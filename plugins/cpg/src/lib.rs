@@ -29,33 +29,29 @@
 //! assert!(world.resource::<CpgFault>().0.is_none());
 //! ```
 
-pub mod clock;
 pub mod components;
 pub mod control;
 pub mod fault;
 pub mod integrate;
 pub mod kernel;
-pub mod messages;
 pub mod plugin;
 pub mod snapshot;
 pub mod spawn;
 pub mod transitions;
 
-pub use clock::{Sampler, SimClock};
 pub use components::*;
 pub use control::{ChangeEveryUnit, ChangeParameter, ControlError, SpawnedFrom, Start};
-pub use fault::{CpgError, CpgErrorKind, CpgFault};
-pub use integrate::{apply_startup_mask, integrate_cpg};
+pub use fault::{CpgError, CpgErrorKind, CpgFault, CpgFaulted};
+pub use integrate::{apply_startup_mask, integrate_cpg, publish_gait_frequency};
 pub use kernel::CpgKernel;
-pub use messages::{CpgFaulted, Fault, TransitionEnded, TransitionStarted, announce_fault};
-#[allow(deprecated)]
-pub use plugin::CpgSet;
-pub use plugin::{CpgPlugin, CpgSystems, SimSchedule, in_sim_schedule, register_message, sim_dt};
+pub use plugin::{CpgPlugin, CpgSystems};
+/// The step the CPG runs in, from `serpens_core`.
+pub use serpens_core::{Sampler, SimClock, SimSchedule, SimSystems};
 pub use snapshot::{NetworkSnapshot, UnitSnapshot};
 pub use spawn::{SpawnNetwork, SpawnNetworkExt, despawn_network, spawn_network, spawn_network_at};
 pub use transitions::{
-    NeuronParameter, ParameterTransition, TransitionSchedules, TransitionState, advance_transitions,
-    read_parameter, transitions_to_advance,
+    NeuronParameter, ParameterTransition, TransitionEnded, TransitionSchedules, TransitionStarted,
+    TransitionState, advance_transitions, read_parameter, transitions_to_advance,
 };
 
 /// Everything needed to spawn, run and change networks.
@@ -64,7 +60,7 @@ pub mod prelude {
     pub use crate::{
         ChangeEveryUnit, ChangeParameter, CpgError, CpgErrorKind, CpgFault, CpgFaulted, CpgKernel, CpgPlugin,
         CpgSystems, NetworkSnapshot, NeuronParameter, ParameterTransition, Sampler, SimClock, SimSchedule,
-        SpawnNetwork, SpawnNetworkExt, Start, TransitionEnded, TransitionStarted, despawn_network,
-        spawn_network,
+        SimSystems, SpawnNetwork, SpawnNetworkExt, Start, TransitionEnded, TransitionStarted,
+        despawn_network, spawn_network,
     };
 }

@@ -1,59 +1,44 @@
-//! [`CpgPlugin`]: the clock, the kernel, the messages and the CPG's ordered
-//! system sets, for a `bevy_app::App` or a plain `World` + `Schedule`.
+//! [`CpgPlugin`]: the kernel, the messages and the CPG's ordered system
+//! sets inside the step's [`SimSystems`], for a `bevy_app::App` or a plain
+//! `World` + `Schedule`. It adds the step itself
+//! ([`SimSchedulePlugin`]) with its `dt` when the app has none yet.
 
 use bevy_app::{App, Plugin};
-use bevy_ecs::message::{MessageRegistry, message_update_system};
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
+use bevy_ecs::schedule::ScheduleLabel;
+use serpens_core::{
+    SimClock, SimSchedulePlugin, SimSystems, announce_fault, in_sim_schedule, register_message, running,
+};
 
-use crate::clock::SimClock;
-use crate::fault::CpgFault;
-use crate::integrate::{apply_startup_mask, integrate_cpg};
+use crate::fault::{CpgFault, CpgFaulted};
+use crate::integrate::{apply_startup_mask, integrate_cpg, publish_gait_frequency};
 use crate::kernel::CpgKernel;
-use crate::messages::{CpgFaulted, TransitionEnded, TransitionStarted, announce_fault};
-use crate::transitions::{TransitionSchedules, advance_transitions, transitions_to_advance};
+use crate::transitions::{
+    TransitionEnded, TransitionSchedules, TransitionStarted, advance_transitions, transitions_to_advance,
+};
 
-/// The CPG's system sets, run in this order every step.
+/// The CPG's system sets, each inside one of the step's [`SimSystems`].
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CpgSystems {
-    /// Parameter transitions at `t` ([`advance_transitions`]).
+    /// Parameter transitions at `t` ([`advance_transitions`]), in
+    /// `SimSystems::Transitions`.
     Transitions,
-    /// One RK4 step `t → t + dt` of every network; the clock advances
-    /// ([`integrate_cpg`]).
+    /// One RK4 step `t → t + dt` of every network ([`integrate_cpg`]), in
+    /// `SimSystems::Integrate`; the clock advances after it.
     Integrate,
     /// Start-up mask: the joint commands `u = y·σ(κ(t − μ))`, `u̇` at `t + dt`
-    /// ([`apply_startup_mask`]).
+    /// ([`apply_startup_mask`]), and each network's gait frequency, in
+    /// `SimSystems::Command`. Actuators read the commands in
+    /// `SimSystems::Actuate`.
     Mask,
-    /// The joint commands ([`MotorCommand`](crate::MotorCommand)) are final:
-    /// actuators read them here. The physics plugin's joint motors run in
-    /// this set; so do your own actuators in place of (or beside) rapier.
-    Actuate,
 }
 
-/// The sets' names before they followed Bevy's `*Systems` naming.
-#[deprecated(since = "0.2.0", note = "renamed `CpgSystems`")]
-pub type CpgSet = CpgSystems;
-
-#[allow(non_upper_case_globals)]
-impl CpgSystems {
-    /// `CpgSet::MotorTargets`, now [`CpgSystems::Actuate`].
-    #[deprecated(since = "0.2.0", note = "renamed `CpgSystems::Actuate`")]
-    pub const MotorTargets: Self = Self::Actuate;
-}
-
-/// The schedule every serpens plugin adds its systems to: one run of it is
-/// one step of [`SimClock::dt`]. [`CpgPlugin`] inserts it; the physics,
-/// feedback and telemetry plugins read it, so that
-/// `CpgPlugin::new(dt).in_schedule(FixedUpdate)` (or
-/// `SerpensPlugins::new(dt).in_schedule(FixedUpdate)`) moves all of them.
-#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
-pub struct SimSchedule(pub InternedScheduleLabel);
-
-/// The CPG: resources ([`SimClock`], [`CpgKernel`], [`CpgFault`],
-/// [`TransitionSchedules`], [`SimSchedule`]), messages ([`CpgFaulted`],
+/// The CPG: resources ([`CpgKernel`], [`CpgFault`],
+/// [`TransitionSchedules`]), messages ([`CpgFaulted`],
 /// [`TransitionStarted`], [`TransitionEnded`]) and the systems in
-/// [`CpgSystems`]. It owns the step: `dt` and the schedule are set here
-/// once, and every other serpens plugin takes them from here.
+/// [`CpgSystems`]. It sets the step: unless the app already has one, it adds
+/// [`SimSchedulePlugin`] with its `dt` and schedule, which every other
+/// serpens plugin takes.
 ///
 /// As a `bevy_app::Plugin` (add it before the other serpens plugins, or use
 /// the `SerpensPlugins` group of the `serpens` crate):
@@ -75,10 +60,9 @@ pub struct SimSchedule(pub InternedScheduleLabel);
 /// On a plain `World` + `Schedule`: [`CpgPlugin::add_to`].
 #[derive(Clone, Debug)]
 pub struct CpgPlugin {
-    /// Fixed step (s) of every schedule run.
-    pub dt: f64,
-    /// Where the systems run (default `Update`).
-    pub schedule: InternedScheduleLabel,
+    /// The step it runs in (and adds, unless the app has one): `dt` and the
+    /// schedule (default `Update`).
+    pub step: SimSchedulePlugin,
 }
 
 impl Default for CpgPlugin {
@@ -91,20 +75,18 @@ impl Default for CpgPlugin {
 impl CpgPlugin {
     /// A plugin stepping `dt` seconds per schedule run, in `Update`.
     pub fn new(dt: f64) -> Self {
-        Self { dt, schedule: bevy_app::Update.intern() }
+        Self { step: SimSchedulePlugin::new(dt) }
     }
 
     /// Run in `schedule` instead of `Update` (e.g. `FixedUpdate`, with
     /// `Time<Fixed>`'s timestep set to `dt`); the other serpens plugins follow.
-    pub fn in_schedule(mut self, schedule: impl ScheduleLabel) -> Self {
-        self.schedule = schedule.intern();
-        self
+    pub fn in_schedule(self, schedule: impl ScheduleLabel) -> Self {
+        Self { step: self.step.in_schedule(schedule) }
     }
 
-    /// Add the CPG to a plain `World` + `Schedule`: the resources, the
-    /// systems, and (as `bevy_app` does in its `First` schedule) the update
-    /// of every registered message at the start of each run. Call
-    /// `world.clear_trackers()` after each run, as `bevy_app` does.
+    /// Add the CPG (and the step, unless the world has a [`SimClock`]) to a
+    /// plain `World` + `Schedule`. Call `world.clear_trackers()` after each
+    /// run, as `bevy_app` does.
     ///
     /// ```
     /// use bevy_ecs::prelude::*;
@@ -118,70 +100,40 @@ impl CpgPlugin {
     /// assert_eq!(world.resource::<SimClock>().steps(), 1);
     /// ```
     pub fn add_to(&self, world: &mut World, schedule: &mut Schedule) {
-        world.insert_resource(SimSchedule(self.schedule));
+        if !world.contains_resource::<SimClock>() {
+            self.step.add_to(world, schedule);
+        }
         self.install(world, schedule);
-        schedule.add_systems(message_update_system.before(CpgSystems::Transitions));
     }
 
     /// What both forms share: resources, messages, ordered sets, systems.
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
-        world.insert_resource(SimClock::new(self.dt));
         world.init_resource::<CpgKernel>();
         world.init_resource::<CpgFault>();
         world.init_resource::<TransitionSchedules>();
         register_message::<CpgFaulted>(world);
         register_message::<TransitionStarted>(world);
         register_message::<TransitionEnded>(world);
-        schedule.configure_sets(
-            (CpgSystems::Transitions, CpgSystems::Integrate, CpgSystems::Mask, CpgSystems::Actuate).chain(),
-        );
+        schedule.configure_sets((
+            CpgSystems::Transitions.in_set(SimSystems::Transitions),
+            CpgSystems::Integrate.in_set(SimSystems::Integrate),
+            CpgSystems::Mask.in_set(SimSystems::Command),
+        ));
         schedule.add_systems((
             advance_transitions.run_if(transitions_to_advance).in_set(CpgSystems::Transitions),
-            (integrate_cpg, announce_fault::<CpgFault>.run_if(resource_changed::<CpgFault>))
+            (integrate_cpg.run_if(running), announce_fault::<CpgFault>.run_if(resource_changed::<CpgFault>))
                 .chain()
                 .in_set(CpgSystems::Integrate),
-            apply_startup_mask.in_set(CpgSystems::Mask),
+            (apply_startup_mask, publish_gait_frequency).in_set(CpgSystems::Mask),
         ));
     }
 }
 
 impl Plugin for CpgPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(SimSchedule(self.schedule));
+        if !app.is_plugin_added::<SimSchedulePlugin>() {
+            app.add_plugins(self.step.clone());
+        }
         in_sim_schedule(app, "CpgPlugin", |world, schedule| self.install(world, schedule));
-    }
-}
-
-/// Run `install` on the [`SimSchedule`] of `app` (creating the schedule if
-/// needed): how every serpens plugin's `build` shares its plain `add_to`.
-///
-/// # Panics
-/// If no [`CpgPlugin`] was added before `plugin`: it owns the step.
-pub fn in_sim_schedule(app: &mut App, plugin: &str, install: impl FnOnce(&mut World, &mut Schedule)) {
-    let Some(&SimSchedule(label)) = app.world().get_resource::<SimSchedule>() else {
-        panic!(
-            "{plugin} needs CpgPlugin added before it (it owns dt and the schedule); or add `SerpensPlugins`"
-        )
-    };
-    app.edit_schedule(label, |_| {});
-    app.world_mut().schedule_scope(label, install);
-}
-
-/// The step of the world's [`SimClock`], for the plugins that follow the CPG's.
-///
-/// # Panics
-/// If there is no clock: `plugin` was added before [`CpgPlugin`].
-pub fn sim_dt(world: &World, plugin: &str) -> f64 {
-    match world.get_resource::<SimClock>() {
-        Some(clock) => clock.dt(),
-        None => panic!("{plugin} needs CpgPlugin added before it (it owns dt and the schedule)"),
-    }
-}
-
-/// Register message `M` in `world` once, however its plugin is added (as
-/// `App::add_message` does).
-pub fn register_message<M: Message>(world: &mut World) {
-    if !world.contains_resource::<Messages<M>>() {
-        MessageRegistry::register_message::<M>(world);
     }
 }

@@ -21,9 +21,9 @@ use serpens_model::network::{NetworkSpec, NeuronRole, SpecErrors};
 
 use bevy_ecs::system::EntityCommand;
 
-use crate::clock::SimClock;
 use crate::components::*;
 use crate::control::{SpawnedFrom, transitions};
+use serpens_core::SimClock;
 
 /// Spawn every neuron, motoneuron and transition of `spec` under a new
 /// network root, and return the root. The network's start-up mask and its
@@ -111,7 +111,8 @@ pub fn spawn_network_at(world: &mut World, root: Entity, spec: &NetworkSpec) -> 
             motoneurons: (0..unit.joints.len()).map(|k| motoneurons[spec.motoneuron_index(u, k)]).collect(),
         })
         .collect();
-    world.entity_mut(root).insert(NetworkLayout { units });
+    let layout = NetworkLayout { units };
+    world.entity_mut(root).insert((layout.commands(), serpens_core::GaitFrequency::default(), layout));
     Ok(())
 }
 

@@ -24,7 +24,14 @@
 //! stage, with their analytic rates feeding the motoneurons' `ẏ_des`, `ÿ_des`.
 //! `Transition::start` is absolute simulation time here (the scene and the
 //! network builder give it the same way).
-
+//!
+//! Every transition that starts moving its parameter writes
+//! [`TransitionStarted`], and [`TransitionEnded`] when it is over: read them
+//! with a `MessageReader` in any system after `CpgSystems::Transitions` (or
+//! in the next step).
+//!
+//! ```
+//!
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
@@ -34,8 +41,7 @@ use bevy_ecs::world::DeferredWorld;
 use bevy_ecs::prelude::*;
 use serpens_model::transition::{Advance, ParameterSchedule, Schedule, Transition, TransitionCurve};
 
-use crate::clock::SimClock;
-use crate::messages::{TransitionEnded, TransitionStarted};
+use serpens_core::SimClock;
 use serpens_model::network::ParameterRef;
 
 use crate::components::{
@@ -43,6 +49,35 @@ use crate::components::{
 };
 use serpens_model::dmp::{DesiredFunction, Harmonic};
 use serpens_model::network::MaskParameter;
+
+/// A transition began to move its parameter, in the step from `time`.
+#[derive(Message, Clone, Copy, Debug, PartialEq)]
+pub struct TransitionStarted {
+    /// The transition's entity.
+    pub transition: Entity,
+    /// The entity whose parameter it moves.
+    pub target: Entity,
+    /// Which parameter.
+    pub parameter: NeuronParameter,
+    /// Simulation time at the start of the step (s).
+    pub time: f64,
+    /// The value it moves the parameter to.
+    pub to: f64,
+}
+
+/// A transition is over (it reached its value, or a later one overtook it);
+/// its entity is despawned at the end of the step.
+#[derive(Message, Clone, Copy, Debug, PartialEq)]
+pub struct TransitionEnded {
+    /// The transition's entity.
+    pub transition: Entity,
+    /// The entity whose parameter it moved.
+    pub target: Entity,
+    /// Which parameter.
+    pub parameter: NeuronParameter,
+    /// Simulation time at the start of the step (s).
+    pub time: f64,
+}
 
 /// Which parameter of its target entity a transition moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

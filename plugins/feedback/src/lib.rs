@@ -4,7 +4,7 @@
 //!
 //! | set | after | systems |
 //! |---|---|---|
-//! | [`FeedbackSystems::Sense`] | `PhysicsSystems::Metrics` | [`sense_bodies`], [`sense_contacts`] |
+//! | [`FeedbackSystems::Sense`] | in `SimSystems::Feedback`, after the physics | [`sense_bodies`], [`sense_contacts`] |
 //! | [`FeedbackSystems::Control`] | [`FeedbackSystems::Sense`] | [`run_controllers`], [`run_phase_feedback`] |
 //!
 //! The transitions a controller spawns at the end of step `n` start at the
@@ -82,8 +82,7 @@ pub mod sensors;
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use serpens_cpg::in_sim_schedule;
-use serpens_physics::PhysicsSystems;
+use serpens_core::{SimSystems, in_sim_schedule};
 
 pub use controller::{
     FeedbackController, FeedbackError, FeedbackProblem, FeedbackState, run_controllers, spawn_controller,
@@ -92,7 +91,7 @@ pub use phase::{PhaseFeedback, PhaseFeedbackState, PhaseSensor, run_phase_feedba
 pub use sensors::{BodySensors, GroundContact, sense_bodies, sense_contacts};
 use serpens_model::network::NetworkSpec;
 
-/// The feedback sets, in this order after `PhysicsSystems::Metrics`.
+/// The feedback sets, in this order inside `SimSystems::Feedback`.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FeedbackSystems {
     /// Sensors read the state the physics wrote back.
@@ -100,10 +99,6 @@ pub enum FeedbackSystems {
     /// Controllers update and spawn their transitions.
     Control,
 }
-
-/// The sets' name before they followed Bevy's `*Systems` naming.
-#[deprecated(since = "0.2.0", note = "renamed `FeedbackSystems`")]
-pub type FeedbackSet = FeedbackSystems;
 
 /// The sensors and the controllers, after the physics (add it after
 /// [`serpens_physics::PhysicsPlugin`]).
@@ -114,7 +109,7 @@ impl FeedbackPlugin {
     /// Add the systems to a plain `World` + `Schedule` that has the physics.
     pub fn add_to(&self, _world: &mut World, schedule: &mut Schedule) {
         schedule.configure_sets(
-            (FeedbackSystems::Sense, FeedbackSystems::Control).chain().after(PhysicsSystems::Metrics),
+            (FeedbackSystems::Sense, FeedbackSystems::Control).chain().in_set(SimSystems::Feedback),
         );
         schedule.add_systems((
             (sense_bodies, sense_contacts).in_set(FeedbackSystems::Sense),

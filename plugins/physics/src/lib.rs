@@ -28,6 +28,35 @@
 //! let com = world.get::<RobotMetrics>(robot).unwrap().com;
 //! assert!(com[2] > 0.0 && com[2] < 0.05, "resting on the ground");
 //! ```
+//!
+//! # Example: under a controller of your own, without the CPG
+//!
+//! The physics reads only `serpens_core`: a root entity with a
+//! [`CommandLayout`](serpens_core::CommandLayout) naming, per unit, the
+//! entities whose [`MotorCommand`](serpens_core::MotorCommand) drives each
+//! joint (`tests/own_controller.rs` runs a travelling wave this way).
+//!
+//! ```
+//! use bevy_ecs::prelude::*;
+//! use serpens_core::prelude::*;
+//! use serpens_model::body::{BodySpec, YAW_AXIS};
+//! use serpens_physics::{JointState, PhysicsPlugin, RobotJoints, spawn_robot};
+//!
+//! let (mut world, mut schedule) = (World::new(), Schedule::default());
+//! SimSchedulePlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+//! PhysicsPlugin.add_to(&mut world, &mut schedule);
+//! // Three yaw joints, each held at 0.3 rad by a command of our own.
+//! let commands: Vec<Entity> =
+//!     (0..3).map(|_| world.spawn(MotorCommand { position: 0.3, velocity: 0.0 }).id()).collect();
+//! let controller = world.spawn(CommandLayout { units: vec![("yaw".into(), commands)] }).id();
+//! let robot = spawn_robot(&mut world, controller, &BodySpec::interleaved(&[3], &[YAW_AXIS]));
+//! for _ in 0..240 {
+//!     schedule.run(&mut world);
+//!     world.clear_trackers();
+//! }
+//! let joint = world.get::<RobotJoints>(robot).unwrap().entities()[1];
+//! assert!((world.get::<JointState>(joint).unwrap().angle - 0.3).abs() < 0.02);
+//! ```
 
 pub mod components;
 pub mod contacts;
@@ -44,7 +73,7 @@ pub mod world;
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use serpens_cpg::{CpgSystems, announce_fault, in_sim_schedule, register_message, sim_dt};
+use serpens_core::{SimSystems, announce_fault, in_sim_schedule, register_message, sim_dt};
 
 pub use components::*;
 pub use contacts::{PressingContact, for_each_pressing_contact};
@@ -56,16 +85,13 @@ pub use systems::{
 };
 pub use world::{LinkFailure, Physics, PhysicsError, PhysicsFault, PhysicsFaulted};
 
-/// The physics sets, run in this order after `CpgSystems::Actuate` (where
-/// [`drive_joint_motors`] runs).
+/// The physics sets, run in this order inside `SimSystems::Physics` (after
+/// `SimSystems::Actuate`, where [`drive_joint_motors`] runs).
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PhysicsSystems {
     /// Forces of an app's own on the links before the step (empty in serpens: its
     /// friction, isotropic or anisotropic, is rapier's contact friction).
     Forces,
-    /// Renamed [`PhysicsSystems::Forces`]: friction left it for the contact solver.
-    #[deprecated(since = "0.2.0", note = "renamed `PhysicsSystems::Forces`")]
-    Friction,
     /// The rapier step.
     Step,
     /// Link poses, joint states, the divergence guard.
@@ -74,41 +100,36 @@ pub enum PhysicsSystems {
     Metrics,
 }
 
-/// The sets' name before they followed Bevy's `*Systems` naming.
-#[deprecated(since = "0.2.0", note = "renamed `PhysicsSystems`")]
-pub type PhysicsSet = PhysicsSystems;
-
-/// The rapier world ([`Physics`], stepping the CPG's `dt`), [`PhysicsFault`]
+/// The rapier world ([`Physics`], stepping the step's `dt`), [`PhysicsFault`]
 /// and its message [`PhysicsFaulted`], and the systems: the joint motors in
-/// `CpgSystems::Actuate`, then [`PhysicsSystems`]. Add it after
-/// [`serpens_cpg::CpgPlugin`], whose step and schedule it takes.
+/// `SimSystems::Actuate`, then [`PhysicsSystems`] in `SimSystems::Physics`.
+/// Add it after the step (`serpens_core::SimSchedulePlugin`, which
+/// `serpens_cpg::CpgPlugin` adds), whose `dt` and schedule it takes.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PhysicsPlugin;
 
 impl PhysicsPlugin {
-    /// Add the physics to a plain `World` + `Schedule` that has the CPG.
+    /// Add the physics to a plain `World` + `Schedule` that has the step.
     ///
     /// # Panics
-    /// Without the CPG's clock (add [`serpens_cpg::CpgPlugin`] first).
+    /// Without the step's clock (add `SimSchedulePlugin` or `CpgPlugin` first).
     pub fn add_to(&self, world: &mut World, schedule: &mut Schedule) {
         let dt = sim_dt(world, "PhysicsPlugin");
         world.insert_resource(Physics::new(dt));
         world.init_resource::<PhysicsFault>();
         register_message::<PhysicsFaulted>(world);
-        #[allow(deprecated)]
         schedule.configure_sets(
             (
-                PhysicsSystems::Friction,
                 PhysicsSystems::Forces,
                 PhysicsSystems::Step,
                 PhysicsSystems::Writeback,
                 PhysicsSystems::Metrics,
             )
                 .chain()
-                .after(CpgSystems::Actuate),
+                .in_set(SimSystems::Physics),
         );
         schedule.add_systems((
-            drive_joint_motors.in_set(CpgSystems::Actuate),
+            drive_joint_motors.in_set(SimSystems::Actuate),
             step_physics.in_set(PhysicsSystems::Step),
             (write_back, announce_fault::<PhysicsFault>.run_if(resource_changed::<PhysicsFault>))
                 .chain()

@@ -5,7 +5,7 @@
 //! use serpens_physics::JointLookup;
 //!
 //! /// Print `yaw[3]`'s command and angle every step.
-//! fn watch(lookup: JointLookup, networks: Query<Entity, With<serpens_cpg::CpgNetwork>>) {
+//! fn watch(lookup: JointLookup, networks: Query<Entity, With<serpens_core::CommandLayout>>) {
 //!     for network in &networks {
 //!         if let (Some(command), Some(state)) = (lookup.command(network, "yaw", 3), lookup.state(network, "yaw", 3)) {
 //!             println!("u = {:.3} rad, q = {:.3} rad", command.position, state.angle);
@@ -18,23 +18,24 @@
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
-use serpens_cpg::{MotorCommand, NetworkLayout};
+use serpens_core::{CommandLayout, MotorCommand};
 
 use crate::components::{Actuates, JointState};
 
 /// Look up a joint of a network's robot by unit name and index, from a system.
 #[derive(SystemParam)]
 pub struct JointLookup<'w, 's> {
-    layouts: Query<'w, 's, &'static NetworkLayout>,
+    layouts: Query<'w, 's, &'static CommandLayout>,
     actuates: Query<'w, 's, &'static Actuates>,
     commands: Query<'w, 's, &'static MotorCommand>,
     states: Query<'w, 's, &'static JointState>,
 }
 
 impl JointLookup<'_, '_> {
-    /// The motoneuron of joint `k` of unit `unit` of the network at `network`.
+    /// The entity commanding joint `k` of unit `unit` of the controller (the
+    /// CPG network) at `network`: the CPG's motoneuron.
     pub fn motoneuron(&self, network: Entity, unit: &str, k: usize) -> Option<Entity> {
-        self.layouts.get(network).ok()?.motoneuron(unit, k)
+        self.layouts.get(network).ok()?.source_named(unit, k)
     }
 
     /// The joint entity it actuates (with physics).
@@ -42,7 +43,7 @@ impl JointLookup<'_, '_> {
         Some(self.actuates.get(self.motoneuron(network, unit, k)?).ok()?.0)
     }
 
-    /// Its command `u`, `u̇` (final after `CpgSystems::Mask`).
+    /// Its command `u`, `u̇` (final after `SimSystems::Command`).
     pub fn command(&self, network: Entity, unit: &str, k: usize) -> Option<MotorCommand> {
         self.commands.get(self.motoneuron(network, unit, k)?).ok().copied()
     }
@@ -56,6 +57,6 @@ impl JointLookup<'_, '_> {
 /// The joint entity of joint `k` of unit `unit` of the network at
 /// `network`, on a `World`.
 pub fn joint_of(world: &World, network: Entity, unit: &str, k: usize) -> Option<Entity> {
-    let motoneuron = world.get::<NetworkLayout>(network)?.motoneuron(unit, k)?;
+    let motoneuron = world.get::<CommandLayout>(network)?.source_named(unit, k)?;
     Some(world.get::<Actuates>(motoneuron)?.0)
 }

@@ -12,7 +12,7 @@
 
 use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
-use serpens_cpg::NetworkLayout;
+use serpens_core::CommandLayout;
 use serpens_model::body::{BodySpec, JointModel};
 use serpens_model::terrain::Terrain;
 
@@ -204,12 +204,10 @@ pub fn build_robot(world: &mut World, robot: Entity, network: Entity, body: &Bod
             joint.id()
         })
         .collect();
-    if let Some(layout) = world.get::<NetworkLayout>(network).cloned() {
+    if let Some(layout) = world.get::<CommandLayout>(network).cloned() {
         for (joint, &entity) in body.joints.iter().zip(&joint_entities) {
-            if let Some(&motoneuron) =
-                layout.units.get(joint.unit).and_then(|u| u.motoneurons.get(joint.index))
-            {
-                world.entity_mut(motoneuron).insert(Actuates(entity));
+            if let Some(source) = layout.source(joint.unit, joint.index) {
+                world.entity_mut(source).insert(Actuates(entity));
             }
         }
     }

@@ -15,7 +15,7 @@
 
 use bevy_ecs::prelude::*;
 use rapier3d::prelude::*;
-use serpens_cpg::{CpgFault, IntrinsicFrequency, MotorCommand, NetworkLayout, SimClock};
+use serpens_core::{GaitFrequency, Halted, MotorCommand, SimClock};
 
 use crate::components::*;
 use crate::contacts::for_each_pressing_contact;
@@ -120,9 +120,10 @@ pub fn drive_joint_motors(
     }
 }
 
-/// One rapier step (skipped once the CPG or the physics has failed).
-pub fn step_physics(mut physics: ResMut<Physics>, fault: Res<PhysicsFault>, cpg: Res<CpgFault>) {
-    if fault.0.is_none() && cpg.0.is_none() {
+/// One rapier step (skipped once a fault halted the simulation: the
+/// physics', the controller's, any plugin's).
+pub fn step_physics(mut physics: ResMut<Physics>, fault: Res<PhysicsFault>, halted: Res<Halted>) {
+    if fault.0.is_none() && !halted.is_halted() {
         physics.world.step();
     }
 }
@@ -213,8 +214,7 @@ pub fn update_metrics(
     link_bodies: Query<&Link>,
     links: Query<&LinkPose>,
     joints: Query<&JointState>,
-    layouts: Query<&NetworkLayout>,
-    frequencies: Query<&IntrinsicFrequency>,
+    frequencies: Query<&GaitFrequency>,
 ) {
     for (robot_links, robot_joints, network, mut metrics) in &mut robots {
         let robot_links = robot_links.entities();
@@ -225,11 +225,7 @@ pub fn update_metrics(
             continue;
         };
         let com = crate::metrics::centroid(robot_links.iter().filter_map(translation), robot_links.len());
-        let frequency = network
-            .and_then(|n| layouts.get(n.network()).ok())
-            .and_then(|l| l.units.first())
-            .and_then(|u| frequencies.get(u.rhythm).ok())
-            .map_or(0.0, |f| f.0);
+        let frequency = network.and_then(|n| frequencies.get(n.network()).ok()).map_or(0.0, |f| f.0);
         let cycle = if frequency > 0.0 { 1.0 / frequency } else { 1.0 };
         let states = robot_joints.entities().iter().map(|&e| joints.get(e).copied().unwrap_or_default());
         metrics.record(

@@ -143,7 +143,7 @@ pub struct PhysicsFault(pub Option<PhysicsError>);
 #[derive(Message, Clone, Debug, PartialEq)]
 pub struct PhysicsFaulted(pub PhysicsError);
 
-impl serpens_cpg::Fault for PhysicsFault {
+impl serpens_core::Fault for PhysicsFault {
     type Message = PhysicsFaulted;
     fn announcement(&self) -> Option<PhysicsFaulted> {
         self.0.clone().map(PhysicsFaulted)

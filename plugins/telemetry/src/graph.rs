@@ -16,7 +16,7 @@ use bevy_ecs::prelude::*;
 use rerun::{EntityPath, RecordingStream, TimeColumn};
 use serpens_cpg::prelude::*;
 
-use crate::record::{ColumnSend, TIMELINE, take_column};
+use crate::sender::{ColumnSend, TIMELINE, take_column};
 
 /// Node colours are sent at about this rate (per simulated second).
 const COLOUR_HZ: f64 = 10.0;

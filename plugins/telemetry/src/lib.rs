@@ -4,8 +4,8 @@
 //!
 //! | set | when | system |
 //! |---|---|---|
-//! | [`TelemetrySystems::First`] | before `CpgSystems::Transitions`, until the first sample | [`record_telemetry`] |
-//! | [`TelemetrySystems::Record`] | after `CpgSystems::Actuate`, `PhysicsSystems::Metrics`, `FeedbackSystems::Control` | [`record_telemetry`] |
+//! | [`TelemetrySystems::First`] | in `SimSystems::First`, until the first sample | [`record_telemetry`] |
+//! | [`TelemetrySystems::Record`] | in `SimSystems::Record`, after every other set of the step | [`record_telemetry`] |
 //!
 //! An example is on [`TelemetryPlugin`]. Logging cost per step is a few
 //! pushes onto columns; a batch goes out every [`FLUSH_INTERVAL`] of wall
@@ -14,21 +14,20 @@
 //! [`FLUSH_SECONDS`] of simulated time (`TelemetryPlugin::with_flush_seconds`).
 
 mod blueprint;
+mod colour;
 mod graph;
-mod layout;
 pub mod paths;
 mod record;
 mod recording;
 mod rrd_writer;
+mod sender;
 mod terrain;
 
 use std::sync::Mutex;
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use serpens_cpg::{CpgSystems, in_sim_schedule};
-use serpens_feedback::FeedbackSystems;
-use serpens_physics::PhysicsSystems;
+use serpens_core::{SimSystems, in_sim_schedule};
 
 pub use record::{
     FLUSH_INTERVAL, FLUSH_SECONDS, IDLE_BATCH_SECONDS, MAX_GRAPH_NEURONS, TIMELINE, Telemetry,
@@ -44,15 +43,11 @@ pub use rerun;
 /// after everything that changes the state of a step.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TelemetrySystems {
-    /// `t = 0` (or the instant recording starts): before `CpgSystems::Transitions`, until the first sample.
+    /// `t = 0` (or the instant recording starts): in `SimSystems::First`, until the first sample.
     First,
     /// Sample, log transitions, send full batches.
     Record,
 }
-
-/// The set's name before it followed Bevy's `*Systems` naming.
-#[deprecated(since = "0.2.0", note = "renamed `TelemetrySystems`")]
-pub type TelemetrySet = TelemetrySystems;
 
 /// Telemetry of every network and robot in the world, to one [`Recording`].
 ///
@@ -172,11 +167,8 @@ impl TelemetryPlugin {
         );
         record::watch_world(world);
         schedule.configure_sets((
-            TelemetrySystems::First.before(CpgSystems::Transitions),
-            TelemetrySystems::Record
-                .after(CpgSystems::Actuate)
-                .after(PhysicsSystems::Metrics)
-                .after(FeedbackSystems::Control),
+            TelemetrySystems::First.in_set(SimSystems::First),
+            TelemetrySystems::Record.in_set(SimSystems::Record),
         ));
         schedule.add_systems((
             record_telemetry.run_if(not_sampled_yet).in_set(TelemetrySystems::First),
@@ -192,12 +184,12 @@ fn not_sampled_yet(telemetry: Option<Res<Telemetry>>) -> bool {
 
 impl Plugin for TelemetryPlugin {
     /// Adds it to the app's serpens schedule; the recording's warnings (no
-    /// viewer listening) go to stderr.
+    /// viewer listening) go to `log::warn!` (printed by Bevy's `LogPlugin`).
     fn build(&self, app: &mut App) {
         in_sim_schedule(app, "TelemetryPlugin", |world, schedule| self.add_to(world, schedule));
         let mut telemetry = app.world_mut().resource_mut::<Telemetry>();
         for warning in telemetry.recording_mut().take_warnings() {
-            eprintln!("warning: {warning}");
+            log::warn!("{warning}");
         }
     }
 }

@@ -158,7 +158,7 @@ fn log_heightfield(
                 (field.at((r + 1).min(rows - 1), c) - field.at(r.saturating_sub(1), c)) / (2.0 * field.cell);
             let l = (dx * dx + dy * dy + 1.0).sqrt();
             normals.push([(-dx / l) as f32, (-dy / l) as f32, (1.0 / l) as f32]);
-            colours.push(crate::record::ramp((h - low) / span));
+            colours.push(crate::colour::ramp((h - low) / span));
         }
     }
     stream.log_static(

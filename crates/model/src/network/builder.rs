@@ -1,8 +1,8 @@
 //! Building a [`NetworkSpec`] in code, by unit names, and the paper's
 //! Figure 8 network.
 
+use super::resolve_named;
 use super::*;
-use crate::parameter::resolve_named;
 use crate::serpenoid::SerpenoidShape;
 use crate::transition::Transition;
 

@@ -4,8 +4,8 @@
 
 use std::fmt;
 
+use super::resolve_named;
 use super::*;
-use crate::parameter::resolve_named;
 use crate::transition::TransitionShape;
 
 impl NetworkSpec {

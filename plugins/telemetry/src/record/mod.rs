@@ -11,8 +11,8 @@
 //! view's up axis, series names, the blueprint — is logged once, when a
 //! network is first seen.
 
+pub(crate) mod layout;
 mod network;
-mod sender;
 mod transitions;
 
 use std::collections::HashMap;
@@ -24,16 +24,12 @@ use serpens_cpg::prelude::*;
 
 use crate::recording::{FinishedRecording, Recording, TelemetryError};
 
+use crate::sender::ColumnSender;
+pub use crate::sender::TIMELINE;
 pub use network::MAX_GRAPH_NEURONS;
 pub(crate) use network::NetworkRecorder;
-pub(crate) use network::ramp;
 use network::{GROUND_MARGIN, log_ground};
-pub(crate) use sender::ColumnSend;
-use sender::ColumnSender;
 use transitions::TransitionLabel;
-
-/// The timeline every sample is on (seconds of simulated time).
-pub const TIMELINE: &str = "sim_time";
 
 /// Columns are sent at least every this many simulated seconds by default
 /// (the most a recorder buffers: 6 000 rows per series at 100 Hz).
@@ -63,13 +59,6 @@ pub const IDLE_BATCH_SECONDS: f64 = 5.0;
 /// [`IDLE_BATCH_SECONDS`] of them, or an eighth of the run so far.
 fn idle_batch_due(buffered: usize, sample_hz: f64, t: f64) -> bool {
     buffered as f64 >= sample_hz * IDLE_BATCH_SECONDS.max(t / 8.0)
-}
-
-/// Move a column out for sending, leaving an empty one of the same capacity:
-/// the next batch fills it without growing it step by step.
-pub(crate) fn take_column<T>(column: &mut Vec<T>) -> Vec<T> {
-    let capacity = column.len();
-    std::mem::replace(column, Vec::with_capacity(capacity))
 }
 
 /// The filter that finds network roots.
@@ -357,7 +346,7 @@ impl Telemetry {
                     *flat_ground = crate::terrain::log_terrain(&stream, terrain)?;
                 }
                 if send_blueprint {
-                    let layout = crate::layout::default_layout(&self.networks, start);
+                    let layout = layout::default_layout(&self.networks, start);
                     crate::blueprint::send(&stream, &layout, TIMELINE)?;
                 }
                 Ok(())
@@ -446,13 +435,5 @@ mod tests {
             batches += 1;
         }
         assert!((40..50).contains(&batches), "{batches} batches");
-    }
-
-    #[test]
-    fn a_taken_column_leaves_its_capacity_behind() {
-        let mut column: Vec<f64> = (0..300).map(f64::from).collect();
-        let taken = take_column(&mut column);
-        assert_eq!(taken.len(), 300);
-        assert!(column.is_empty() && column.capacity() >= 300);
     }
 }

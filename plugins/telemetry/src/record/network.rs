@@ -14,8 +14,8 @@ use serpens_physics::{Controls, JointState, LinkPose, Robot, RobotLinks, RobotMe
 use crate::graph::NetworkGraph;
 use crate::paths;
 
-use super::sender::ColumnSend;
-use super::{TIMELINE, take_column};
+use crate::colour::ramp;
+use crate::sender::{ColumnSend, TIMELINE, take_column};
 
 /// COM trail: at most this many points (the most recent), so that a long
 /// run's trail costs the same per batch as a short one's.
@@ -147,15 +147,6 @@ pub(crate) struct NetworkRecorder {
     /// The network as a graph (none beyond [`MAX_GRAPH_NEURONS`]).
     pub(crate) graph: Option<NetworkGraph>,
     robot: Option<RobotRecorder>,
-}
-
-/// `s ∈ [0, 1]` along dark blue → teal → yellow (a viridis-like ramp).
-pub(crate) fn ramp(s: f64) -> rerun::Color {
-    const STOPS: [[f64; 3]; 3] = [[45.0, 50.0, 140.0], [30.0, 160.0, 140.0], [245.0, 215.0, 50.0]];
-    let s = s.clamp(0.0, 1.0) * 2.0;
-    let (i, f) = if s >= 2.0 { (1, 1.0) } else { (s as usize, s.fract()) };
-    let mix = |c: usize| (STOPS[i][c] + f * (STOPS[i + 1][c] - STOPS[i][c])).round() as u8;
-    rerun::Color::from_rgb(mix(0), mix(1), mix(2))
 }
 
 /// lays out a few thousand nodes; beyond, the graph is unreadable anyway).

@@ -3,25 +3,60 @@
 //! for the CSV and the summary.
 
 use bevy_ecs::prelude::*;
-use serpens_cpg::CpgErrorKind;
 use serpens_cpg::prelude::*;
 use serpens_feedback::FeedbackPlugin;
-use serpens_model::columns::{self, JointColumn};
 use serpens_model::network::{NetworkSpec, SpecErrors};
-use serpens_physics::{
-    JointState, MetricsSummary, PhysicsError, PhysicsFault, PhysicsPlugin, RobotMetrics, SeriesElasticDrive,
-};
+use serpens_physics::{JointState, MetricsSummary, PhysicsFault, PhysicsPlugin, RobotMetrics};
 use serpens_scene::Scene;
 #[cfg(feature = "telemetry")]
 use serpens_telemetry::{FinishedRecording, Telemetry, TelemetryError, TelemetryPlugin};
 
-use crate::spawn::{SpawnError, spawn_scene};
+use crate::spawn::spawn_scene;
+
+mod csv;
+mod error;
+
+pub use error::SimulationError;
 
 /// The steps a run of `duration` seconds takes at `dt`: `⌈duration/dt⌉`
 /// (a `duration` within `10⁻⁹` steps of a whole number of steps is that
 /// number), at least one.
 pub fn step_count(duration: f64, dt: f64) -> u64 {
     (duration / dt - 1e-9).ceil().max(1.0) as u64
+}
+
+/// What a [`Simulation`] builds of a scene beside its CPG.
+///
+/// ```
+/// use serpens_sim::{Simulation, SimulationOptions};
+///
+/// let scene = serpens_scene::presets::find("sidewinding").unwrap().scene().unwrap();
+/// let cpg = Simulation::with_options(&scene, SimulationOptions::cpg_only()).unwrap();
+/// assert!(cpg.robot().is_none(), "no body without physics");
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SimulationOptions {
+    /// The robots' bodies, their physics and feedback: `None` as the
+    /// scene's `simulation.physics` says, `Some(false)` the CPG alone,
+    /// `Some(true)` with physics whatever the scene says.
+    pub physics: Option<bool>,
+}
+
+impl SimulationOptions {
+    /// The CPG alone: no bodies, no physics, no feedback.
+    pub fn cpg_only() -> Self {
+        Self { physics: Some(false) }
+    }
+
+    /// The robots' bodies, physics and feedback, whatever the scene says.
+    pub fn with_physics() -> Self {
+        Self { physics: Some(true) }
+    }
+
+    /// With or without the robots' physics (`--no-physics` is `physics(false)`).
+    pub fn physics(self, physics: bool) -> Self {
+        Self { physics: Some(physics) }
+    }
 }
 
 /// A scene's world and schedule.
@@ -42,51 +77,18 @@ struct Member {
     robot: Option<(Entity, Vec<Vec<Entity>>)>,
 }
 
-/// Why a simulation cannot start or go on.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SimulationError {
-    /// The scene's robots could not be spawned.
-    Spawn(SpawnError),
-    /// The CPG stopped; `message` names the neuron (`pgl.yaw.3`).
-    Cpg {
-        /// The error.
-        error: CpgError,
-        /// It, in the network's names: `at t = … s: …`.
-        message: String,
-    },
-    /// The physics stopped; `message` names the robot when there are several.
-    Physics {
-        /// The error.
-        error: PhysicsError,
-        /// It, with the robot's name: `physics stopped at t = … s: …`.
-        message: String,
-    },
-}
-
-impl std::fmt::Display for SimulationError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SimulationError::Spawn(e) => write!(f, "{e}"),
-            SimulationError::Cpg { message, .. } | SimulationError::Physics { message, .. } => {
-                f.write_str(message)
-            }
-        }
-    }
-}
-
-impl std::error::Error for SimulationError {}
-
-impl From<SpawnError> for SimulationError {
-    fn from(e: SpawnError) -> Self {
-        SimulationError::Spawn(e)
-    }
-}
-
 impl Simulation {
-    /// Spawn every robot's network (and, with `physics`, its body, its
-    /// feedback controllers and its phase feedback: [`spawn_scene`]) in a
-    /// new world with the CPG (and the physics and feedback) plugins.
-    pub fn new(scene: &Scene, physics: bool) -> Result<Self, SimulationError> {
+    /// The scene as it says: every robot's network and, with
+    /// `simulation.physics`, its body, feedback controllers and phase
+    /// feedback ([`spawn_scene`]), in a new world with the CPG (and the
+    /// physics and feedback) plugins.
+    pub fn new(scene: &Scene) -> Result<Self, SimulationError> {
+        Self::with_options(scene, SimulationOptions::default())
+    }
+
+    /// The scene with `options` (e.g. [`SimulationOptions::cpg_only`]).
+    pub fn with_options(scene: &Scene, options: SimulationOptions) -> Result<Self, SimulationError> {
+        let physics = options.physics.unwrap_or(scene.simulation().physics);
         let (mut world, schedule) = Self::plugged_world(scene.simulation().dt, physics);
         let spawned = spawn_scene(&mut world, scene)?;
         let robots =
@@ -123,7 +125,7 @@ impl Simulation {
     }
 
     /// Add systems of your own to the schedule (e.g. a system that reads
-    /// the joint commands in `CpgSystems::Actuate`).
+    /// the joint commands in `SimSystems::Actuate`).
     pub fn schedule_mut(&mut self) -> &mut Schedule {
         &mut self.schedule
     }
@@ -230,20 +232,6 @@ impl Simulation {
         Ok(())
     }
 
-    /// Column names of the CSV: `t`, the CPG's, then with
-    /// physics the joints' angle, velocity and torque (and a series-elastic joint's
-    /// motor angle `joint.U.k.motor`), the COM and the heading. With
-    /// several robots, each robot's columns in turn, prefixed `<robot>.`.
-    pub fn columns(&self) -> Vec<String> {
-        let several = self.robots.len() > 1;
-        let mut cols = vec![columns::TIME.to_string()];
-        for m in &self.robots {
-            let named = |c: String| if several { columns::of_robot(&m.name, &c) } else { c };
-            cols.extend(m.columns(&self.world).into_iter().map(named));
-        }
-        cols
-    }
-
     /// The (first) robot's CPG state, unit by unit.
     pub fn snapshot(&mut self) -> NetworkSnapshot {
         self.snapshot_of(0)
@@ -257,16 +245,6 @@ impl Simulation {
     fn snapshot_of(&mut self, index: usize) -> NetworkSnapshot {
         NetworkSnapshot::read(&mut self.world, self.robots[index].root)
             .expect("the network lives as long as the run")
-    }
-
-    /// One CSV row for `snapshots` (one per robot, as [`Self::snapshots`]
-    /// gives them), in [`Self::columns`] order.
-    pub fn row(&self, snapshots: &[NetworkSnapshot]) -> Vec<f64> {
-        let mut row = vec![self.time()];
-        for (m, snapshot) in self.robots.iter().zip(snapshots) {
-            m.row(&self.world, snapshot, &mut row);
-        }
-        row
     }
 
     /// Per unit of robot `index`, how far its neurons are from phase lock:
@@ -304,33 +282,6 @@ impl Simulation {
             })
             .unwrap_or_else(|| format!("entity {entity}"))
     }
-
-    fn describe_error(&self, e: &CpgError) -> String {
-        let what = match &e.kind {
-            CpgErrorKind::StepTooLarge { dt, max_dt, entity } => format!(
-                "dt = {dt} s is too large for the couplings of {} (RK4 is stable up to {max_dt:.6} s)",
-                self.name_of(*entity)
-            ),
-            CpgErrorKind::Diverged { entity } => {
-                format!("the CPG diverged: the state of {} is no longer finite", self.name_of(*entity))
-            }
-            CpgErrorKind::DanglingCoupling { neuron, source } => {
-                format!(
-                    "{} is coupled to {}, which is not a neuron",
-                    self.name_of(*neuron),
-                    self.name_of(*source)
-                )
-            }
-            CpgErrorKind::DanglingDriver { motoneuron, driver } => {
-                format!(
-                    "{} is driven by {}, which is not a neuron",
-                    self.name_of(*motoneuron),
-                    self.name_of(*driver)
-                )
-            }
-        };
-        format!("at t = {:.6} s: {what}", e.time)
-    }
 }
 
 impl Member {
@@ -351,60 +302,6 @@ impl Member {
             (robot, joints)
         });
         Self { name, root, layout, robot }
-    }
-
-    /// This robot's CSV columns, without `t` and without its prefix.
-    fn columns(&self, world: &World) -> Vec<String> {
-        let mut cols: Vec<String> =
-            self.layout.units.iter().map(|u| columns::rhythm_phase(&u.name)).collect();
-        for u in &self.layout.units {
-            for k in 0..u.pattern.len() {
-                cols.extend(
-                    [JointColumn::PatternPhase, JointColumn::Output, JointColumn::Command]
-                        .map(|c| c.name(&u.name, k)),
-                );
-            }
-        }
-        if let Some((_, joints)) = &self.robot {
-            for (u, unit) in self.layout.units.iter().zip(joints) {
-                for (k, &joint) in unit.iter().enumerate() {
-                    cols.extend(
-                        [JointColumn::Angle, JointColumn::Velocity, JointColumn::Torque]
-                            .map(|c| c.name(&u.name, k)),
-                    );
-                    if world.get::<SeriesElasticDrive>(joint).is_some() {
-                        cols.push(JointColumn::MotorAngle.name(&u.name, k));
-                    }
-                }
-            }
-            cols.extend(columns::COM.map(String::from));
-            cols.push(columns::HEADING.to_string());
-        }
-        cols
-    }
-
-    /// Append this robot's values to `row`, in [`Self::columns`] order.
-    fn row(&self, world: &World, snapshot: &NetworkSnapshot, row: &mut Vec<f64>) {
-        row.extend(snapshot.units.iter().map(|u| u.rhythm_phase));
-        for u in &snapshot.units {
-            for k in 0..u.pattern_phases.len() {
-                row.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
-            }
-        }
-        if let Some((robot, joints)) = &self.robot {
-            for unit in joints {
-                for &joint in unit {
-                    let state = world.get::<JointState>(joint).copied().unwrap_or_default();
-                    row.extend([state.angle, state.velocity, state.torque]);
-                    if let Some(drive) = world.get::<SeriesElasticDrive>(joint) {
-                        row.push(drive.angle);
-                    }
-                }
-            }
-            let metrics = world.get::<RobotMetrics>(*robot);
-            let (com, heading) = metrics.map_or(([f64::NAN; 3], f64::NAN), |m| (m.com, m.heading));
-            row.extend([com[0], com[1], com[2], heading]);
-        }
     }
 
     /// `rgl.U`, `pgl.U.k` or `mnl.U.k` for a neuron of this robot's network.

@@ -25,9 +25,9 @@ use rerun::external::re_sdk_types::blueprint::archetypes::{
 use rerun::external::re_sdk_types::blueprint::components::{Corner2D, Eye3DKind, VisibleTimeRange};
 use rerun::external::re_sdk_types::datatypes::{self, TimeInt, TimeRange, TimeRangeBoundary};
 
+use super::{NetworkRecorder, TIMELINE};
 use crate::blueprint::{Layout, View};
 use crate::paths;
-use crate::record::{NetworkRecorder, TIMELINE};
 
 /// Time series show the last this many simulated seconds before the cursor.
 const WINDOW_SECONDS: f64 = 10.0;

@@ -1,4 +1,5 @@
-//! The thread that turns taken columns into chunks and sends them.
+//! How columns leave: the timeline they are on, a column taken for sending,
+//! and the thread that turns taken columns into chunks and sends them.
 //!
 //! Building a chunk is the SDK's work: a row id per row, the Arrow arrays,
 //! a sanity check. Done on the simulation's thread it stalls a step at
@@ -15,6 +16,15 @@ use std::sync::{Arc, mpsc};
 use std::thread::JoinHandle;
 
 use rerun::RecordingStream;
+/// The timeline every sample is on (seconds of simulated time).
+pub const TIMELINE: &str = "sim_time";
+
+/// Move a column out for sending, leaving an empty one of the same capacity:
+/// the next batch fills it without growing it step by step.
+pub(crate) fn take_column<T>(column: &mut Vec<T>) -> Vec<T> {
+    let capacity = column.len();
+    std::mem::replace(column, Vec::with_capacity(capacity))
+}
 
 /// One deferred send: columns moved off a recorder, turned into a chunk and
 /// sent by the sender thread.
@@ -127,5 +137,18 @@ impl ColumnSender {
 impl Drop for ColumnSender {
     fn drop(&mut self) {
         self.close();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_taken_column_leaves_its_capacity_behind() {
+        let mut column: Vec<f64> = (0..300).map(f64::from).collect();
+        let taken = take_column(&mut column);
+        assert_eq!(taken.len(), 300);
+        assert!(column.is_empty() && column.capacity() >= 300);
     }
 }

@@ -1,0 +1,94 @@
+//! The CSV layout of a run: its columns (`t`, then per robot the CPG's
+//! phases, outputs and commands, with physics the joints' angle, velocity
+//! and torque, a series-elastic joint's motor angle, the COM and the
+//! heading; with several robots each robot's columns prefixed `<robot>.`)
+//! and one row of values in the same order.
+
+use bevy_ecs::prelude::*;
+use serpens_cpg::NetworkSnapshot;
+use serpens_model::columns::{self, JointColumn};
+use serpens_physics::{JointState, RobotMetrics, SeriesElasticDrive};
+
+use super::{Member, Simulation};
+
+impl Simulation {
+    /// Column names of the CSV: `t`, the CPG's, then with
+    /// physics the joints' angle, velocity and torque (and a series-elastic joint's
+    /// motor angle `joint.U.k.motor`), the COM and the heading. With
+    /// several robots, each robot's columns in turn, prefixed `<robot>.`.
+    pub fn columns(&self) -> Vec<String> {
+        let several = self.robots.len() > 1;
+        let mut cols = vec![columns::TIME.to_string()];
+        for m in &self.robots {
+            let named = |c: String| if several { columns::of_robot(&m.name, &c) } else { c };
+            cols.extend(m.columns(&self.world).into_iter().map(named));
+        }
+        cols
+    }
+
+    /// One CSV row for `snapshots` (one per robot, as [`Self::snapshots`]
+    /// gives them), in [`Self::columns`] order.
+    pub fn row(&self, snapshots: &[NetworkSnapshot]) -> Vec<f64> {
+        let mut row = vec![self.time()];
+        for (m, snapshot) in self.robots.iter().zip(snapshots) {
+            m.row(&self.world, snapshot, &mut row);
+        }
+        row
+    }
+}
+
+impl Member {
+    /// This robot's CSV columns, without `t` and without its prefix.
+    fn columns(&self, world: &World) -> Vec<String> {
+        let mut cols: Vec<String> =
+            self.layout.units.iter().map(|u| columns::rhythm_phase(&u.name)).collect();
+        for u in &self.layout.units {
+            for k in 0..u.pattern.len() {
+                cols.extend(
+                    [JointColumn::PatternPhase, JointColumn::Output, JointColumn::Command]
+                        .map(|c| c.name(&u.name, k)),
+                );
+            }
+        }
+        if let Some((_, joints)) = &self.robot {
+            for (u, unit) in self.layout.units.iter().zip(joints) {
+                for (k, &joint) in unit.iter().enumerate() {
+                    cols.extend(
+                        [JointColumn::Angle, JointColumn::Velocity, JointColumn::Torque]
+                            .map(|c| c.name(&u.name, k)),
+                    );
+                    if world.get::<SeriesElasticDrive>(joint).is_some() {
+                        cols.push(JointColumn::MotorAngle.name(&u.name, k));
+                    }
+                }
+            }
+            cols.extend(columns::COM.map(String::from));
+            cols.push(columns::HEADING.to_string());
+        }
+        cols
+    }
+
+    /// Append this robot's values to `row`, in [`Self::columns`] order.
+    fn row(&self, world: &World, snapshot: &NetworkSnapshot, row: &mut Vec<f64>) {
+        row.extend(snapshot.units.iter().map(|u| u.rhythm_phase));
+        for u in &snapshot.units {
+            for k in 0..u.pattern_phases.len() {
+                row.extend([u.pattern_phases[k], u.outputs[k], u.commands[k]]);
+            }
+        }
+        if let Some((robot, joints)) = &self.robot {
+            for unit in joints {
+                for &joint in unit {
+                    let state = world.get::<JointState>(joint).copied().unwrap_or_default();
+                    row.extend([state.angle, state.velocity, state.torque]);
+                    if let Some(drive) = world.get::<SeriesElasticDrive>(joint) {
+                        row.push(drive.angle);
+                    }
+                }
+            }
+            let metrics = world.get::<RobotMetrics>(*robot);
+            let (com, heading) = metrics.map_or(([f64::NAN; 3], f64::NAN), |m| (m.com, m.heading));
+            row.extend([com[0], com[1], com[2], heading]);
+        }
+    }
+}
