@@ -79,17 +79,21 @@ fn record_an_hour(no_footer: bool) -> (Vec<u64>, u64) {
 #[ignore = "one hour of simulated time; run with --release -- --ignored"]
 fn an_hour_recorded_without_a_footer_keeps_memory_flat() {
     let (at, _) = record_an_hour(true);
-    let (first, last) = (at[0] as f64, at[at.len() - 1] as f64);
-    // Flat: what is left is the allocator's noise, not a growing structure.
-    assert!(last < first + 2e3, "RSS grew from {first} kB at 1 min to {last} kB at 60 min");
+    // Batches grow with the run (an eighth of it) up to their 30 s ceiling,
+    // reached at 4 min, and the columns keep the capacity of the largest:
+    // memory rises until then. From 10 min on it must be flat: what is
+    // left is the allocator's noise, not a growing structure.
+    let (first, last) = (at[1] as f64, at[at.len() - 1] as f64);
+    assert!(last < first + 2e3, "RSS grew from {first} kB at 10 min to {last} kB at 60 min");
 }
 
 #[test]
 #[ignore = "one hour of simulated time; run with --release -- --ignored"]
 fn with_a_footer_memory_grows_only_by_the_chunk_index() {
     let (at, size) = record_an_hour(false);
-    let (first, last) = (at[0] as f64, at[at.len() - 1] as f64);
+    // From 10 min, once the batches have reached their ceiling (as above).
+    let (first, last) = (at[1] as f64, at[at.len() - 1] as f64);
     // The footer's index: about 1 kB per chunk, well under 2 % of the file.
     let index = 0.02 * size as f64 / 1e3;
-    assert!(last < first + 2e3 + index, "RSS grew from {first} kB at 1 min to {last} kB at 60 min");
+    assert!(last < first + 2e3 + index, "RSS grew from {first} kB at 10 min to {last} kB at 60 min");
 }

@@ -40,16 +40,24 @@ struct Contents {
     node_ids: BTreeMap<String, Vec<String>>,
     /// `sim_time` of every row of the transition log.
     transition_times: Vec<f64>,
+    /// The blueprint's view queries (`+ /cpg/out/yaw`, `+ /robot/**`).
+    view_queries: Vec<String>,
 }
 
 fn contents(messages: impl IntoIterator<Item = LogMsg>) -> Contents {
     let mut c = Contents::default();
     for msg in messages {
         let LogMsg::ArrowMsg(store, arrow) = msg else { continue };
+        let chunk = Chunk::from_arrow_msg(&arrow).expect("a chunk decodes");
         if store.kind() != StoreKind::Recording {
+            for descriptor in chunk.component_descriptors().filter(|d| d.component.ends_with(":query")) {
+                if let Some(list) = chunk.components().get_array(descriptor.component) {
+                    let queries = list.values().as_any().downcast_ref::<StringArray>().expect("utf8 queries");
+                    c.view_queries.extend(queries.iter().flatten().map(String::from));
+                }
+            }
             continue;
         }
-        let chunk = Chunk::from_arrow_msg(&arrow).expect("a chunk decodes");
         let path = chunk.entity_path().to_string();
         if path.starts_with("/__") {
             continue; // recording properties
@@ -135,27 +143,40 @@ fn rows(c: &Contents, path: &str, field: &str) -> usize {
     c.rows.get(&(path.to_string(), field.to_string())).copied().unwrap_or(0)
 }
 
+/// Values in all at `path` (a row of one per series per sample).
+fn values(c: &Contents, path: &str) -> usize {
+    c.instances.get(&(path.to_string(), "Scalars:scalars".to_string())).copied().unwrap_or(0)
+}
+
 #[test]
 fn a_short_run_holds_every_entity_path_with_one_row_per_sample() {
     // 6 s at 50 Hz: t = 0, 0.02, …, 6 → 301 samples, sent in two batches
     // (every 5 simulated seconds, and the rest at the end).
     let c = memory_run("sidewinding.ron", 6.0, 50.0);
     let n = 301;
+    // One entity per layer and unit, a value per joint (per unit for the RGL) at every sample.
+    for path in ["/cpg/rgl/theta", "/cpg/rgl/output"] {
+        assert_eq!((rows(&c, path, "Scalars:scalars"), values(&c, path)), (n, 2 * n), "{path}");
+        assert_eq!(c.static_instances.get(&(path.into(), "SeriesLines:names".into())), Some(&2), "{path}");
+    }
     for unit in ["pitch", "yaw"] {
-        assert_eq!(rows(&c, &format!("/cpg/rgl/{unit}/theta"), "Scalars:scalars"), n);
-        assert_eq!(rows(&c, &format!("/cpg/rgl/{unit}/output"), "Scalars:scalars"), n);
-        for k in 0..6 {
-            for path in [
-                format!("/cpg/pgl/{unit}/{k}/output"),
-                format!("/cpg/mnl/{unit}/{k}/y"),
-                format!("/cpg/out/{unit}/{k}"),
-                format!("/robot/joints/{unit}/{k}/angle"),
-                format!("/robot/joints/{unit}/{k}/torque"),
-            ] {
-                assert_eq!(rows(&c, &path, "Scalars:scalars"), n, "{path}");
-            }
+        for path in [
+            format!("/cpg/pgl/{unit}/output"),
+            format!("/cpg/mnl/{unit}/y"),
+            format!("/cpg/out/{unit}"),
+            format!("/robot/joints/{unit}/angle"),
+            format!("/robot/joints/{unit}/torque"),
+        ] {
+            assert_eq!((rows(&c, &path, "Scalars:scalars"), values(&c, &path)), (n, 6 * n), "{path}");
+            let statics = |field: &str| c.static_instances.get(&(path.clone(), field.to_string())).copied();
+            assert_eq!(
+                (statics("SeriesLines:names"), statics("SeriesLines:colors")),
+                (Some(6), Some(6)),
+                "{path}"
+            );
         }
     }
+    assert!(!c.rows.keys().any(|(p, _)| p.starts_with("/cpg/out/yaw/")), "no entity per joint");
     for i in 0..13 {
         let path = format!("/robot/links/{i}");
         assert_eq!(rows(&c, &path, "Transform3D:translation"), n, "{path}");
@@ -188,7 +209,7 @@ fn columns_go_out_by_wall_time_and_at_the_latest_by_simulated_time() {
     });
     assert_eq!(batches(&by_sim_time), 4, "every 3 samples, and the last 2 at the end");
     for c in [&by_wall_time, &by_sim_time] {
-        assert_eq!(rows(c, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 11, "every sample, once");
+        assert_eq!(rows(c, "/cpg/mnl/yaw/y", "Scalars:scalars"), 11, "every sample, once");
     }
 }
 
@@ -202,7 +223,7 @@ fn an_idle_sender_takes_a_batch_every_five_simulated_seconds() {
         p.sample_hz(10.0).with_flush_interval(Duration::from_secs(3600))
     });
     assert!((2..=3).contains(&batches(&idle)), "{} batches", batches(&idle));
-    assert_eq!(rows(&idle, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 121, "every sample, once");
+    assert_eq!(rows(&idle, "/cpg/mnl/yaw/y", "Scalars:scalars"), 121, "every sample, once");
     assert_eq!(rows(&idle, "/robot/links/12", "Transform3D:translation"), 121);
     // By simulated time only: no idle sends.
     let simulated = memory_run_with("sidewinding.ron", 12.0, |p| {
@@ -241,8 +262,8 @@ fn networks_spawned_and_despawned_mid_run_are_recorded_while_they_run() {
     // The first network (alone when found: no prefix) from t = 0 until it goes
     // (its unsent columns go out then, not lost); the second (found beside it:
     // under its name) from the sample after it came.
-    let first_rows = rows(&c, "/cpg/mnl/unit1/1/y", "Scalars:scalars");
-    let second_rows = rows(&c, "/second/cpg/mnl/unit1/1/y", "Scalars:scalars");
+    let first_rows = rows(&c, "/cpg/mnl/unit1/y", "Scalars:scalars");
+    let second_rows = rows(&c, "/second/cpg/mnl/unit1/y", "Scalars:scalars");
     assert!((20..=22).contains(&first_rows), "first: {first_rows} samples");
     assert!((19..=21).contains(&second_rows), "second: {second_rows} samples");
 }
@@ -259,13 +280,13 @@ fn a_flush_mid_run_puts_every_sample_so_far_in_the_stream() {
     telemetry.flush();
     telemetry.recording_mut().stream().flush_blocking().unwrap();
     let so_far = contents(storage.take());
-    assert_eq!(rows(&so_far, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 51, "t = 0, 0.02, …, 1");
+    assert_eq!(rows(&so_far, "/cpg/mnl/yaw/y", "Scalars:scalars"), 51, "t = 0, 0.02, …, 1");
     assert_eq!(rows(&so_far, "/robot/links/12", "Transform3D:translation"), 51);
     assert!(telemetry.error().is_none());
     sim.run(1.0).unwrap();
     sim.finish_recording().unwrap();
     let rest = contents(storage.take());
-    assert_eq!(rows(&rest, "/cpg/mnl/yaw/3/y", "Scalars:scalars"), 50, "the second second, once");
+    assert_eq!(rows(&rest, "/cpg/mnl/yaw/y", "Scalars:scalars"), 50, "the second second, once");
 }
 
 #[test]
@@ -277,7 +298,7 @@ fn feedback_signals_are_recorded_next_to_the_cpg() {
         "/feedback/sensors/course",
         "/feedback/heading/error",
         "/feedback/heading/correction",
-        "/cpg/out/yaw/0",
+        "/cpg/out/yaw",
     ] {
         assert_eq!(rows(&c, path, "Scalars:scalars"), 81, "{path}");
     }
@@ -293,8 +314,8 @@ fn feedback_signals_are_recorded_next_to_the_cpg() {
 #[test]
 fn without_physics_only_the_cpg_is_recorded() {
     let c = memory_run("figure8.ron", 1.0, 10.0);
-    assert_eq!(rows(&c, "/cpg/rgl/unit1/theta", "Scalars:scalars"), 11);
-    assert_eq!(rows(&c, "/cpg/out/unit2/1", "Scalars:scalars"), 11);
+    assert_eq!(rows(&c, "/cpg/rgl/theta", "Scalars:scalars"), 11);
+    assert_eq!(rows(&c, "/cpg/out/unit2", "Scalars:scalars"), 11);
     assert!(c.rows.keys().all(|(p, _)| p.starts_with("/cpg/")), "{:?}", c.rows.keys());
 }
 
@@ -428,7 +449,7 @@ fn interrupt_after(delay: std::time::Duration) {
     assert!(text.ends_with('\n'), "the CSV ends on a whole row");
     let csv_rows = text.lines().count() - 1;
     // Every CSV row is a sample of the recording too (both at 100 Hz).
-    assert_eq!(rows(&c, "/cpg/rgl/pitch/theta", "Scalars:scalars"), csv_rows, "after {delay:?}");
+    assert_eq!(rows(&c, "/cpg/rgl/theta", "Scalars:scalars"), csv_rows, "after {delay:?}");
     assert!(csv_rows >= 1, "the t = 0 row at least");
     if let Some(ok) = rerun_verify(&rrd, &[]) {
         assert!(ok, "rerun rrd verify accepts the file cut after {delay:?}");
@@ -740,6 +761,148 @@ fn a_network_of_thousands_of_neurons_is_recorded_without_a_graph() {
     sim.finish_recording().unwrap();
     let c = contents(storage.take());
     assert!(c.node_ids.is_empty(), "2201 neurons: no graph");
-    assert_eq!(rows(&c, "/cpg/pgl/long/1099/output", "Scalars:scalars"), 1);
+    assert_eq!(
+        (rows(&c, "/cpg/pgl/long/output", "Scalars:scalars"), values(&c, "/cpg/pgl/long/output")),
+        (1, 1100)
+    );
     assert!(serpens::telemetry::MAX_GRAPH_NEURONS < 2201);
+}
+
+/// A user reads a recording back by name with the Rerun SDK's own reader
+/// (`tests/read_back.py`: `rerun.experimental.RrdReader`, a DataFusion frame
+/// per entity): every joint's command series, named `U.k` in its unit's
+/// entity `cpg/out/U`, equals the CSV's column `out.U.k` sample for sample.
+/// Needs Python with `rerun-sdk[datafusion]` (`.ci/run` installs it and sets
+/// `SERPENS_REQUIRE_RERUN_SDK=1`, which makes its absence a failure).
+#[test]
+fn a_recording_reads_back_by_name_with_the_rerun_sdk_and_equals_the_csv() {
+    let probe = Command::new("python3").args(["-c", "import rerun.experimental, datafusion"]).output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        assert!(
+            std::env::var_os("SERPENS_REQUIRE_RERUN_SDK").is_none(),
+            "SERPENS_REQUIRE_RERUN_SDK is set but Python's `rerun-sdk[datafusion]` cannot be imported"
+        );
+        eprintln!("skipped: Python's rerun-sdk[datafusion] is not installed");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, csv) = (dir.path().join("run.rrd"), dir.path().join("run.csv"));
+    let run = serpens()
+        .arg("run")
+        .arg(scene("sidewinding.ron"))
+        .args(["--duration", "3", "--quiet", "--rrd"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .status()
+        .unwrap();
+    assert!(run.success());
+    let out = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_back.py"))
+        .args([&rrd, &csv])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    for unit in ["pitch", "yaw"] {
+        assert!(
+            stdout.contains(&format!("{unit}: 6 command series, 301 samples each, equal to the CSV's")),
+            "{stdout}"
+        );
+    }
+}
+
+/// The entity paths the README's table documents (its first column), as
+/// patterns: `U` and `NAME` stand for any one part, `i` and `k` for an index.
+fn documented_paths() -> Vec<String> {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let table = readme.split("the recording holds:\n").nth(1).expect("the README's entity table");
+    table
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .flat_map(|row| {
+            let first = row.split('|').nth(1).unwrap_or_default();
+            first.split('`').skip(1).step_by(2).map(String::from).collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Whether `path` (`/a/b/c`, perhaps under a network's name) is an instance of `pattern`.
+fn documented_as(path: &str, pattern: &str) -> bool {
+    if pattern == "/" {
+        return path == "/";
+    }
+    let parts: Vec<&str> = path.trim_start_matches('/').split('/').collect();
+    let wanted: Vec<&str> = pattern.split('/').collect();
+    let matches = |parts: &[&str]| {
+        parts.len() == wanted.len()
+            && parts.iter().zip(&wanted).all(|(p, w)| match *w {
+                "U" | "NAME" => !p.is_empty(),
+                "i" | "k" => p.parse::<usize>().is_ok(),
+                literal => p == &literal,
+            })
+    };
+    matches(&parts) || (!pattern.starts_with("ground") && parts.len() > 1 && matches(&parts[1..]))
+}
+
+/// What recordings of the presets (and of one scene with series-elastic
+/// joints, steps, a box and a transition) hold is what the README's table says, both
+/// ways: every path recorded is documented, every documented path recorded.
+#[test]
+fn the_readmes_entity_table_is_what_recordings_hold() {
+    let documented = documented_paths();
+    assert!(documented.len() >= 25, "{documented:?}");
+    let sidewinding = std::fs::read_to_string(scene("sidewinding.ron")).unwrap();
+    let extras = sidewinding.replace(
+        "friction: (coefficient: 0.8),",
+        "friction: (coefficient: 0.8), series_elastic: [(stiffness: 20.0, damping: 0.1)],",
+    );
+    let extras = format!(
+        "{}    ground: (surface: Steps(height: 0.02, depth: 0.3, count: 2, start: 1.0), obstacles: [Box(center: (-1.0, 0.0), size: (0.1, 0.1, 0.05))]),\n    transitions: [(target: Unit(\"yaw\", Amplitude), to: 0.5, start: 0.5, duration: 0.5)],\n)\n",
+        extras.trim_end().trim_end_matches(')')
+    );
+    let mut scenes: Vec<Scene> = [
+        "sidewinding.ron",
+        "sidewinding_heading_hold.ron",
+        "lateral_undulation_torque_feedback.ron",
+        "terrain_pegs.ron",
+        "terrain_slope.ron",
+        "two_snakes.ron",
+    ]
+    .map(|name| Scene::load(scene(name)).unwrap())
+    .into();
+    scenes.push(Scene::parse(&extras, "extras.ron").unwrap());
+    let mut recorded = std::collections::BTreeSet::new();
+    for scene in &scenes {
+        let (mut sim, storage) = recorded_to_memory(scene, true, |p| p.sample_hz(10.0).with_contacts(true));
+        sim.run(1.5).unwrap();
+        sim.finish_recording().unwrap();
+        let c = contents(storage.take());
+        recorded.extend(c.rows.keys().chain(c.statics.keys()).map(|(path, _)| path.clone()));
+    }
+    let undocumented: Vec<&String> =
+        recorded.iter().filter(|p| !documented.iter().any(|d| documented_as(p, d))).collect();
+    assert!(undocumented.is_empty(), "recorded but not in the README's table: {undocumented:?}");
+    let unrecorded: Vec<&String> =
+        documented.iter().filter(|d| !recorded.iter().any(|p| documented_as(p, d))).collect();
+    assert!(unrecorded.is_empty(), "in the README's table but never recorded: {unrecorded:?}");
+}
+
+/// Every view of the default blueprint shows entities the recording has.
+#[test]
+fn the_blueprint_names_only_entities_that_exist() {
+    for name in ["sidewinding.ron", "two_snakes.ron", "sidewinding_heading_hold.ron", "three_units.ron"] {
+        let c = memory_run(name, 1.0, 10.0);
+        assert!(c.view_queries.len() > 10, "{name}: {:?}", c.view_queries);
+        for query in &c.view_queries {
+            let path = query.trim_start_matches("+ ").trim_end_matches("/**");
+            let exists = c
+                .rows
+                .keys()
+                .chain(c.statics.keys())
+                .any(|(p, _)| p == path || p.starts_with(&format!("{path}/")));
+            assert!(exists, "{name}: the blueprint shows `{query}`, which the recording does not hold");
+        }
+    }
 }

@@ -2,20 +2,20 @@
 //!
 //! | path | archetype | what |
 //! |---|---|---|
-//! | `cpg/rgl/U/theta` | `Scalars` | RGL phase `θ_R` of unit `U` (rad, unwrapped) |
-//! | `cpg/rgl/U/output` | `Scalars` | RGL output `ψ_R = sin θ_R` |
-//! | `cpg/pgl/U/k/output` | `Scalars` | PGL output `ψ_P = sin θ_P` of joint `k` of `U` |
-//! | `cpg/mnl/U/k/y` | `Scalars` | motoneuron output `y` (rad) |
-//! | `cpg/out/U/k` | `Scalars` | masked joint command `u` (rad) |
+//! | `cpg/rgl/theta` | `Scalars` | RGL phase `θ_R` of every unit (rad, unwrapped), one series per unit named `U` |
+//! | `cpg/rgl/output` | `Scalars` | RGL output `ψ_R = sin θ_R` of every unit, series `U` |
+//! | `cpg/pgl/U/output` | `Scalars` | PGL output `ψ_P = sin θ_P` of every joint of `U`, series `U.k` |
+//! | `cpg/mnl/U/y` | `Scalars` | motoneuron output `y` (rad) of every joint of `U`, series `U.k` |
+//! | `cpg/out/U` | `Scalars` | masked joint command `u` (rad) of every joint of `U`, series `U.k` |
 //! | `cpg/transitions` | `TextLog` | a line when a transition starts and when it ends |
 //! | `cpg/transitions/U` | `Scalars` | `1.15` while a transition moves a parameter of unit `U` (else no value): a bar above the ψ traces |
 //! | `cpg/graph` | `GraphNodes` + `GraphEdges` | the network: a node per neuron (coloured by phase or output), an edge per coupling, drive and actuation, and a label node `w … ϕ …` beside every coupling's edge (ids `w0`, `w1`, …) |
 //! | `robot/links/i` | `Boxes3D` (static) + `Transform3D` | link `i` from the head: its box, its pose |
 //! | `robot/com` | `Points3D` + `LineStrips3D` | centre of mass, and its trail so far |
 //! | `robot/contacts` | `Arrows3D` | with contacts on: every link contact point and the force on the link there (2 cm per N) |
-//! | `robot/joints/U/k/angle` | `Scalars` | measured joint angle `q` (rad) |
-//! | `robot/joints/U/k/torque` | `Scalars` | torque on the link (N·m): the motor's, or a series-elastic joint's spring |
-//! | `robot/joints/U/k/motor` | `Scalars` | a series-elastic joint's motor angle `φ` (rad) |
+//! | `robot/joints/U/angle` | `Scalars` | measured joint angle `q` (rad) of every joint of `U`, series `U.k` |
+//! | `robot/joints/U/torque` | `Scalars` | torque on the link (N·m): the motor's, or a series-elastic joint's spring; series `U.k` |
+//! | `robot/joints/U/motor` | `Scalars` | the motor angle `φ` (rad) of each series-elastic joint of `U`, series `U.k` |
 //! | `metrics/speed` | `Scalars` | COM speed in the ground plane (m/s) |
 //! | `metrics/heading` | `Scalars` | heading (deg, unwrapped) |
 //! | `metrics/energy` | `Scalars` | mechanical energy so far (J) |
@@ -45,29 +45,29 @@ pub fn path<S: AsRef<str>>(prefix: &[String], parts: &[S]) -> EntityPath {
     )
 }
 
-/// `cpg/rgl/U/theta`.
-pub fn rgl_theta(prefix: &[String], unit: &str) -> EntityPath {
-    path(prefix, &["cpg", "rgl", unit, "theta"])
+/// `cpg/rgl/theta`.
+pub fn rgl_theta(prefix: &[String]) -> EntityPath {
+    path(prefix, &["cpg", "rgl", "theta"])
 }
 
-/// `cpg/rgl/U/output`.
-pub fn rgl_output(prefix: &[String], unit: &str) -> EntityPath {
-    path(prefix, &["cpg", "rgl", unit, "output"])
+/// `cpg/rgl/output`.
+pub fn rgl_output(prefix: &[String]) -> EntityPath {
+    path(prefix, &["cpg", "rgl", "output"])
 }
 
-/// `cpg/pgl/U/k/output`.
-pub fn pgl_output(prefix: &[String], unit: &str, k: usize) -> EntityPath {
-    path(prefix, &["cpg", "pgl", unit, &k.to_string(), "output"])
+/// `cpg/pgl/U/output`.
+pub fn pgl_output(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["cpg", "pgl", unit, "output"])
 }
 
-/// `cpg/mnl/U/k/y`.
-pub fn mnl_y(prefix: &[String], unit: &str, k: usize) -> EntityPath {
-    path(prefix, &["cpg", "mnl", unit, &k.to_string(), "y"])
+/// `cpg/mnl/U/y`.
+pub fn mnl_y(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["cpg", "mnl", unit, "y"])
 }
 
-/// `cpg/out/U/k`.
-pub fn command(prefix: &[String], unit: &str, k: usize) -> EntityPath {
-    path(prefix, &["cpg", "out", unit, &k.to_string()])
+/// `cpg/out/U`.
+pub fn command(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["cpg", "out", unit])
 }
 
 /// `cpg/transitions`.
@@ -105,19 +105,19 @@ pub fn contacts(prefix: &[String]) -> EntityPath {
     path(prefix, &["robot", "contacts"])
 }
 
-/// `robot/joints/U/k/angle`.
-pub fn joint_angle(prefix: &[String], unit: &str, k: usize) -> EntityPath {
-    path(prefix, &["robot", "joints", unit, &k.to_string(), "angle"])
+/// `robot/joints/U/angle`.
+pub fn joint_angles(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["robot", "joints", unit, "angle"])
 }
 
-/// `robot/joints/U/k/torque`.
-pub fn joint_torque(prefix: &[String], unit: &str, k: usize) -> EntityPath {
-    path(prefix, &["robot", "joints", unit, &k.to_string(), "torque"])
+/// `robot/joints/U/torque`.
+pub fn joint_torques(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["robot", "joints", unit, "torque"])
 }
 
-/// `robot/joints/U/k/motor`.
-pub fn joint_motor(prefix: &[String], unit: &str, k: usize) -> EntityPath {
-    path(prefix, &["robot", "joints", unit, &k.to_string(), "motor"])
+/// `robot/joints/U/motor`.
+pub fn joint_motors(prefix: &[String], unit: &str) -> EntityPath {
+    path(prefix, &["robot", "joints", unit, "motor"])
 }
 
 /// `metrics/NAME`.

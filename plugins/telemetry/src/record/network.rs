@@ -1,6 +1,7 @@
-//! What is recorded of one network and its robot: a series per scalar
-//! (phases, outputs, commands, joints, metrics), link poses, the COM trail,
-//! contacts, the network graph's colours, and the ground under the robots.
+//! What is recorded of one network and its robot: scalar series (one entity
+//! per layer and unit holding a value per joint, as Rerun recommends for
+//! many series; metrics one each), link poses, the COM trail, contacts, the
+//! network graph's colours, and the ground under the robots.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -66,11 +67,38 @@ impl Source {
     }
 }
 
-/// One scalar entity path and its unsent values.
+/// One entity of scalars: a value per source at every sample, each series
+/// named (and, for a unit's joints, coloured head to tail) once, statically.
 pub(crate) struct Series {
     pub(crate) path: EntityPath,
-    source: Source,
+    sources: Vec<Source>,
+    names: Vec<String>,
+    /// Empty: the viewer's colours.
+    colours: Vec<rerun::Color>,
+    /// Unsent values, a row of `sources.len()` per sample.
     values: Vec<f64>,
+}
+
+impl Series {
+    /// One series at `path`, named after its path's parts.
+    fn single(path: EntityPath, source: Source) -> Self {
+        let name = path.iter().map(|p| p.unescaped_str()).collect::<Vec<_>>().join(" ");
+        Self { path, sources: vec![source], names: vec![name], colours: vec![], values: vec![] }
+    }
+
+    /// One series per joint of unit `unit` at `path`, named `U.k`, shaded
+    /// along the unit from dark blue (its first joint) to yellow (its last
+    /// of `joints`); `members` are `(k, source)`.
+    fn joints(path: EntityPath, unit: &str, joints: usize, members: Vec<(usize, Source)>) -> Self {
+        let last = joints.saturating_sub(1).max(1);
+        Self {
+            path,
+            names: members.iter().map(|(k, _)| format!("{unit}.{k}")).collect(),
+            colours: members.iter().map(|(k, _)| ramp(*k as f64 / last as f64)).collect(),
+            sources: members.into_iter().map(|(_, s)| s).collect(),
+            values: vec![],
+        }
+    }
 }
 
 /// One link's pose column.
@@ -134,9 +162,8 @@ impl ContactSeries {
 pub(crate) struct NetworkRecorder {
     pub(crate) root: Entity,
     pub(crate) prefix: Vec<String>,
-    /// Its units' names, in layout order, and their joint counts.
+    /// Its units' names, in layout order.
     pub(crate) units: Vec<String>,
-    joint_counts: Vec<usize>,
     /// Neuron or motoneuron → (unit name, its name for log lines).
     pub(crate) names: HashMap<Entity, (String, String)>,
     pub(crate) times: Vec<f64>,
@@ -168,25 +195,47 @@ impl NetworkRecorder {
         let graph =
             (neurons <= MAX_GRAPH_NEURONS).then(|| NetworkGraph::new(world, &layout, &prefix, sample_hz));
         let units: Vec<String> = layout.units.iter().map(|u| u.name.clone()).collect();
-        let joint_counts = layout.units.iter().map(|u| u.pattern.len()).collect();
         let windows = units.iter().map(|u| (paths::transition_window(&prefix, u), vec![])).collect();
         let mut names = HashMap::new();
-        let mut scalars = Vec::new();
-        let mut series =
-            |path: EntityPath, source: Source| scalars.push(Series { path, source, values: vec![] });
+        let rhythm = |path: EntityPath, source: fn(Entity) -> Source| Series {
+            path,
+            sources: layout.units.iter().map(|u| source(u.rhythm)).collect(),
+            names: units.clone(),
+            colours: vec![],
+            values: vec![],
+        };
+        let mut scalars = vec![
+            rhythm(paths::rgl_theta(&prefix), Source::Phase),
+            rhythm(paths::rgl_output(&prefix), Source::PhaseSine),
+        ];
         for u in &layout.units {
             names.insert(u.rhythm, (u.name.clone(), format!("rgl.{}", u.name)));
-            series(paths::rgl_theta(&prefix, &u.name), Source::Phase(u.rhythm));
-            series(paths::rgl_output(&prefix, &u.name), Source::PhaseSine(u.rhythm));
-        }
-        for u in &layout.units {
             for (k, (&p, &m)) in u.pattern.iter().zip(&u.motoneurons).enumerate() {
                 names.insert(p, (u.name.clone(), format!("pgl.{}.{k}", u.name)));
                 names.insert(m, (u.name.clone(), format!("mnl.{}.{k}", u.name)));
-                series(paths::pgl_output(&prefix, &u.name, k), Source::PhaseSine(p));
-                series(paths::mnl_y(&prefix, &u.name, k), Source::Output(m));
-                series(paths::command(&prefix, &u.name, k), Source::Command(m));
             }
+            let joints = u.pattern.len();
+            let per_joint = |source: &dyn Fn(usize) -> Source| (0..joints).map(|k| (k, source(k))).collect();
+            scalars.extend([
+                Series::joints(
+                    paths::pgl_output(&prefix, &u.name),
+                    &u.name,
+                    joints,
+                    per_joint(&|k| Source::PhaseSine(u.pattern[k])),
+                ),
+                Series::joints(
+                    paths::mnl_y(&prefix, &u.name),
+                    &u.name,
+                    joints,
+                    per_joint(&|k| Source::Output(u.motoneurons[k])),
+                ),
+                Series::joints(
+                    paths::command(&prefix, &u.name),
+                    &u.name,
+                    joints,
+                    per_joint(&|k| Source::Command(u.motoneurons[k])),
+                ),
+            ]);
         }
         let robot = world
             .get::<Controls>(root)
@@ -194,22 +243,37 @@ impl NetworkRecorder {
             .and_then(|robot| Some((robot, world.get::<RobotLinks>(robot)?.entities().to_vec())));
         let robot = robot.map(|(entity, links)| {
             for u in &layout.units {
-                for (k, &m) in u.motoneurons.iter().enumerate() {
-                    let Some(joint) = world.get::<serpens_physics::Actuates>(m).map(|a| a.0) else {
-                        continue;
-                    };
-                    series(paths::joint_angle(&prefix, &u.name, k), Source::JointAngle(joint));
-                    series(paths::joint_torque(&prefix, &u.name, k), Source::JointTorque(joint));
-                    if world.get::<serpens_physics::SeriesElasticDrive>(joint).is_some() {
-                        series(paths::joint_motor(&prefix, &u.name, k), Source::MotorAngle(joint));
+                let joints: Vec<(usize, Entity)> = (u.motoneurons.iter().enumerate())
+                    .filter_map(|(k, &m)| Some((k, world.get::<serpens_physics::Actuates>(m)?.0)))
+                    .collect();
+                let elastic: Vec<(usize, Entity)> = (joints.iter().copied())
+                    .filter(|&(_, j)| world.get::<serpens_physics::SeriesElasticDrive>(j).is_some())
+                    .collect();
+                let group = |path, of: &[(usize, Entity)], source: fn(Entity) -> Source| {
+                    let members = of.iter().map(|&(k, j)| (k, source(j))).collect();
+                    Series::joints(path, &u.name, u.motoneurons.len(), members)
+                };
+                let groups = [
+                    (
+                        paths::joint_angles(&prefix, &u.name),
+                        &joints,
+                        Source::JointAngle as fn(Entity) -> Source,
+                    ),
+                    (paths::joint_torques(&prefix, &u.name), &joints, Source::JointTorque),
+                    (paths::joint_motors(&prefix, &u.name), &elastic, Source::MotorAngle),
+                ];
+                for (path, of, source) in groups {
+                    if !of.is_empty() {
+                        scalars.push(group(path, of, source));
                     }
                 }
             }
-            series(paths::metric(&prefix, "heading"), Source::HeadingDegrees(entity));
-            series(paths::metric(&prefix, "energy"), Source::Energy(entity));
+            scalars.push(Series::single(paths::metric(&prefix, "heading"), Source::HeadingDegrees(entity)));
+            scalars.push(Series::single(paths::metric(&prefix, "energy"), Source::Energy(entity)));
             if world.get::<BodySensors>(entity).is_some() {
-                series(paths::sensor(&prefix, "mean_heading"), Source::MeanHeadingDegrees(entity));
-                series(paths::sensor(&prefix, "course"), Source::CourseDegrees(entity));
+                let sensor = |name, source| Series::single(paths::sensor(&prefix, name), source);
+                scalars.push(sensor("mean_heading", Source::MeanHeadingDegrees(entity)));
+                scalars.push(sensor("course", Source::CourseDegrees(entity)));
             }
             RobotRecorder {
                 entity,
@@ -240,28 +304,25 @@ impl NetworkRecorder {
         let mut controllers = world.query::<(Entity, &FeedbackController, &InNetwork)>();
         for (entity, controller, _) in controllers.iter(world).filter(|(_, _, n)| n.0 == root) {
             let name = &controller.spec.name;
-            scalars.push(Series {
-                path: paths::feedback(&prefix, name, "error"),
-                source: Source::FeedbackErrorDegrees(entity),
-                values: vec![],
-            });
-            scalars.push(Series {
-                path: paths::feedback(&prefix, name, "correction"),
-                source: Source::FeedbackCorrection(entity),
-                values: vec![],
-            });
+            scalars.push(Series::single(
+                paths::feedback(&prefix, name, "error"),
+                Source::FeedbackErrorDegrees(entity),
+            ));
+            scalars.push(Series::single(
+                paths::feedback(&prefix, name, "correction"),
+                Source::FeedbackCorrection(entity),
+            ));
         }
         let mut phase = world.query::<(Entity, &PhaseFeedback, &InNetwork)>();
         for (entity, feedback, _) in phase.iter(world).filter(|(_, _, n)| n.0 == root) {
             let (u, k) = feedback.joint;
             let Some(unit) = layout.units.get(u) else { continue };
-            scalars.push(Series {
-                path: paths::phase_feedback_input(&prefix, &feedback.name, &unit.name, k),
-                source: Source::PhaseFeedbackInput(entity),
-                values: vec![],
-            });
+            scalars.push(Series::single(
+                paths::phase_feedback_input(&prefix, &feedback.name, &unit.name, k),
+                Source::PhaseFeedbackInput(entity),
+            ));
         }
-        Some(Self { root, prefix, units, joint_counts, names, times: vec![], scalars, windows, graph, robot })
+        Some(Self { root, prefix, units, names, times: vec![], scalars, windows, graph, robot })
     }
 
     /// Static data: series names and colours, link boxes, COM style, the graph.
@@ -271,11 +332,10 @@ impl NetworkRecorder {
         stream: &RecordingStream,
     ) -> rerun::RecordingStreamResult<()> {
         for s in &self.scalars {
-            let parts: Vec<&str> = s.path.iter().map(|p| p.unescaped_str()).collect();
-            let mut style = rerun::SeriesLines::new().with_names([parts.join(" ")]);
+            let mut style = rerun::SeriesLines::new().with_names(s.names.iter().map(String::as_str));
             // A unit's joints, head to tail, dark to light: readable without a legend.
-            if let Some(shade) = self.joint_shade(&parts) {
-                style = style.with_colors([shade]);
+            if !s.colours.is_empty() {
+                style = style.with_colors(s.colours.iter().copied());
             }
             stream.log_static(s.path.clone(), &style)?;
         }
@@ -364,22 +424,12 @@ impl NetworkRecorder {
         })
     }
 
-    /// The colour of a per-joint series (`…/pgl|mnl|out|joints/U/k/…`): along
-    /// a ramp from dark blue (the unit's first joint) to yellow (its last).
-    fn joint_shade(&self, parts: &[&str]) -> Option<rerun::Color> {
-        let at = parts.iter().position(|p| matches!(*p, "pgl" | "mnl" | "out" | "joints"))?;
-        let unit = self.units.iter().position(|u| Some(&u.as_str()) == parts.get(at + 1))?;
-        let k: usize = parts.get(at + 2)?.parse().ok()?;
-        let last = self.joint_counts[unit].saturating_sub(1).max(1);
-        Some(ramp(k as f64 / last as f64))
-    }
-
     /// Append one sample at `t`; `acting` lists `(network prefix, unit)` of
     /// the transitions that act now.
     pub(crate) fn sample(&mut self, world: &World, t: f64, acting: &[(&[String], &str)]) {
         self.times.push(t);
         for s in &mut self.scalars {
-            s.values.push(s.source.read(world));
+            s.values.extend(s.sources.iter().map(|source| source.read(world)));
         }
         for (unit, (_, values)) in self.units.iter().zip(&mut self.windows) {
             let on = acting.iter().any(|(p, u)| *p == self.prefix.as_slice() && u == unit);
@@ -426,11 +476,12 @@ impl NetworkRecorder {
             let times = times.clone();
             move || TimeColumn::new_duration_secs(TIMELINE, times.iter().copied())
         };
-        let columns = self.scalars.iter_mut().map(|s| (&s.path, &mut s.values));
-        for (path, values) in columns.chain(self.windows.iter_mut().map(|(p, v)| (&*p, v))) {
-            let (path, values, time) = (path.clone(), take_column(values), time.clone());
+        let columns = self.scalars.iter_mut().map(|s| (&s.path, s.sources.len(), &mut s.values));
+        for (path, width, values) in columns.chain(self.windows.iter_mut().map(|(p, v)| (&*p, 1, v))) {
+            let (path, values, time, rows) = (path.clone(), take_column(values), time.clone(), times.len());
             sends.push(Box::new(move |stream| {
-                stream.send_columns(path, [time()], rerun::Scalars::new(values).columns_of_unit_batches()?)
+                let scalars = rerun::Scalars::new(values).columns(std::iter::repeat_n(width, rows))?;
+                stream.send_columns(path, [time()], scalars)
             }));
         }
         if let Some(graph) = &mut self.graph {
