@@ -428,7 +428,7 @@ fn check_transitions(
             }
         }
         let (positive, non_negative) =
-            check_target(p, &format!("{at}.target"), &t.target, file, &unit_index, &couplings);
+            check_target(p, &format!("{at}.target"), &t.target, file, unit_index, couplings);
         if t.to.is_finite() {
             if positive && t.to <= 0.0 {
                 p.add(format!("{at}.to"), format!("τ and α must stay > 0, got {}", t.to));
@@ -452,7 +452,7 @@ fn check_feedback(
         if !file.simulation.physics {
             p.add(&at, "feedback needs the robot's sensors: simulation.physics is false");
         }
-        check_target(p, &format!("{at}.output"), &f.output, file, &unit_index, &couplings);
+        check_target(p, &format!("{at}.output"), &f.output, file, unit_index, couplings);
         for (field, value) in [("kp", f.kp), ("ki", f.ki), ("min", f.min), ("max", f.max)] {
             p.finite(format!("{at}.{field}"), value);
         }
