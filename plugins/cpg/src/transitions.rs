@@ -31,7 +31,29 @@
 //! in the next step).
 //!
 //! ```
+//! use bevy_ecs::prelude::*;
+//! use serpens_cpg::prelude::*;
+//! use serpens_model::network::{NetworkBuilder, UnitBuilder, UnitParameter};
+//! use serpens_model::transition::{Transition, TransitionShape};
 //!
+//! let spec = NetworkBuilder::new("snake")
+//!     .unit(UnitBuilder::new("yaw", 4).frequency(0.5))
+//!     .unit_transition("yaw", UnitParameter::Frequency, Transition { shape: TransitionShape::default(), start: 0.5, duration: 1.0, to: 1.0 })
+//!     .build()
+//!     .unwrap();
+//! let (mut world, mut schedule) = (World::new(), Schedule::default());
+//! CpgPlugin::new(1.0 / 240.0).add_to(&mut world, &mut schedule);
+//! spawn_network(&mut world, &spec).unwrap();
+//! let mut started = Vec::new();
+//! for _ in 0..300 {
+//!     schedule.run(&mut world);
+//!     let messages = world.resource::<Messages<TransitionStarted>>();
+//!     started.extend(messages.iter_current_update_messages().map(|m| m.time));
+//! }
+//! // One transition per neuron of the unit (its RGL neuron and 4 PGL neurons).
+//! assert_eq!(started.len(), 5);
+//! ```
+
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
