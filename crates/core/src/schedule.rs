@@ -117,8 +117,7 @@ impl SimSchedulePlugin {
 impl Plugin for SimSchedulePlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(SimSchedule(self.schedule));
-        app.edit_schedule(self.schedule, |_| {});
-        app.world_mut().schedule_scope(self.schedule, |world, schedule| self.install(world, schedule));
+        in_sim_schedule(app, "SimSchedulePlugin", |world, schedule| self.install(world, schedule));
     }
 }
 

@@ -55,7 +55,7 @@ impl SimulationOptions {
 
     /// With or without the robots' physics (`--no-physics` is `physics(false)`).
     pub fn physics(self, physics: bool) -> Self {
-        Self { physics: Some(physics) }
+        Self { physics: Some(physics), ..self }
     }
 }
 
