@@ -4,7 +4,9 @@
     pip install mujoco==4.0.1
     cargo build --release
     python3 benches/mujoco_compare.py gaits [SCENE ...] [--variant LABEL=FIELDS] [--csv FILE]
-                                             [--serpens-dt 2,4] [--mujoco-substeps 4,16] [--mujoco-cone elliptic]
+                                             [--serpens-dt 2,4] [--mujoco-substeps 4,16] [--mujoco-rigid 16]
+                                             [--mujoco-cone elliptic]
+    python3 benches/mujoco_compare.py table FILE                # a `gaits --csv FILE` as Markdown
     python3 benches/mujoco_compare.py timing [SCENE] [--pairs 8]
     python3 benches/mujoco_compare.py instructions [SCENE]      # needs valgrind
 
@@ -26,10 +28,12 @@ scene's `body` (the convergence check: `--variant 'sub2=solver_iterations: 2,'
 they double).
 
 A scene with anisotropic friction (lateral undulation) has no MJCF
-equivalent: its replay turns MuJoCo's sliding friction off and applies
-serpens' elliptic cone to each link as an external force from MuJoCo's
-contact normal forces (`ScaleFriction`; an explicit force, capped so that it
-never reverses a link's sliding within a step, so it has no stiction).
+equivalent: its replay gives MuJoCo's own contact solver serpens' elliptic
+cone, each link contact's frame turned along the link and its two
+coefficients set between collision detection and the constraints
+(`AnisotropicCone`; with the contacts left as they are, that cut-open step is
+bit for bit `mj_step`). `--mujoco-rigid 16` also replays at dt/16 with
+MuJoCo's contacts near their rigid limit (`RIGID`), as serpens' are.
 `--serpens-dt 2,4` also runs serpens at dt/2 and dt/4.
 
 `timing` alternates, pair by pair, serpens' step loop alone (`serpens run
@@ -171,99 +175,104 @@ def serpens_metrics(model, table):
 
 CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
 
+# MuJoCo's contacts are soft by design: a contact is a spring–damper of time constant
+# `solref[0]` (default 0.02 s) whose impedance `solimp` (default 0.9–0.95) also lets a
+# sticking contact creep. serpens' (rapier's) contacts are rigid velocity constraints. These
+# settings take MuJoCo near its rigid limit (metrics move < 0.3 % from a time constant of
+# 0.002 s to 0.001 s); MuJoCo clamps the time constant to at least 2 steps, so use them at
+# dt/16 (0.26 ms).
+RIGID = {"solref": (0.002, 1.0), "solimp": (0.99, 0.999, 0.001)}
 
-def scale_friction(xml):
+
+def anisotropic_friction(xml):
     """The scene's anisotropic friction `(normal, tangential)`, from the export's comment, or None."""
     with open(xml) as f:
         match = re.search(r"anisotropic friction \(normal ([^,]+), tangential ([^)]+)\)", f.read())
     return (float(match.group(1)), float(match.group(2))) if match else None
 
 
-class ScaleFriction:
-    """serpens' anisotropic friction replayed in MuJoCo as external forces (MuJoCo's contact
-    frame does not follow a geom's axis, so its cones cannot express it). MuJoCo's own sliding
-    friction is turned off; at each contact of a link with the ground or an obstacle, with
-    `λₙ` its normal force of the last step, `v` the link's velocity in the contact plane and
-    `e∥`, `e⊥` the link's axis projected onto that plane and the direction across it, the
-    force on the link is the elliptic cone's sliding force
-    `F = −λₙ (μ∥² v∥ e∥ + μ⊥² v⊥ e⊥) / √(μ∥² v∥² + μ⊥² v⊥²)` (each `μ` the smaller of the
-    link's and the other geom's, as serpens combines them), applied at the link's centre,
-    each component capped at `m |v_c| / (k dt)` for a link with `k` such contacts so that
-    the explicit force never reverses the sliding within a step."""
+class AnisotropicCone:
+    """serpens' anisotropic friction inside MuJoCo's own contact solver. MuJoCo's elliptic cone
+    takes a coefficient per tangent direction of a contact's frame (`contact.friction[0..2]`),
+    but its box–plane collider orients that frame by the world axes, not by the geom (MJCF
+    cannot say "along the link"). So each step is MuJoCo's `mj_step` cut open at the one
+    place that matters: after collision detection, every contact of a link with the ground or
+    an obstacle gets the frame `(n, e∥, e⊥)` — `e∥` the link's axis projected onto the
+    contact plane, `e⊥ = n × e∥` — and the coefficients `(μ∥, μ⊥)` (each the smaller of the
+    link's and the other geom's, as serpens combines them; `μ⊥` both ways when the axis
+    points along the normal), and the constraints are built from those contacts. The cone is
+    then the same as serpens': `‖(f∥/μ∥, f⊥/μ⊥)‖ ≤ fₙ`, with stiction, solved implicitly."""
 
     def __init__(self, model, coefficients):
         self.normal, self.tangential = coefficients
         self.links = {model.body("link%d" % i).id for i in range(model.nbody - 1)}
-        self.own = {g: float(model.geom_friction[g][0]) for g in range(model.ngeom)}
-        for g in range(model.ngeom):
-            model.geom_friction[g][0] = 0.0
         self.model = model
 
-    def restore(self):
-        for g, mu in self.own.items():
-            self.model.geom_friction[g][0] = mu
-
-    def apply(self, data, dt):
+    def step(self, data):
+        """One `mj_step` with the links' contacts turned into the anisotropic cone (MuJoCo's
+        `mj_step` is `mj_forward` then the integrator; `mj_forward` is the position stage,
+        whose last parts — constraints, islands, projection — are redone here on the edited
+        contacts, then the velocity, actuation, acceleration and constraint stages)."""
         model = self.model
-        data.qfrc_applied[:] = 0.0
-        touching = {}
+        mujoco.mj_fwdPosition(model, data)
+        if self.edit(data):
+            mujoco.mj_makeConstraint(model, data)
+            mujoco.mj_island(model, data)
+            mujoco.mj_projectConstraint(model, data)
+        mujoco.mj_forwardSkip(model, data, mujoco.mjtStage.mjSTAGE_POS, 0)
+        if model.opt.integrator in (mujoco.mjtIntegrator.mjINT_IMPLICIT, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
+            mujoco.mj_implicit(model, data)
+        else:
+            mujoco.mj_Euler(model, data)
+
+    def edit(self, data):
+        """Give every link contact its frame along the link and its two coefficients; whether
+        any contact was edited."""
+        model = self.model
+        edited = False
         for i in range(data.ncon):
             contact = data.contact[i]
-            g1, g2 = contact.geom1, contact.geom2
-            b1, b2 = model.geom_bodyid[g1], model.geom_bodyid[g2]
+            b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
             if (b1 in self.links) == (b2 in self.links):
                 continue
-            link, other = (b1, g2) if b1 in self.links else (b2, g1)
-            touching.setdefault(link, []).append((i, other))
-        force6 = numpy.zeros(6)
-        velocity = numpy.zeros(6)
-        for link, contacts in touching.items():
-            mass = model.body_mass[link]
-            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, link, velocity, 0)
-            v = velocity[3:6]
+            link, other = (b1, contact.geom2) if b1 in self.links else (b2, contact.geom1)
+            n = contact.frame[0:3].copy()
             axis = data.xmat[link].reshape(3, 3)[:, 0]
-            total = numpy.zeros(3)
-            for i, other in contacts:
-                mujoco.mj_contactForce(model, data, i, force6)
-                normal_force = force6[0]
-                if normal_force <= 0.0:
-                    continue
-                n = data.contact[i].frame[0:3]
-
-                def in_plane(u):
-                    return u - n * numpy.dot(u, n)
-
-                along = in_plane(axis)
-                mu_other = self.own[other]
-                mu_along, mu_across = min(self.tangential, mu_other), min(self.normal, mu_other)
-                if numpy.linalg.norm(along) < 1e-3:
-                    # The axis along the normal: no direction in the plane, μ⊥ both ways.
-                    mu_along = mu_across
-                    along = in_plane(numpy.array([1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0]))
-                e1 = along / numpy.linalg.norm(along)
-                e2 = numpy.cross(n, e1)
-                v1, v2 = numpy.dot(v, e1), numpy.dot(v, e2)
-                norm = math.hypot(mu_along * v1, mu_across * v2)
-                if norm == 0.0:
-                    continue
-                cap = mass / (len(contacts) * dt)
-                f1 = -math.copysign(min(normal_force * mu_along ** 2 * abs(v1) / norm, cap * abs(v1)), v1)
-                f2 = -math.copysign(min(normal_force * mu_across ** 2 * abs(v2) / norm, cap * abs(v2)), v2)
-                total += f1 * e1 + f2 * e2
-            mujoco.mj_applyFT(model, data, total, numpy.zeros(3), data.xipos[link], link,
-                              data.qfrc_applied)
+            along = axis - n * numpy.dot(axis, n)
+            # The other geom's own coefficient in serpens (the export's user datum; −1: none).
+            mu_other = float(model.geom_user[other][0]) if model.nuser_geom else -1.0
+            if mu_other < 0.0:
+                mu_other = math.inf
+            mu_along, mu_across = min(self.tangential, mu_other), min(self.normal, mu_other)
+            if numpy.linalg.norm(along) < 1e-3:
+                # The axis along the normal: no direction in the plane, μ⊥ both ways.
+                mu_along = mu_across
+                seed = numpy.array([1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+                along = seed - n * numpy.dot(seed, n)
+            e1 = along / numpy.linalg.norm(along)
+            contact.frame[3:6] = e1
+            contact.frame[6:9] = numpy.cross(n, e1)
+            contact.friction[0] = mu_along
+            contact.friction[1] = mu_across
+            edited = True
+        return edited
 
 
-def mujoco_replay(model, table, substeps=1, cone="pyramidal", scales=None):
+def mujoco_replay(model, table, substeps=1, cone="pyramidal", anisotropic=None, rigid=False):
     """Replay the commands in MuJoCo (each held for `substeps` MuJoCo steps of dt/substeps,
-    with its `cone` friction cone, and with `scales = (normal, tangential)` serpens'
-    anisotropic friction as external forces, see `ScaleFriction`); its metrics, and the wall
-    time of each mj_step (s)."""
+    with its `cone` friction cone, with `anisotropic = (normal, tangential)` serpens'
+    anisotropic cone in MuJoCo's contact solver, see `AnisotropicCone`, and with `rigid`
+    MuJoCo's contacts near their rigid limit, see `RIGID`); its metrics, and the wall time of
+    each step (s)."""
     u, ctrl = commands(model, table)
     dt = model.opt.timestep
     model.opt.timestep = dt / substeps
     model.opt.cone = CONES[cone]
-    friction = ScaleFriction(model, scales) if scales else None
+    soft = (model.geom_solref.copy(), model.geom_solimp.copy())
+    if rigid:
+        model.geom_solref[:] = RIGID["solref"]
+        model.geom_solimp[:, :3] = RIGID["solimp"]
+    cone_in_solver = AnisotropicCone(model, anisotropic) if anisotropic else None
     data = mujoco.MjData(model)
     links = [model.body("link%d" % i).id for i in range(model.nbody - 1)]
     qadr = [model.jnt_qposadr[model.joint("%s_%s" % n).id] for n in joint_names(model)]
@@ -279,10 +288,11 @@ def mujoco_replay(model, table, substeps=1, cone="pyramidal", scales=None):
     for n, command in enumerate(ctrl, start=1):
         data.ctrl[:] = command
         for _ in range(substeps):
-            if friction:
-                friction.apply(data, model.opt.timestep)
             start = time.perf_counter()
-            mujoco.mj_step(model, data)
+            if cone_in_solver:
+                cone_in_solver.step(data)
+            else:
+                mujoco.mj_step(model, data)
             walls.append(time.perf_counter() - start)
         c, h, q = state()
         times.append(n * dt)
@@ -290,9 +300,16 @@ def mujoco_replay(model, table, substeps=1, cone="pyramidal", scales=None):
         heading.append(unwrap(heading[-1], h))
         angles.append(q)
     model.opt.timestep = dt
-    if friction:
-        friction.restore()
+    model.geom_solref[:], model.geom_solimp[:] = soft
     return metrics(times, com, heading, u, angles), walls
+
+
+def mujoco_runs(a):
+    """The MuJoCo replays `gaits` makes: (label, substeps, rigid contacts)."""
+    substeps = [int(s) for s in a.mujoco_substeps.split(",")] if a.mujoco_substeps else []
+    rigid = [int(s) for s in a.mujoco_rigid.split(",")] if a.mujoco_rigid else []
+    return ([("mujoco", 1, False)] + [("mujoco_%d" % n, n, False) for n in substeps]
+            + [("mujoco_rigid_%d" % n, n, True) for n in rigid])
 
 
 def gaits(a):
@@ -302,17 +319,16 @@ def gaits(a):
                 for label, fields in (v.split("=", 1) for v in a.variant)]
     variants += [("dt/%d" % n, lambda text, n=n: with_step_divided(text, n))
                  for n in ([int(s) for s in a.serpens_dt.split(",")] if a.serpens_dt else [])]
-    mujoco_substeps = [int(s) for s in a.mujoco_substeps.split(",")] if a.mujoco_substeps else []
+    replays = mujoco_runs(a)
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for scene in scenes:
             name = os.path.splitext(os.path.basename(scene))[0]
             model, table = serpens_trace(a.serpens, scene, a.duration, tmp, name)
             entry = {"scene": name, "serpens": serpens_metrics(model, table)}
-            scales = scale_friction(os.path.join(tmp, name + ".xml"))
-            entry["mujoco"], _ = mujoco_replay(model, table, 1, a.mujoco_cone, scales)
-            for n in mujoco_substeps:
-                entry["mujoco_%d" % n], _ = mujoco_replay(model, table, n, a.mujoco_cone, scales)
+            anisotropic = anisotropic_friction(os.path.join(tmp, name + ".xml"))
+            for label, substeps, rigid in replays:
+                entry[label], _ = mujoco_replay(model, table, substeps, a.mujoco_cone, anisotropic, rigid)
             for label, transform in variants:
                 file = "%s_%s" % (name, label.replace("/", "_"))
                 variant = os.path.join(tmp, file + ".ron")
@@ -322,7 +338,7 @@ def gaits(a):
                 m, t = serpens_trace(a.serpens, variant, a.duration, tmp, file)
                 entry[label] = serpens_metrics(m, t)
             results.append(entry)
-            print(render(entry, [v[0] for v in variants], mujoco_substeps), flush=True)
+            print(render(entry, [v[0] for v in variants], replays), flush=True)
     if a.csv:
         with open(a.csv, "w", newline="") as f:
             out = csv.writer(f)
@@ -334,19 +350,45 @@ def gaits(a):
                                       repr(m["travel_angle"]), repr(m["tracking_rms"])])
 
 
-def render(entry, variants, mujoco_substeps):
+def render(entry, variants, replays):
     def fmt(m):
         return "%6.1f mm/s %+7.2f °/s %+7.1f° rms %.3f" % (
             1e3 * m["speed"], m["heading_rate"], m["travel_angle"], m["tracking_rms"])
-    lines = ["%s" % entry["scene"], "  serpens     " + fmt(entry["serpens"])]
+    lines = ["%s" % entry["scene"], "  %-16s " % "serpens" + fmt(entry["serpens"])]
     for label in variants:
-        lines.append("  %-11s " % label + fmt(entry[label]))
-    lines.append("  MuJoCo      " + fmt(entry["mujoco"]))
-    for n in mujoco_substeps:
-        lines.append("  MuJoCo ×%-3d " % n + fmt(entry["mujoco_%d" % n]))
+        lines.append("  %-16s " % label + fmt(entry[label]))
+    for label, substeps, rigid in replays:
+        name = "MuJoCo" + (" rigid" if rigid else "") + (" ×%d" % substeps if substeps > 1 else "")
+        lines.append("  %-16s " % name + fmt(entry[label]))
     s, m = entry["serpens"]["speed"], entry["mujoco"]["speed"]
     lines.append("  speed serpens / MuJoCo: %.3f" % (s / m if m > 0 else float("nan")))
     return "\n".join(lines)
+
+
+def table(a):
+    """The results of `gaits --csv FILE` as a Markdown table: a row per scene, a column per
+    run in the order run (speed in mm/s and heading rate in °/s), and the ratio of serpens'
+    speed to each MuJoCo replay at a divided step (the converged references)."""
+    rows = {}
+    with open(a.csv) as f:
+        for r in csv.DictReader(f):
+            rows.setdefault(r["scene"], {})[r["run"]] = (1e3 * float(r["speed_m_s"]), float(r["heading_rate_deg_s"]))
+    runs = list(next(iter(rows.values())))
+    names = {"serpens": "serpens", "mujoco": "MuJoCo"}
+
+    def heading(run):
+        if run in names:
+            return names[run]
+        match = re.fullmatch(r"mujoco(_rigid)?_(\d+)", run)
+        return ("MuJoCo%s dt/%s" % (" rigid" if match.group(1) else "", match.group(2))) if match else run
+    references = [r for r in runs if re.fullmatch(r"mujoco(_rigid)?_\d+", r)]
+    print("| scene | " + " | ".join(heading(r) for r in runs)
+          + "".join(" | serpens / %s" % heading(r) for r in references) + " |")
+    print("|---" * (len(runs) + len(references) + 1) + "|")
+    for scene, results in rows.items():
+        cells = ["%.1f mm/s, %+.2f °/s" % results[r] for r in runs]
+        cells += ["%.3f" % (results["serpens"][0] / results[r][0]) for r in references]
+        print("| %s | %s |" % (scene.replace("_", " "), " | ".join(cells)))
 
 
 def pin(cpu):
@@ -434,6 +476,55 @@ def replay(a):
         mujoco.mj_step(model, data)
 
 
+def selfcheck(a):
+    """The replay's own checks (run by `tests/mujoco_crosscheck.rs`): the cut-open step of
+    `AnisotropicCone` with its contacts left alone is `mj_step` bit for bit, and one link
+    with the cone, launched along and across its axis at two headings, decelerates at
+    `μ∥g` and `μ⊥g` (within 2 %, MuJoCo's rigid-limit creep) with less than 0.5 % of its speed
+    across the launch (in the ground plane)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        model, table = serpens_trace(a.serpens, "scenes/sidewinding.ron", 1.0, tmp, "selfcheck")
+        _, ctrl = commands(model, table)
+        model.opt.cone = CONES["elliptic"]
+        final = []
+        for cut_open in (False, True):
+            data = mujoco.MjData(model)
+            cone = AnisotropicCone(model, (0.6, 0.1))
+            cone.edit = lambda data: False
+            for command in ctrl:
+                data.ctrl[:] = command
+                cone.step(data) if cut_open else mujoco.mj_step(model, data)
+            final.append(numpy.concatenate([data.qpos, data.qvel]))
+        if not numpy.array_equal(*final):
+            sys.exit("the cut-open step differs from mj_step by %g" % numpy.abs(final[0] - final[1]).max())
+    link = """<mujoco><option timestep="0.00026" cone="elliptic"/><size nuser_geom="1"/>
+      <worldbody><geom type="plane" size="5 5 .1" priority="1" user="-1"/>
+      <body name="link0" pos="0 0 0.025"><freejoint/><geom type="box" size="0.035 0.025 0.025" mass="0.15"/>
+      </body></worldbody></mujoco>"""
+    for heading in (0.0, 0.7):
+        for across, mu in ((0.0, 0.1), (math.pi / 2, 0.4)):
+            model = mujoco.MjModel.from_xml_string(link)
+            model.geom_solref[:] = RIGID["solref"]
+            model.geom_solimp[:, :3] = RIGID["solimp"]
+            cone = AnisotropicCone(model, (0.4, 0.1))
+            data = mujoco.MjData(model)
+            data.qpos[3:7] = [math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)]
+            for _ in range(400):
+                cone.step(data)
+            launch = numpy.array([math.cos(heading + across), math.sin(heading + across), 0.0])
+            data.qvel[0:3] = launch
+            for _ in range(400):
+                cone.step(data)
+            v = data.qvel[0:3] * [1.0, 1.0, 0.0]
+            deceleration = (1.0 - numpy.dot(v, launch)) / (400 * model.opt.timestep)
+            sideways = numpy.linalg.norm(v - launch * numpy.dot(v, launch))
+            print("heading %.1f, %s: deceleration %.4f g (μ %.1f), %.5f m/s sideways" % (
+                heading, "across" if across else "along", deceleration / 9.81, mu, sideways))
+            if abs(deceleration / (mu * 9.81) - 1.0) > 0.02 or sideways > 0.005:
+                sys.exit("the anisotropic cone in MuJoCo is not the one stated")
+    print("selfcheck ok")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--serpens", default=os.path.join(
@@ -446,6 +537,7 @@ def main():
                    help="also run serpens with these body fields, e.g. 'substeps2=solver_iterations: 2,'")
     g.add_argument("--serpens-dt", help="also run serpens at dt/N, e.g. 2,4")
     g.add_argument("--mujoco-substeps", help="also replay in MuJoCo at dt/N, e.g. 4,16")
+    g.add_argument("--mujoco-rigid", help="also replay in MuJoCo at dt/N with rigid contacts (RIGID), e.g. 16")
     g.add_argument("--mujoco-cone", choices=sorted(CONES), default="pyramidal",
                    help="MuJoCo's friction cone (its default: pyramidal; elliptic is Coulomb's disc)")
     g.add_argument("--csv", help="write the results to this file, one row per scene and run")
@@ -457,12 +549,16 @@ def main():
                    help="the CPU both engines run on: a number, 'last' (default) or 'all' (not pinned)")
     i = sub.add_parser("instructions", help="instructions per step (callgrind), steady steps 1 s to 4 s")
     i.add_argument("scene", nargs="?", default="scenes/sidewinding.ron")
+    m = sub.add_parser("table", help="a `gaits --csv` file as a Markdown table")
+    m.add_argument("csv")
+    sub.add_parser("selfcheck", help="check the replay's cut-open step and anisotropic cone")
     r = sub.add_parser("replay")  # internal: what `instructions` counts in MuJoCo
     r.add_argument("xml")
     r.add_argument("rows")
     r.add_argument("steps", type=int)
     a = p.parse_args()
-    {"gaits": gaits, "timing": timing, "instructions": instructions, "replay": replay}[a.mode](a)
+    {"gaits": gaits, "timing": timing, "instructions": instructions, "replay": replay, "selfcheck": selfcheck,
+     "table": table}[a.mode](a)
 
 
 if __name__ == "__main__":

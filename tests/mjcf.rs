@@ -148,7 +148,8 @@ print('lowest link bottom %r' % float(min(d.geom_xpos[i][2] - m.geom_size[i][2] 
 /// MuJoCo combines two geoms' friction by the larger unless one has the
 /// higher priority: every terrain geom has priority 1 and the smaller of the
 /// links' friction and its own (an obstacle's, else the ground's), so that
-/// MuJoCo's contacts have serpens' `Min` friction.
+/// MuJoCo's contacts have serpens' `Min` friction; its own coefficient is
+/// its user datum (−1 where it has none), which the anisotropic replay reads.
 #[test]
 fn terrain_geoms_carry_their_own_friction_with_priority() {
     let dir = tempfile::tempdir().unwrap();
@@ -172,13 +173,24 @@ except ImportError:
 m = mujoco.MjModel.from_xml_path(sys.argv[1])
 for name in ['ground', 'obstacle0', 'obstacle1', 'obstacle2', 'link0']:
     g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name) if name != 'link0' else m.body_geomadr[1]
-    print(name, repr(float(m.geom_friction[g][0])), int(m.geom_priority[g]))
+    print(name, repr(float(m.geom_friction[g][0])), int(m.geom_priority[g]), repr(float(m.geom_user[g][0])))
 "#;
     let Some(text) = mujoco_probe(probe, &xml, &[]) else { return };
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines,
-        ["ground 0.6 1", "obstacle0 0.2 1", "obstacle1 0.6 1", "obstacle2 0.8 1", "link0 0.8 0"],
-        "the smaller of the links' 0.8 and the geom's own, with priority"
+        [
+            "ground 0.6 1 0.6",
+            "obstacle0 0.2 1 0.2",
+            "obstacle1 0.6 1 0.6",
+            "obstacle2 0.8 1 1.5",
+            "link0 0.8 0 0.0"
+        ],
+        "the smaller of the links' 0.8 and the geom's own, with priority; its own as user datum"
     );
+    // Without a terrain friction the ground has none of its own: −1.
+    let plain = dir.path().join("plain.xml");
+    export(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sidewinding.ron"), &plain);
+    let Some(text) = mujoco_probe(probe, &plain, &[]) else { return };
+    assert!(text.starts_with("ground 0.8 1 -1.0\n"), "{text}");
 }

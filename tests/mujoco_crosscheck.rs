@@ -4,7 +4,10 @@
 //! at dt/16) within the tolerances measured (README, "The same robot in
 //! MuJoCo"). Needs Python with `mujoco` (`.ci/run` installs it and sets
 //! `SERPENS_REQUIRE_MUJOCO=1`, which makes its absence a failure); elsewhere
-//! the test says it skipped.
+//! the test says it skipped. Lateral undulation, whose anisotropic cone
+//! MuJoCo's soft contacts do not hold (README), is checked against the
+//! quasi-static Coulomb model of slithering instead
+//! (`benches/coulomb_slithering.py`, NumPy only).
 
 use std::path::Path;
 use std::process::Command;
@@ -19,25 +22,13 @@ fn mujoco_available() -> bool {
 
 /// Per scene and run (`serpens`, `mujoco`): speed (m/s) and heading rate (°/s).
 fn compare(scenes: &[&str]) -> Vec<(String, String, [f64; 2])> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("gaits.csv");
-    let mut cmd = Command::new("python3");
-    cmd.arg(root.join("benches/mujoco_compare.py"))
-        .arg("--serpens")
-        .arg(env!("CARGO_BIN_EXE_serpens"))
-        .arg("gaits")
-        .args(scenes.iter().map(|s| root.join("scenes").join(format!("{s}.ron"))))
-        .args(["--mujoco-cone", "elliptic", "--mujoco-substeps", "16"])
-        .arg("--csv")
-        .arg(&table);
-    let out = cmd.output().expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let files: Vec<String> = scenes.iter().map(|s| format!("scenes/{s}.ron")).collect();
+    let mut args = vec!["gaits"];
+    args.extend(files.iter().map(String::as_str));
+    args.extend(["--mujoco-cone", "elliptic", "--mujoco-substeps", "16", "--csv", table.to_str().unwrap()]);
+    bench_script("mujoco_compare.py", &args);
     std::fs::read_to_string(&table)
         .unwrap()
         .lines()
@@ -49,6 +40,49 @@ fn compare(scenes: &[&str]) -> Vec<(String, String, [f64; 2])> {
         .collect()
 }
 
+/// `python3 benches/SCRIPT --serpens <this build's serpens> ARGS…` from the workspace
+/// root; its standard output, which must come with success.
+fn bench_script(script: &str, args: &[&str]) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new("python3")
+        .arg(root.join("benches").join(script))
+        .arg("--serpens")
+        .arg(env!("CARGO_BIN_EXE_serpens"))
+        .args(args)
+        .current_dir(root)
+        .output()
+        .expect("python3 runs");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{script}: {stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    stdout
+}
+
+/// Lateral undulation on snake-scale friction (μ⊥ 2.0, μ∥ 0.1) goes as fast as the
+/// quasi-static Coulomb model of slithering predicts for its commands (measured 194.2 against
+/// 185.7 mm/s, 1.046; MuJoCo with the same cone: 102–112 mm/s).
+#[test]
+fn lateral_undulation_slithers_as_coulomb_predicts() {
+    if !mujoco_available() {
+        eprintln!("skipped: Python's `mujoco` (and its NumPy) is not installed");
+        return;
+    }
+    let stdout = bench_script("coulomb_slithering.py", &["scenes/lateral_undulation.ron"]);
+    let ratio: f64 = stdout.trim().rsplit(' ').next().and_then(|r| r.parse().ok()).expect("a ratio");
+    assert!((ratio - 1.0).abs() <= 0.05, "serpens / quasi-static Coulomb: {stdout}");
+}
+
+/// The replay's own tools are what they claim (`mujoco_compare.py selfcheck`): its cut-open
+/// MuJoCo step is `mj_step` bit for bit, and the anisotropic cone it gives MuJoCo's contact
+/// solver decelerates a link at `μ∥g` along and `μ⊥g` across its axis at two headings.
+#[test]
+fn the_replay_gives_mujoco_the_anisotropic_cone() {
+    if !mujoco_available() {
+        eprintln!("skipped: Python's `mujoco` is not installed (pip install mujoco==4.0.1)");
+        return;
+    }
+    let stdout = bench_script("mujoco_compare.py", &["selfcheck"]);
+    assert!(stdout.contains("selfcheck ok"), "{stdout}");
+}
 #[test]
 fn the_3d_gaits_agree_with_mujoco_on_the_same_commands() {
     if !mujoco_available() {

@@ -18,7 +18,9 @@
 //! z; the timestep is the scene's `dt`.
 //! MuJoCo filters parent–child contacts, as serpens does for adjacent links.
 //! Anisotropic friction has no MJCF equivalent and is left out (a comment in
-//! the file says so).
+//! the file says so); so that a replay can rebuild it, every terrain geom
+//! carries its own coefficient in serpens as its user datum (`user`, −1 where
+//! it has none and the links' coefficients decide).
 
 use std::fmt::Write;
 
@@ -48,6 +50,7 @@ pub fn mjcf(scene: &Scene) -> String {
     }
     let _ = writeln!(x, "<mujoco model=\"{}\">", xml_attribute(&scene.name));
     let _ = writeln!(x, "  <compiler angle=\"radian\"/>");
+    let _ = writeln!(x, "  <size nuser_geom=\"1\"/>");
     let _ = writeln!(
         x,
         "  <option timestep=\"{}\" gravity=\"0 0 -9.81\" integrator=\"implicitfast\"/>",
@@ -135,8 +138,9 @@ pub fn mjcf(scene: &Scene) -> String {
 fn terrain_geoms(terrain: &Terrain, link_mu: f64) -> String {
     let mut x = String::new();
     let contact = |own: Option<f64>| {
-        let mu = own.or(terrain.friction).map_or(link_mu, |f| f.min(link_mu));
-        format!("friction=\"{mu} 0.005 0.0001\" priority=\"1\"")
+        let own = own.or(terrain.friction);
+        let mu = own.map_or(link_mu, |f| f.min(link_mu));
+        format!("friction=\"{mu} 0.005 0.0001\" priority=\"1\" user=\"{}\"", own.unwrap_or(-1.0))
     };
     let friction = contact(None);
     let plane = |x: &mut String, zaxis: Option<[f64; 3]>| {
