@@ -5,7 +5,7 @@
     cargo build --release
     python3 benches/mujoco_compare.py gaits [SCENE ...] [--variant LABEL=FIELDS] [--csv FILE]
                                              [--serpens-dt 2,4] [--mujoco-substeps 4,16] [--mujoco-rigid 16]
-                                             [--mujoco-cone elliptic]
+                                             [--mujoco-cone elliptic] [--mujoco-from T]
     python3 benches/mujoco_compare.py table FILE                # a `gaits --csv FILE` as Markdown
     python3 benches/mujoco_compare.py timing [SCENE] [--pairs 8]
     python3 benches/mujoco_compare.py instructions [SCENE]      # needs valgrind
@@ -34,7 +34,11 @@ coefficients set between collision detection and the constraints
 (`AnisotropicCone`; with the contacts left as they are, that cut-open step is
 bit for bit `mj_step`). `--mujoco-rigid 16` also replays at dt/16 with
 MuJoCo's contacts near their rigid limit (`RIGID`), as serpens' are.
-`--serpens-dt 2,4` also runs serpens at dt/2 and dt/4.
+`--serpens-dt 2,4` also runs serpens at dt/2 and dt/4. `--mujoco-from T`
+starts every MuJoCo replay from serpens' state at T s (`serpens run
+--csv-links`: the head's pose and twist on the free joint, every hinge's
+angle and velocity), not from rest: what differs then is the engines' step,
+not how each got there.
 
 `timing` alternates, pair by pair, serpens' step loop alone (`serpens run
 --timing`: CPG, physics, writeback and metrics, without process start-up,
@@ -105,14 +109,15 @@ def with_step_divided(scene_text, n):
     return text
 
 
-def serpens_trace(serpens, scene, duration, tmp, name):
-    """Run `scene` in serpens with a CSV row at every step; return the rows."""
+def serpens_trace(serpens, scene, duration, tmp, name, links=False):
+    """Run `scene` in serpens with a CSV row at every step (with `links`, the links' states
+    too: `--csv-links`); return the rows."""
     xml = os.path.join(tmp, name + ".xml")
     subprocess.run([serpens, "export-mjcf", scene, "-o", xml], check=True, stdout=subprocess.DEVNULL)
     model = mujoco.MjModel.from_xml_path(xml)
     rows = os.path.join(tmp, name + ".csv")
     cmd = [serpens, "run", scene, "--csv", rows, "--sample-hz", repr(1.0 / model.opt.timestep),
-           "--no-rrd", "--quiet"]
+           "--no-rrd", "--quiet"] + (["--csv-links"] if links else [])
     if duration:
         cmd += ["--duration", str(duration)]
     subprocess.run(cmd, check=True)
@@ -258,12 +263,31 @@ class AnisotropicCone:
         return edited
 
 
-def mujoco_replay(model, table, substeps=1, cone="pyramidal", anisotropic=None, rigid=False):
+def serpens_state(model, data, row):
+    """MuJoCo's state set to serpens' at a CSV row with the links' states (`--csv-links`): the
+    head's pose and twist on the free joint (MuJoCo's free-joint angular velocity is in the
+    body's frame), every hinge's angle and velocity; then `mj_forward`."""
+    value = lambda column: float(row[column])
+    data.qpos[0:3] = [value("link.0." + q) for q in ("x", "y", "z")]
+    data.qpos[3:7] = [value("link.0." + q) for q in ("qw", "qx", "qy", "qz")]
+    data.qvel[0:3] = [value("link.0." + q) for q in ("vx", "vy", "vz")]
+    turn = numpy.zeros(9)
+    mujoco.mju_quat2Mat(turn, data.qpos[3:7])
+    data.qvel[3:6] = turn.reshape(3, 3).T @ [value("link.0." + q) for q in ("wx", "wy", "wz")]
+    for unit, k in joint_names(model):
+        joint = model.joint("%s_%s" % (unit, k)).id
+        data.qpos[model.jnt_qposadr[joint]] = value("joint.%s.%s.angle" % (unit, k))
+        data.qvel[model.jnt_dofadr[joint]] = value("joint.%s.%s.velocity" % (unit, k))
+    mujoco.mj_forward(model, data)
+
+
+def mujoco_replay(model, table, substeps=1, cone="pyramidal", anisotropic=None, rigid=False, start=0):
     """Replay the commands in MuJoCo (each held for `substeps` MuJoCo steps of dt/substeps,
     with its `cone` friction cone, with `anisotropic = (normal, tangential)` serpens'
-    anisotropic cone in MuJoCo's contact solver, see `AnisotropicCone`, and with `rigid`
-    MuJoCo's contacts near their rigid limit, see `RIGID`); its metrics, and the wall time of
-    each step (s)."""
+    anisotropic cone in MuJoCo's contact solver, see `AnisotropicCone`, with `rigid`
+    MuJoCo's contacts near their rigid limit, see `RIGID`, and from row `start` > 0 on from
+    serpens' state at that row, see `serpens_state`); its metrics, and the wall time of each
+    step (s)."""
     u, ctrl = commands(model, table)
     dt = model.opt.timestep
     model.opt.timestep = dt / substeps
@@ -282,18 +306,21 @@ def mujoco_replay(model, table, substeps=1, cone="pyramidal", anisotropic=None, 
         head, tail = data.xpos[links[0]], data.xpos[links[-1]]
         return c, math.atan2(head[1] - tail[1], head[0] - tail[0]), [data.qpos[a] for a in qadr]
 
-    mujoco.mj_forward(model, data)
+    if start:
+        serpens_state(model, data, table[start])
+    else:
+        mujoco.mj_forward(model, data)
     c, h, q = state()
-    times, com, heading, angles, walls = [0.0], [c], [h], [q], []
-    for n, command in enumerate(ctrl, start=1):
-        data.ctrl[:] = command
+    times, com, heading, angles, walls = [start * dt], [c], [h], [q], []
+    for n in range(start + 1, len(table)):
+        data.ctrl[:] = ctrl[n - 1]
         for _ in range(substeps):
-            start = time.perf_counter()
+            began = time.perf_counter()
             if cone_in_solver:
                 cone_in_solver.step(data)
             else:
                 mujoco.mj_step(model, data)
-            walls.append(time.perf_counter() - start)
+            walls.append(time.perf_counter() - began)
         c, h, q = state()
         times.append(n * dt)
         com.append(c)
@@ -301,7 +328,7 @@ def mujoco_replay(model, table, substeps=1, cone="pyramidal", anisotropic=None, 
         angles.append(q)
     model.opt.timestep = dt
     model.geom_solref[:], model.geom_solimp[:] = soft
-    return metrics(times, com, heading, u, angles), walls
+    return metrics(times, com, heading, u[start:], angles), walls
 
 
 def mujoco_runs(a):
@@ -321,14 +348,16 @@ def gaits(a):
                  for n in ([int(s) for s in a.serpens_dt.split(",")] if a.serpens_dt else [])]
     replays = mujoco_runs(a)
     results = []
+    links = a.mujoco_from is not None
     with tempfile.TemporaryDirectory() as tmp:
         for scene in scenes:
             name = os.path.splitext(os.path.basename(scene))[0]
-            model, table = serpens_trace(a.serpens, scene, a.duration, tmp, name)
+            model, table = serpens_trace(a.serpens, scene, a.duration, tmp, name, links)
             entry = {"scene": name, "serpens": serpens_metrics(model, table)}
             anisotropic = anisotropic_friction(os.path.join(tmp, name + ".xml"))
+            start = round(a.mujoco_from / model.opt.timestep) if links else 0
             for label, substeps, rigid in replays:
-                entry[label], _ = mujoco_replay(model, table, substeps, a.mujoco_cone, anisotropic, rigid)
+                entry[label], _ = mujoco_replay(model, table, substeps, a.mujoco_cone, anisotropic, rigid, start)
             for label, transform in variants:
                 file = "%s_%s" % (name, label.replace("/", "_"))
                 variant = os.path.join(tmp, file + ".ron")
@@ -538,6 +567,9 @@ def main():
     g.add_argument("--serpens-dt", help="also run serpens at dt/N, e.g. 2,4")
     g.add_argument("--mujoco-substeps", help="also replay in MuJoCo at dt/N, e.g. 4,16")
     g.add_argument("--mujoco-rigid", help="also replay in MuJoCo at dt/N with rigid contacts (RIGID), e.g. 16")
+    g.add_argument("--mujoco-from", type=float, metavar="T",
+                   help="start every MuJoCo replay from serpens' state at T s (its links' poses and "
+                        "velocities, its joints'), not from rest; the metrics' window from max(T, 2 s)")
     g.add_argument("--mujoco-cone", choices=sorted(CONES), default="pyramidal",
                    help="MuJoCo's friction cone (its default: pyramidal; elliptic is Coulomb's disc)")
     g.add_argument("--csv", help="write the results to this file, one row per scene and run")

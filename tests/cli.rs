@@ -159,6 +159,79 @@ fn with_physics_the_csv_gains_the_robot_columns() {
     assert!((0.0..0.1).contains(&z), "com.z = {z}");
 }
 
+/// `--csv-links`: each link's pose and twist, head first; the COM is their
+/// mean (equal links), the quaternions are unit, and each link's position
+/// moves by its velocity over a step (its velocity is the step's own).
+#[test]
+fn csv_links_writes_every_links_state_at_the_steps_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sw.csv");
+    let dt = 1.0 / 240.0;
+    expect(
+        serpens().arg("run").arg(scene("sidewinding.ron")).arg("--csv").arg(&csv).args([
+            "--csv-links",
+            "--sample-hz",
+            "240",
+            "--duration",
+            "3",
+            "--quiet",
+        ]),
+        0,
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let links = 13;
+    assert_eq!(header.len(), 1 + 2 + 36 + 36 + 4 + 13 * links);
+    assert_eq!(header[79..92], serpens::model::columns::link(0).each_ref().map(String::as_str));
+    assert_eq!(header.last(), Some(&"link.12.wz"));
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let (mut moved, mut fresh, mut stale) = (0.0, 0.0, 0.0);
+    for (k, row) in rows.iter().enumerate() {
+        for (axis, com) in ["x", "y", "z"].iter().zip(["com.x", "com.y", "com.z"]) {
+            let mean = (0..links).map(|i| row[col(&format!("link.{i}.{axis}"))]).sum::<f64>() / links as f64;
+            assert!(
+                (mean - row[col(com)]).abs() < 1e-9,
+                "t = {}: {com} {} vs links {mean}",
+                row[0],
+                row[col(com)]
+            );
+        }
+        for i in 0..links {
+            let q: f64 =
+                ["qw", "qx", "qy", "qz"].iter().map(|c| row[col(&format!("link.{i}.{c}"))].powi(2)).sum();
+            // rapier keeps poses in f32 (and renormalizes them).
+            assert!((q - 1.0).abs() < 1e-5, "t = {}: link {i}'s quaternion has norm² {q}", row[0]);
+        }
+        if k == 0 || row[0] < 1.0 {
+            continue;
+        }
+        for i in 0..links {
+            for axis in ["x", "y", "z"] {
+                let v = |r: &[f64]| r[col(&format!("link.{i}.v{axis}"))];
+                let x = |r: &[f64]| r[col(&format!("link.{i}.{axis}"))];
+                let step = (x(row) - x(&rows[k - 1])) / dt;
+                moved += step.powi(2);
+                fresh += (step - v(row)).powi(2);
+                stale += (step - v(&rows[k - 1])).powi(2);
+            }
+        }
+    }
+    // The multibody moves its joint coordinates by the step's generalized
+    // velocities: a link's centre moves by its end-of-step velocity to first
+    // order (the chain's rotations bend the path by a few %), while the last
+    // step's velocity is off by the step's change of velocity as well
+    // (measured: 3.6 % and 6.5 % of the RMS displacement).
+    let (moved, fresh, stale) = (moved.sqrt(), fresh.sqrt(), stale.sqrt());
+    assert!(
+        fresh < 0.05 * moved && fresh < 0.75 * stale,
+        "RMS {moved}: off the step's velocity {fresh}, the last's {stale}"
+    );
+    let (_, err) = expect(serpens().args(["run", "sidewinding", "--csv-links", "--no-rrd"]), 2);
+    assert!(err.contains("--csv"), "{err}");
+}
+
 #[test]
 fn an_unwritable_csv_fails_before_the_run() {
     let (_, err) =

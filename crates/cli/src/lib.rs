@@ -2,7 +2,7 @@
 
 pub mod mjcf;
 pub mod optimize;
-mod output;
+use serpens_files::output;
 mod summary;
 pub mod sweep;
 
@@ -120,22 +120,7 @@ pub fn main() -> ExitCode {
 /// Where a command's scene (or sweep) comes from: the file at `path`, else
 /// the preset of that name; neither is an error that names the presets.
 pub(crate) fn source(path: &std::path::Path, kind: PresetKind) -> Result<Source<'_>, Failure> {
-    let source = Source::find(path, kind);
-    if let Source::File(p) = source
-        && let Err(e) = p.symlink_metadata()
-    {
-        let what = match kind {
-            PresetKind::Scene => "scene",
-            PresetKind::Sweep => "sweep",
-            PresetKind::Optimization => "optimization",
-        };
-        return Err(bad_input(format!(
-            "{}: cannot read: {e}; nor is it a preset {what} (presets: {}; `serpens list` describes them)",
-            p.display(),
-            serpens_scene::presets::names(kind).join(", ")
-        )));
-    }
-    Ok(source)
+    Source::existing(path, kind).map_err(bad_input)
 }
 
 /// Refuse outputs that are the input file `path` (a preset is no file) or each other.

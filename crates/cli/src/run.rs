@@ -16,6 +16,11 @@ pub(crate) struct RunArgs {
     /// Samples per simulated second in the CSV.
     #[arg(long, value_name = "HZ", default_value_t = 100.0, allow_negative_numbers = true)]
     pub(crate) sample_hz: f64,
+    /// Also write every link's state to the CSV (with physics): per link
+    /// `i`, head first, `link.i.x y z` (m), `qw qx qy qz`, `vx vy vz` (m/s)
+    /// and `wx wy wz` (rad/s), world frame, at the step's end.
+    #[arg(long, requires = "csv")]
+    pub(crate) csv_links: bool,
     /// Record telemetry to this Rerun `.rrd` file [default: runs/<scene>.rrd,
     /// unless streaming to a viewer].
     #[arg(long, value_name = "FILE")]
@@ -97,6 +102,8 @@ struct Run {
     scene: Scene,
     sim: Simulation,
     csv: Option<output::OutputFile>,
+    /// Whether the CSV rows carry the links' states (`--csv-links`).
+    csv_links: bool,
     recording: bool,
     summaries: Vec<summary::Summary>,
     sampler: serpens_cpg::Sampler,
@@ -146,13 +153,18 @@ impl Run {
         }
         warn(args, None, sim.telemetry_warnings());
         if let Some(csv) = csv.as_mut() {
-            csv.row(sim.columns()).map_err(run_failure)?;
+            let mut header = sim.columns();
+            if args.csv_links {
+                header.extend(sim.link_columns());
+            }
+            csv.row(header).map_err(run_failure)?;
         }
         Ok(Run {
             summaries: scene.robots().iter().map(|_| Default::default()).collect(),
             scene,
             sim,
             csv,
+            csv_links: args.csv_links,
             recording: recording_telemetry,
             sampler: serpens_cpg::Sampler::new(args.sample_hz),
             dt,
@@ -171,7 +183,11 @@ impl Run {
         }
         let snapshots = self.sim.snapshots();
         if let Some(csv) = self.csv.as_mut() {
-            csv.row(self.sim.row(&snapshots)).map_err(run_failure)?;
+            let mut row = self.sim.row(&snapshots);
+            if self.csv_links {
+                row.extend(self.sim.link_row());
+            }
+            csv.row(row).map_err(run_failure)?;
         }
         if summarize {
             for (i, (summary, snapshot)) in self.summaries.iter_mut().zip(snapshots).enumerate() {

@@ -1,5 +1,9 @@
 #![doc = include_str!("../README.md")]
 
+pub mod output;
+
+pub use output::{OutputFile, csv_line, is_stdout};
+
 use std::fs::File;
 use std::path::{Path, PathBuf};
 

@@ -6,7 +6,9 @@
 //! phase `pgl.U.k.theta`, the motoneuron output `mnl.U.k.y` and the masked
 //! command `out.U.k`; with physics, the joint angle `joint.U.k.angle`,
 //! velocity `joint.U.k.velocity`, torque `joint.U.k.torque` (and a series-elastic joint's motor angle
-//! `joint.U.k.motor`), then `com.x`, `com.y`, `com.z` and `heading`.
+//! `joint.U.k.motor`), then `com.x`, `com.y`, `com.z` and `heading`. On
+//! request (`serpens run --csv-links`), each link `i`'s state follows, head
+//! first: [`LINK_QUANTITIES`] as `link.i.x` … `link.i.wz`.
 //!
 //! ```
 //! use serpens_model::columns::{JointColumn, rhythm_phase, rhythm_unit};
@@ -22,6 +24,17 @@ pub const TIME: &str = "t";
 pub const COM: [&str; 3] = ["com.x", "com.y", "com.z"];
 /// The robot's heading (rad, unwrapped).
 pub const HEADING: &str = "heading";
+
+/// A link's state, world frame: centre `x y z` (m), orientation quaternion
+/// `qw qx qy qz`, linear velocity `vx vy vz` (m/s) and angular velocity
+/// `wx wy wz` (rad/s), all at the step's end.
+pub const LINK_QUANTITIES: [&str; 13] =
+    ["x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz"];
+
+/// The columns of link `i` (0 the head): `link.i.x` … `link.i.wz`.
+pub fn link(i: usize) -> [String; 13] {
+    LINK_QUANTITIES.map(|q| format!("link.{i}.{q}"))
+}
 
 /// The RGL phase of unit `unit` (rad): `rgl.U.theta`.
 pub fn rhythm_phase(unit: &str) -> String {

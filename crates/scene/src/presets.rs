@@ -137,6 +137,28 @@ impl<'a> Source<'a> {
         preset.map_or(Source::File(arg), Source::Preset)
     }
 
+    /// [`Self::find`], or why `arg` is neither a file that can be read nor a
+    /// preset of `kind`: `PATH: cannot read: …; nor is it a preset scene
+    /// (presets: …; `serpens list` describes them)`.
+    pub fn existing(arg: &'a Path, kind: PresetKind) -> Result<Source<'a>, String> {
+        let source = Source::find(arg, kind);
+        if let Source::File(p) = source
+            && let Err(e) = p.symlink_metadata()
+        {
+            let what = match kind {
+                PresetKind::Scene => "scene",
+                PresetKind::Sweep => "sweep",
+                PresetKind::Optimization => "optimization",
+            };
+            return Err(format!(
+                "{}: cannot read: {e}; nor is it a preset {what} (presets: {}; `serpens list` describes them)",
+                p.display(),
+                names(kind).join(", ")
+            ));
+        }
+        Ok(source)
+    }
+
     /// The name of the run: the preset's, or the file stem.
     pub fn stem(&self) -> String {
         match self {

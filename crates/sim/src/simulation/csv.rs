@@ -7,7 +7,7 @@
 use bevy_ecs::prelude::*;
 use serpens_cpg::NetworkSnapshot;
 use serpens_model::columns::{self, JointColumn};
-use serpens_physics::{JointState, RobotMetrics, SeriesElasticDrive};
+use serpens_physics::{JointState, LinkPose, RobotLinks, RobotMetrics, SeriesElasticDrive};
 
 use super::{Member, Simulation};
 
@@ -26,6 +26,36 @@ impl Simulation {
         cols
     }
 
+    /// The optional link-state columns (`run --csv-links`), to follow
+    /// [`Self::columns`]: per robot with physics, per link head first,
+    /// `link.i.x` … `link.i.wz` (see [`columns::LINK_QUANTITIES`]), prefixed
+    /// `<robot>.` with several robots.
+    pub fn link_columns(&self) -> Vec<String> {
+        let several = self.robots.len() > 1;
+        let mut cols = Vec::new();
+        for m in &self.robots {
+            let named = |c: String| if several { columns::of_robot(&m.name, &c) } else { c };
+            cols.extend((0..m.links(&self.world).len()).flat_map(columns::link).map(named));
+        }
+        cols
+    }
+
+    /// The links' states now, in [`Self::link_columns`] order.
+    pub fn link_row(&self) -> Vec<f64> {
+        let mut row = Vec::new();
+        for m in &self.robots {
+            for &link in m.links(&self.world) {
+                let p = self.world.get::<LinkPose>(link).copied().unwrap_or_default();
+                let [qx, qy, qz, qw] = p.rotation;
+                row.extend(p.translation);
+                row.extend([qw, qx, qy, qz]);
+                row.extend(p.linear_velocity);
+                row.extend(p.angular_velocity);
+            }
+        }
+        row
+    }
+
     /// One CSV row for `snapshots` (one per robot, as [`Self::snapshots`]
     /// gives them), in [`Self::columns`] order.
     pub fn row(&self, snapshots: &[NetworkSnapshot]) -> Vec<f64> {
@@ -38,6 +68,14 @@ impl Simulation {
 }
 
 impl Member {
+    /// This robot's link entities, head first (none without physics).
+    pub(super) fn links<'w>(&self, world: &'w World) -> &'w [Entity] {
+        self.robot
+            .as_ref()
+            .and_then(|(robot, _)| world.get::<RobotLinks>(*robot))
+            .map_or(&[], |links| links.entities())
+    }
+
     /// This robot's CSV columns, without `t` and without its prefix.
     fn columns(&self, world: &World) -> Vec<String> {
         let mut cols: Vec<String> =

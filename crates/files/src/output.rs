@@ -1,13 +1,13 @@
 //! Output files written atomically (the CSV of a run; the MJCF
 //! export; the PNG of `plot`): bytes go to a hidden temporary file beside the
 //! target, which is renamed into place only when the command succeeds
-//! ([`serpens_files::PartialFile`]). A failed run leaves no half-written file.
+//! ([`PartialFile`](crate::PartialFile)). A failed run leaves no half-written file.
 //! The path `-` is standard output (written as it goes).
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use serpens_files::{FileError, PartialFile};
+use crate::{FileError, PartialFile};
 
 /// One CSV line: the cells joined by commas (f64 in shortest round-trip form), then a newline.
 pub fn csv_line<I, T>(cells: I) -> String
