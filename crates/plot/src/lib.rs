@@ -36,12 +36,14 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serpens_model::columns::{self, JointColumn};
 
+mod body_view;
 mod draw;
 mod figure;
 mod progress;
 mod table;
 #[cfg(test)]
 mod tests;
+pub use body_view::*;
 use draw::*;
 pub use figure::*;
 pub use progress::*;

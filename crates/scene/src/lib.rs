@@ -223,6 +223,26 @@ impl Scene {
         Ok(scene)
     }
 
+    /// This scene with the (first) robot's rhythm neurons starting at
+    /// `phases` (rad, one per unit, in order) instead of the scene's
+    /// `initial_phase`s: a perturbed start, as a learning environment's
+    /// reset draws it.
+    pub fn with_initial_phases(&self, phases: &[f64]) -> Result<Scene, String> {
+        let units = &self.robots[0].network.units;
+        if phases.len() != units.len() || phases.iter().any(|p| !p.is_finite()) {
+            return Err(format!(
+                "{}: initial phases {phases:?}: one finite phase per unit ({}) is needed",
+                self.origin,
+                units.len()
+            ));
+        }
+        let mut scene = self.clone();
+        for (unit, &phase) in scene.robots[0].network.units.iter_mut().zip(phases) {
+            unit.initial_phase = phase;
+        }
+        Ok(scene)
+    }
+
     /// [`Self::with_parameter`] in place: a scene's `parameters` are applied
     /// one after the other without a copy of the scene each (linear in their
     /// number).

@@ -6,7 +6,7 @@ use bevy_ecs::prelude::*;
 use serpens_cpg::prelude::*;
 use serpens_feedback::FeedbackPlugin;
 use serpens_model::network::{NetworkSpec, SpecErrors};
-use serpens_physics::{JointState, MetricsSummary, PhysicsFault, PhysicsPlugin, RobotMetrics};
+use serpens_physics::{JointState, LinkPose, MetricsSummary, PhysicsFault, PhysicsPlugin, RobotMetrics};
 use serpens_scene::Scene;
 #[cfg(feature = "telemetry")]
 use serpens_telemetry::{FinishedRecording, Telemetry, TelemetryError, TelemetryPlugin};
@@ -169,6 +169,12 @@ impl Simulation {
     pub fn joint_states(&self) -> Vec<JointState> {
         let Some((_, joints)) = &self.robots[0].robot else { return Vec::new() };
         joints.iter().flatten().filter_map(|&j| self.world.get::<JointState>(j).copied()).collect()
+    }
+
+    /// Every link's pose and twist of the (first) robot (with physics), head first.
+    pub fn link_poses(&self) -> Vec<LinkPose> {
+        let links = self.robots[0].links(&self.world);
+        links.iter().map(|&l| self.world.get::<LinkPose>(l).copied().unwrap_or_default()).collect()
     }
 
     /// The world, for inspection.
