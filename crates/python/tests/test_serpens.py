@@ -237,3 +237,18 @@ def test_the_rerun_render_mode_records_each_episode(tmp_path):
     assert path.stat().st_size > 10_000
     with pytest.raises(ValueError, match="render_mode = 'ansi'"):
         serpens.gym.SerpensEnv("sidewinding", render_mode="ansi")
+
+
+def test_a_diverging_run_raises_simulation_error_with_when_and_where(tmp_path):
+    scene = tmp_path / "huge.ron"
+    scene.write_text('(simulation: (physics: false), units: [(name: "a", joints: 2, amplitude: 1e308)])')
+    sim = serpens.Simulation(str(scene))
+    with pytest.raises(serpens.SimulationError, match=r"at t = .* s: the CPG diverged: the state of mnl\.a\.\d"):
+        sim.run(5.0)
+    cli = subprocess.run([serpens_cli(), "run", str(scene), "--no-rrd", "--quiet"], capture_output=True, text=True)
+    assert cli.returncode == 1 and "the CPG diverged" in cli.stderr
+
+
+def test_the_rgb_array_environment_passes_the_checker_with_its_render():
+    env = gymnasium.make("serpens/Sidewinding-v0", render_mode="rgb_array")
+    check_env(env.unwrapped)
