@@ -171,6 +171,25 @@ impl EnvSpec {
         names
     }
 
+    /// Why `action` is not one of this environment's: a wrong length, or a
+    /// value that is not finite (out-of-bounds values are clipped).
+    pub(crate) fn check_action(&self, action: &[f64]) -> Result<(), String> {
+        let (names, _, _) = self.action_bounds();
+        if action.len() != names.len() {
+            return Err(format!(
+                "an action of {} values; this environment's has {}",
+                action.len(),
+                names.len()
+            ));
+        }
+        match action.iter().position(|a| !a.is_finite()) {
+            Some(bad) => {
+                Err(format!("action[{bad}] ({}) is {}: actions are finite", names[bad], action[bad]))
+            }
+            None => Ok(()),
+        }
+    }
+
     /// The action that keeps the scene's own gait (the CPG mode's scene
     /// values; the joint mode's zero targets).
     pub(crate) fn scene_action(&self) -> Vec<f64> {
@@ -334,15 +353,9 @@ impl Episode {
         format!("at t = {:.6} s: the robot's state is no longer finite", self.session.sim.time())
     }
 
-    /// The action's values moved to (CPG mode) or set (joint mode).
+    /// The action's values moved to (CPG mode) or set (joint mode); the
+    /// action was checked ([`EnvSpec::check_action`]).
     fn apply(&mut self, spec: &EnvSpec, action: &[f64]) -> Result<(), String> {
-        let (names, _, _) = spec.action_bounds();
-        if action.len() != names.len() {
-            return Err(format!("an action has {} values, this environment's {}", action.len(), names.len()));
-        }
-        if let Some(bad) = action.iter().position(|a| !a.is_finite()) {
-            return Err(format!("action[{bad}] ({}) is {}", names[bad], action[bad]));
-        }
         match &spec.action {
             ActionMode::Cpg(parameters) => {
                 let duration = spec.steps_per_control as f64 * self.session.dt();

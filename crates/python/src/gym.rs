@@ -191,6 +191,7 @@ impl PyEnvironment {
     /// One control step with `action`, without the GIL.
     fn step<'py>(&mut self, py: Python<'py>, action: PyReadonlyArray1<'py, f64>) -> PyResult<Step<'py>> {
         let action = action.as_slice()?.to_vec();
+        self.spec.get().spec.check_action(&action).map_err(bad_input)?;
         let spec = self.spec.clone_ref(py);
         let episode = self.episode()?;
         let t = py.detach(|| episode.step(&spec.get().spec, &action));
@@ -376,6 +377,9 @@ impl PyEnvironmentBatch {
             )));
         }
         let rows: Vec<Vec<f64>> = actions.rows().into_iter().map(|r| r.to_vec()).collect();
+        for (i, row) in rows.iter().enumerate() {
+            self.spec.get().spec.check_action(row).map_err(|e| bad_input(format!("world {i}: {e}")))?;
+        }
         let spec = self.spec.clone_ref(py);
         let spec = &spec.get().spec;
         let results = py.detach(|| self.each(|i, world| world.step(spec, &rows[i])));

@@ -164,6 +164,9 @@ impl Session {
         shape: TransitionShape,
         start: Option<f64>,
     ) -> Result<(), String> {
+        if !to.is_finite() {
+            return Err(format!("to = {to}: a parameter's new value is finite"));
+        }
         let start = start.map_or(serpens_cpg::Start::Now, serpens_cpg::Start::At);
         let root = self.sim.network(0);
         let world = self.sim.world_mut();

@@ -94,6 +94,10 @@ def test_a_bad_scene_raises_value_error_with_the_command_lines_message(tmp_path)
         sim.set_parameter('Unit("yaw", Amplitud)', 0.3)
     with pytest.raises(ValueError, match="unknown unit|no unit"):
         sim.set_parameter('Unit("roll", Amplitude)', 0.3)
+    with pytest.raises(ValueError, match="to = NaN: a parameter's new value is finite"):
+        sim.set_parameter('Unit("yaw", Amplitude)', float("nan"))
+    with pytest.raises(ValueError, match="a duration > 0 s"):
+        sim.set_parameter('Unit("yaw", Amplitude)', 0.3, duration=0.0)
     with pytest.raises(ValueError, match="shape `cubic`"):
         sim.set_parameter('Unit("yaw", Amplitude)', 0.3, shape="cubic")
 
@@ -252,3 +256,22 @@ def test_a_diverging_run_raises_simulation_error_with_when_and_where(tmp_path):
 def test_the_rgb_array_environment_passes_the_checker_with_its_render():
     env = gymnasium.make("serpens/Sidewinding-v0", render_mode="rgb_array")
     check_env(env.unwrapped)
+
+
+def test_a_bad_action_raises_value_error_and_leaves_the_episode_going():
+    env = gymnasium.make("serpens/Sidewinding-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="an action of 3 values; this environment's has 8"):
+        env.step(np.zeros(3))
+    action = env.unwrapped.scene_action.copy()
+    action[1] = np.nan
+    with pytest.raises(ValueError, match=r'action\[1\] \(Unit\("pitch", Amplitude\)\) is NaN'):
+        env.step(action)
+    _, _, terminated, truncated, _ = env.step(env.unwrapped.scene_action)
+    assert not terminated and not truncated
+    envs = gymnasium.make_vec("serpens/Sidewinding-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    envs.reset(seed=0)
+    actions = np.tile(env.unwrapped.scene_action, (2, 1))
+    actions[1, 0] = np.inf
+    with pytest.raises(ValueError, match=r"world 1: action\[0\] \(Every\(Frequency\)\) is inf"):
+        envs.step(actions)
