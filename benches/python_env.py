@@ -17,7 +17,8 @@ Prints, each as a ratio against a reference measured in the same run:
   conversions) as a fraction of the native step (`serpens.Environment.step`
   called directly), the median of 5 alternating rounds;
 - the vector environment's control steps per second at N = 1, 8, 64 with 1
-  and 2 threads, and its speed-up on 2 threads.
+  and 2 threads, and its speed-up on 2 threads (rounds alternate, so that a
+  virtual machine's drifting second core moves both alike).
 """
 import argparse
 import os
@@ -104,19 +105,27 @@ def main():
     except Exception as e:  # gymnasium's MuJoCo extras missing
         print(f"Swimmer-v5 not measured: {e}")
 
-    print("vector environment, control steps per second (N worlds × steps/s):")
-    throughput = {}
+    print("vector environment, control steps per second (N worlds × steps/s), "
+          "the median of 5 rounds alternating 1 and 2 threads:")
     for n in (1, 8, 64):
+        batches = {}
         for threads in (1, 2):
             envs = gymnasium.make_vec("serpens/Sidewinding-v0", num_envs=n, vectorization_mode="vector_entry_point",
                                       threads=threads)
             envs.reset(seed=0)
-            actions = np.tile(action, (n, 1))
-            throughput[n, threads] = n * rate(lambda: envs.step(actions), a.seconds)
-            print(f"  N = {n:2d}, {threads} thread{'s' if threads > 1 else ' '}: {throughput[n, threads]:8.0f}")
-    for n in (8, 64):
-        print(f"  speed-up on 2 threads at N = {n}: {throughput[n, 2] / throughput[n, 1]:.2f}×")
-
+            batches[threads] = envs
+        actions = np.tile(action, (n, 1))
+        # Past the episodes' first seconds: while the worlds still grow their
+        # contact and archetype storage, the threads queue for the allocator
+        # (measured: 2 threads no faster than 1 over the first 2 s).
+        for envs in batches.values():
+            for _ in range(50):
+                envs.step(actions)
+        rounds = [{t: n * rate(lambda: batches[t].step(actions), a.seconds / 5) for t in (1, 2)} for _ in range(5)]
+        median = {t: sorted(r[t] for r in rounds)[2] for t in (1, 2)}
+        ratios = sorted(r[2] / r[1] for r in rounds)
+        print(f"  N = {n:2d}: 1 thread {median[1]:6.0f}, 2 threads {median[2]:6.0f}; "
+              f"2 / 1 threads {ratios[2]:.2f}× (rounds {ratios[0]:.2f}–{ratios[-1]:.2f}×)")
 
 if __name__ == "__main__":
     main()
