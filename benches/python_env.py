@@ -115,12 +115,6 @@ def main():
             envs.reset(seed=0)
             batches[threads] = envs
         actions = np.tile(action, (n, 1))
-        # Past the episodes' first seconds: while the worlds still grow their
-        # contact and archetype storage, the threads queue for the allocator
-        # (measured: 2 threads no faster than 1 over the first 2 s).
-        for envs in batches.values():
-            for _ in range(50):
-                envs.step(actions)
         rounds = [{t: n * rate(lambda: batches[t].step(actions), a.seconds / 5) for t in (1, 2)} for _ in range(5)]
         median = {t: sorted(r[t] for r in rounds)[2] for t in (1, 2)}
         ratios = sorted(r[2] / r[1] for r in rounds)

@@ -5,6 +5,7 @@
 
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use rayon::prelude::*;
 use serpens_model::random::{SplitMix64, mix};
 
 use crate::environment::{ActionMode, EnvSpec, Episode, Reward, Transition, default_cpg_action};
@@ -248,6 +249,7 @@ pub(crate) struct PyEnvironmentBatch {
     spec: Py<PyEnvSpec>,
     worlds: Vec<World>,
     threads: usize,
+    pool: rayon::ThreadPool,
 }
 
 /// One world of a batch: its episode and the stream of its next episodes' seeds.
@@ -297,25 +299,18 @@ impl World {
 }
 
 impl PyEnvironmentBatch {
-    /// `work` on every world with its index, the worlds split across the
-    /// threads: the calling thread takes the first share, one scoped thread
-    /// each of the others.
+    /// `work` on every world with its index, in the batch's worker pool
+    /// (threads that outlive a call, so that the scheduler has spread them
+    /// over the cores when the next call comes: threads spawned per call
+    /// often started on the caller's core and ran a 5 ms step side by side
+    /// with it, 1.0× to 1.8× from one call to the next).
+    /// One thread steps the worlds on the calling thread, without the hand-off.
     fn each<T: Send>(&mut self, work: impl Fn(usize, &mut World) -> T + Sync) -> Vec<T> {
-        let chunk = self.worlds.len().div_ceil(self.threads).max(1);
-        let share = |c: usize, worlds: &mut [World]| {
-            worlds.iter_mut().enumerate().map(|(i, w)| work(c * chunk + i, w)).collect::<Vec<T>>()
-        };
-        let mut shares = self.worlds.chunks_mut(chunk).enumerate();
-        let (_, first) = shares.next().expect("a batch has at least one world");
-        std::thread::scope(|scope| {
-            let share = &share;
-            let others: Vec<_> = shares.map(|(c, worlds)| scope.spawn(move || share(c, worlds))).collect();
-            let mut results = share(0, first);
-            for other in others {
-                results.extend(other.join().expect("a world's step does not panic"));
-            }
-            results
-        })
+        let (pool, worlds) = (&self.pool, &mut self.worlds);
+        if self.threads == 1 {
+            return worlds.iter_mut().enumerate().map(|(i, w)| work(i, w)).collect();
+        }
+        pool.install(|| worlds.par_iter_mut().enumerate().map(|(i, w)| work(i, w)).collect())
     }
 
     /// The observations of every world, `(N, observation)`.
@@ -342,7 +337,14 @@ impl PyEnvironmentBatch {
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
             .min(num_envs);
         let worlds = (0..num_envs).map(|_| World { episode: None, seeds: SplitMix64(0) }).collect();
-        Ok(Self { spec, worlds, threads })
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("serpens-batch-{i}"))
+            .build()
+            .map_err(|e| {
+                pyo3::exceptions::PyRuntimeError::new_err(format!("the batch's {threads} threads: {e}"))
+            })?;
+        Ok(Self { spec, worlds, threads, pool })
     }
 
     /// Every world anew, world `i` from `seeds[i]`; the observations `(N, observation)`.
