@@ -28,7 +28,7 @@ use serpens_model::random::SplitMix64;
 use serpens_model::transition::TransitionShape;
 use serpens_scene::Scene;
 
-use crate::session::{Session, Target};
+use crate::session::{Session, Target, joint_names};
 
 /// One action dimension of the CPG mode: a parameter and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,27 +87,35 @@ pub(crate) fn default_cpg_action(scene: &Scene) -> Result<Vec<(String, f64, f64)
     use std::f64::consts::PI;
     let network = scene.network();
     let limit = scene.body().joint_limit;
-    let mut axes = vec![("Every(Frequency)".to_string(), None)];
+    // How each axis is bounded: fixed, or around the scene's value `v`.
+    enum Bounds {
+        Fixed(f64, f64),
+        /// `[v/2, 2v]`.
+        Frequency,
+        /// `[0, max(2|v|, 0.2)]`, within the joint limit.
+        Amplitude,
+    }
+    let mut axes = vec![("Every(Frequency)".to_string(), Bounds::Frequency)];
     for unit in &network.units {
         let name = |p: &str| format!("Unit({:?}, {p})", unit.name);
-        axes.push((name("Amplitude"), None));
-        axes.push((name("Offset"), Some((-0.3, 0.3))));
+        axes.push((name("Amplitude"), Bounds::Amplitude));
+        axes.push((name("Offset"), Bounds::Fixed(-0.3, 0.3)));
         if unit.joints.len() > 1 {
-            axes.push((name("Lag"), Some((-PI, PI))));
+            axes.push((name("Lag"), Bounds::Fixed(-PI, PI)));
         }
     }
     for c in &network.rhythm_couplings {
         let (a, b) = (&network.units[c.a].name, &network.units[c.b].name);
-        axes.push((format!("Coupling({a:?}, {b:?}, PhaseBias)"), Some((-PI, PI))));
+        axes.push((format!("Coupling({a:?}, {b:?}, PhaseBias)"), Bounds::Fixed(-PI, PI)));
     }
     axes.into_iter()
         .map(|(name, bounds)| {
             let value = Target::parse(&name)?.value_in(scene)?;
-            let (low, high) = bounds.unwrap_or(if name.starts_with("Every") {
-                (value / 2.0, 2.0 * value)
-            } else {
-                (0.0, (2.0 * value.abs()).max(0.2).min(limit))
-            });
+            let (low, high) = match bounds {
+                Bounds::Fixed(low, high) => (low, high),
+                Bounds::Frequency => (value / 2.0, 2.0 * value),
+                Bounds::Amplitude => (0.0, (2.0 * value.abs()).max(0.2).min(limit)),
+            };
             Ok((name, low.min(value), high.max(value)))
         })
         .collect()
@@ -198,12 +206,6 @@ impl EnvSpec {
             ActionMode::Joints { joints, .. } => vec![0.0; *joints],
         }
     }
-}
-
-/// `U.k` for every joint, in unit order then body order.
-pub(crate) fn joint_names(scene: &Scene) -> Vec<String> {
-    let units = &scene.network().units;
-    units.iter().flat_map(|u| (0..u.joints.len()).map(move |k| format!("{}.{k}", u.name))).collect()
 }
 
 /// The joint mode's targets, written over the CPG's commands.

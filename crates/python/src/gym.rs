@@ -315,7 +315,7 @@ impl PyEnvironmentBatch {
 
     /// The observations of every world, `(N, observation)`.
     fn observations<'py>(&self, py: Python<'py>, rows: Vec<Vec<f64>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let width = self.spec.get().spec.observation_names().len();
+        let width = rows.first().map_or(0, Vec::len);
         PyArray1::from_vec(py, rows.concat()).reshape([self.worlds.len(), width])
     }
 }

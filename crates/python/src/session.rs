@@ -66,6 +66,12 @@ impl Target {
     }
 }
 
+/// `U.k` for every joint, in unit order then body order.
+pub(crate) fn joint_names(scene: &Scene) -> Vec<String> {
+    let units = &scene.network().units;
+    units.iter().flat_map(|u| (0..u.joints.len()).map(move |k| format!("{}.{k}", u.name))).collect()
+}
+
 /// The curve of a change, by name: `sigmoid` (the paper's, steepness
 /// `12/D` unless given), `smootherstep` or `step`.
 pub(crate) fn shape(name: &str, steepness: Option<f64>) -> Result<TransitionShape, String> {
@@ -101,7 +107,6 @@ pub(crate) struct Session {
 pub(crate) struct RobotState {
     pub(crate) joint_angles: Vec<f64>,
     pub(crate) joint_velocities: Vec<f64>,
-    pub(crate) joint_torques: Vec<f64>,
     pub(crate) links: Vec<LinkPose>,
     pub(crate) com: [f64; 3],
     pub(crate) heading: f64,
@@ -194,7 +199,6 @@ impl Session {
         RobotState {
             joint_angles: joints.iter().map(|j| j.angle).collect(),
             joint_velocities: joints.iter().map(|j| j.velocity).collect(),
-            joint_torques: joints.iter().map(|j| j.torque).collect(),
             links: self.sim.link_poses(),
             com: metrics.map_or([f64::NAN; 3], |m| m.com),
             heading: metrics.map_or(f64::NAN, |m| m.heading),

@@ -6,7 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::SimulationError;
-use crate::session::{Session, Target, load_scene, shape};
+use crate::session::{Session, Target, joint_names, load_scene, shape};
 
 /// A scene (a file or a preset's name) in its simulation: the CPG and, with
 /// physics, the robot on its terrain. Stepping releases the GIL.
@@ -38,6 +38,17 @@ fn array1<'py>(py: Python<'py>, values: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
 fn array2<'py>(py: Python<'py>, values: Vec<f64>, width: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows = values.len() / width.max(1);
     PyArray1::from_vec(py, values).reshape([rows, width])
+}
+
+impl PySimulation {
+    /// The CPG's state now, unit by unit through `values`, as one array.
+    fn of_units<'py, I: IntoIterator<Item = f64>>(
+        &mut self,
+        py: Python<'py>,
+        values: impl Fn(serpens_cpg::UnitSnapshot) -> I,
+    ) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.session.snapshot().units.into_iter().flat_map(values).collect())
+    }
 }
 
 #[pymethods]
@@ -154,58 +165,49 @@ impl PySimulation {
     /// The joints' names, `U.k` (unit, index in the unit), in the order of every joint array.
     #[getter]
     fn joints(&self) -> Vec<String> {
-        let network = self.session.scene.network();
-        network
-            .units
-            .iter()
-            .flat_map(|u| (0..u.joints.len()).map(move |k| format!("{}.{k}", u.name)))
-            .collect()
+        joint_names(&self.session.scene)
     }
 
     /// Joint angles `q` (rad).
     #[getter]
     fn joint_angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.session.robot_state().joint_angles)
+        array1(py, self.session.sim.joint_states().iter().map(|j| j.angle).collect())
     }
 
     /// Joint velocities `q̇` (rad/s), at the end of the step.
     #[getter]
     fn joint_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.session.robot_state().joint_velocities)
+        array1(py, self.session.sim.joint_states().iter().map(|j| j.velocity).collect())
     }
 
     /// Joint motor torques (N·m).
     #[getter]
     fn joint_torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.session.robot_state().joint_torques)
+        array1(py, self.session.sim.joint_states().iter().map(|j| j.torque).collect())
     }
 
     /// The CPG's masked joint commands `u` (rad).
     #[getter]
     fn commands<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let snapshot = self.session.snapshot();
-        array1(py, snapshot.units.into_iter().flat_map(|u| u.commands).collect())
+        self.of_units(py, |u| u.commands)
     }
 
     /// The motoneurons' outputs `y` (rad).
     #[getter]
     fn outputs<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let snapshot = self.session.snapshot();
-        array1(py, snapshot.units.into_iter().flat_map(|u| u.outputs).collect())
+        self.of_units(py, |u| u.outputs)
     }
 
     /// The rhythm neurons' phases `θ_R` (rad, unwrapped), one per unit.
     #[getter]
     fn rhythm_phases<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let snapshot = self.session.snapshot();
-        array1(py, snapshot.units.into_iter().map(|u| u.rhythm_phase).collect())
+        self.of_units(py, |u| [u.rhythm_phase])
     }
 
     /// The pattern neurons' phases `θ_P` (rad, unwrapped), one per joint.
     #[getter]
     fn pattern_phases<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let snapshot = self.session.snapshot();
-        array1(py, snapshot.units.into_iter().flat_map(|u| u.pattern_phases).collect())
+        self.of_units(py, |u| u.pattern_phases)
     }
 
     /// Link poses, head first, `(links, 7)`: `x y z` (m), `qw qx qy qz`.
