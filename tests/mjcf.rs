@@ -194,3 +194,56 @@ for name in ['ground', 'obstacle0', 'obstacle1', 'obstacle2', 'link0']:
     let Some(text) = mujoco_probe(probe, &plain, &[]) else { return };
     assert!(text.starts_with("ground 0.8 1 -1.0\n"), "{text}");
 }
+
+/// Water that fills the scene is MuJoCo's fluid (density, viscosity, its
+/// current as `wind`) with each link's buoyancy as its gravity compensation;
+/// media MuJoCo cannot hold are left out with a warning and a comment; every
+/// preset with media exports and loads.
+#[test]
+fn water_everywhere_is_mujocos_fluid_and_other_media_are_named_as_left_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = std::fs::read_to_string(root.join("scenes/swimming.ron")).unwrap().replace(
+        "viscosity: 0.001))]",
+        "viscosity: 0.002, current: (0.1, -0.2, 0.0))), (region: Box(min: (0.0, 0.0, 0.0), max: (1.0, 1.0, 0.1)), medium: Mud())]",
+    );
+    let path = dir.path().join("water.ron");
+    std::fs::write(&path, scene).unwrap();
+    let xml = dir.path().join("water.xml");
+    let out = assert_cmd::Command::cargo_bin("serpens")
+        .unwrap()
+        .arg("export-mjcf")
+        .arg(&path)
+        .arg("-o")
+        .arg(&xml)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("media[1] (mud) has no MJCF equivalent"), "{err}");
+    let text = std::fs::read_to_string(&xml).unwrap();
+    assert!(text.contains("<!-- media[1] (mud in Box"), "{text}");
+    let probe = r#"
+import sys
+try:
+    import mujoco
+except ImportError:
+    print('no mujoco'); sys.exit(0)
+m = mujoco.MjModel.from_xml_path(sys.argv[1])
+print(repr(float(m.opt.density)), repr(float(m.opt.viscosity)), [float(w) for w in m.opt.wind])
+print(sorted(set(round(float(g), 9) for g in m.body_gravcomp[1:])))
+"#;
+    let Some(text) = mujoco_probe(probe, &xml, &[]) else { return };
+    assert_eq!(
+        text.lines().collect::<Vec<_>>(),
+        ["1000.0 0.002 [0.1, -0.2, 0.0]", "[1.0]"],
+        "ρV/m = 1 for 0.175 kg links"
+    );
+    for preset in ["swimming", "shore", "mud_patch"] {
+        let xml = dir.path().join(format!("{preset}.xml"));
+        export(&root.join(format!("scenes/{preset}.ron")), &xml);
+        let load = "import sys\ntry:\n    import mujoco\nexcept ImportError:\n    print('no mujoco'); sys.exit(0)\nprint(mujoco.MjModel.from_xml_path(sys.argv[1]).nbody)";
+        let Some(bodies) = mujoco_probe(load, &xml, &[]) else { return };
+        assert_eq!(bodies.trim(), "14", "{preset}: the world and 13 links");
+    }
+}

@@ -118,3 +118,20 @@ fn the_3d_gaits_agree_with_mujoco_on_the_same_commands() {
         );
     }
 }
+
+/// The swimming preset in MuJoCo's fluid (the export's `density`, `viscosity`
+/// and, for the buoyancy MuJoCo's model lacks, each link's `gravcomp`): the
+/// same law, so the same speed within 5 % (measured 76.2 mm/s against
+/// 73.7 mm/s at dt/16: 1.034).
+#[test]
+fn swimming_agrees_with_mujocos_fluid_model() {
+    if !mujoco_available() {
+        eprintln!("skipped: Python's `mujoco` is not installed (pip install mujoco==4.0.1)");
+        return;
+    }
+    let results = compare(&["swimming"]);
+    let speed = |run: &str| results.iter().find(|(_, r, _)| r == run).unwrap().2[0];
+    let ratio = speed("serpens") / speed("mujoco_16");
+    assert!(speed("serpens") > 0.05, "swims at {} m/s", speed("serpens"));
+    assert!((ratio - 1.0).abs() <= 0.05, "swimming: speed serpens / converged MuJoCo = {ratio:.3}");
+}

@@ -573,7 +573,8 @@ fn a_viewer_that_goes_away_mid_run_costs_one_warning() {
         .current_dir(dir.path())
         .arg("run")
         .arg(scene("sidewinding.ron"))
-        .args(["--duration", "40", "--connect", &url, "--csv"])
+        // Long enough to outlast the viewer on a fast machine (a debug build runs ~20× real time).
+        .args(["--duration", "200", "--connect", &url, "--csv"])
         .arg(&csv)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -590,7 +591,7 @@ fn a_viewer_that_goes_away_mid_run_costs_one_warning() {
     assert_eq!(warnings.len(), 1, "{err}");
     assert!(warnings[0].contains("went away; the run goes on without it"), "{err}");
     // The results are kept: the whole CSV and the summary.
-    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 1 + 4001);
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 1 + 20001);
     assert!(String::from_utf8_lossy(&out.stdout).contains("mean velocity"));
 }
 
@@ -847,7 +848,7 @@ fn documented_as(path: &str, pattern: &str) -> bool {
 }
 
 /// What recordings of the presets (and of one scene with series-elastic
-/// joints, steps, a box and a transition) hold is what the README's table says, both
+/// joints, steps, a box, a mud patch and a transition) hold is what the README's table says, both
 /// ways: every path recorded is documented, every documented path recorded.
 #[test]
 fn the_readmes_entity_table_is_what_recordings_hold() {
@@ -859,7 +860,7 @@ fn the_readmes_entity_table_is_what_recordings_hold() {
         "friction: (coefficient: 0.8), series_elastic: [(stiffness: 20.0, damping: 0.1)],",
     );
     let extras = format!(
-        "{}    ground: (surface: Steps(height: 0.02, depth: 0.3, count: 2, start: 1.0), obstacles: [Box(center: (-1.0, 0.0), size: (0.1, 0.1, 0.05))]),\n    transitions: [(target: Unit(\"yaw\", Amplitude), to: 0.5, start: 0.5, duration: 0.5)],\n)\n",
+        "{}    ground: (surface: Steps(height: 0.02, depth: 0.3, count: 2, start: 1.0), obstacles: [Box(center: (-1.0, 0.0), size: (0.1, 0.1, 0.05))]),\n    media: [(region: Box(min: (1.0, -1.0, -1.0), max: (2.0, 1.0, 0.02)), medium: Mud())],\n    transitions: [(target: Unit(\"yaw\", Amplitude), to: 0.5, start: 0.5, duration: 0.5)],\n)\n",
         extras.trim_end().trim_end_matches(')')
     );
     let mut scenes: Vec<Scene> = [

@@ -347,6 +347,11 @@ fn the_terrain_metrics_follow_their_definitions() {
 /// `angle` falling towards heading `fall` (rad), ground friction `mu`: its
 /// centre of mass at 1, 1.5 and 2 s.
 fn robot_on_slope(angle: f64, fall: f64, mu: f64) -> [[f64; 3]; 3] {
+    robot_on_slope_with(angle, fall, mu, "")
+}
+
+/// [`robot_on_slope`] with the scene's `media: [media]`.
+fn robot_on_slope_with(angle: f64, fall: f64, mu: f64, media: &str) -> [[f64; 3]; 3] {
     // The plane rises along `direction`, so it falls along `direction + π`.
     let direction = fall + std::f64::consts::PI;
     let text = format!(
@@ -364,6 +369,7 @@ fn robot_on_slope(angle: f64, fall: f64, mu: f64) -> [[f64; 3]; 3] {
         friction: (coefficient: 0.8),
     ),
     ground: (surface: Slope(angle: {angle}, direction: {direction}), friction: {mu}),
+    media: [{media}],
 )"#
     );
     let scene = Scene::parse(&text, "slope.ron").unwrap();
@@ -386,21 +392,59 @@ fn the_robot_slides_down_the_fall_line_as_coulomb_says_at_any_heading() {
     let (angle, mu) = (0.25_f64, 0.15);
     let coulomb = 9.81 * (angle.sin() - mu * angle.cos());
     for degrees in [0.0_f64, 30.0, 45.0, 60.0] {
-        let fall = degrees.to_radians();
-        let [a, b, c] = robot_on_slope(angle, fall, mu);
-        // s(t) = s₀ + v₀t + ½at², sampled every 0.5 s; along the slope, not its ground projection.
-        let d2 = |i: usize| (c[i] - 2.0 * b[i] + a[i]) / 0.25;
-        let acceleration = (d2(0).powi(2) + d2(1).powi(2) + d2(2).powi(2)).sqrt();
+        let (acceleration, off) = robot_slide(angle, degrees.to_radians(), mu, "");
         assert!(
             (acceleration / coulomb - 1.0).abs() < 0.01,
             "fall line at {degrees}°: {acceleration:.4} m/s², Coulomb {coulomb:.4}"
         );
-        let off = (c[1] - a[1]).atan2(c[0] - a[0]) - fall;
-        let off = off.sin().atan2(off.cos()).to_degrees();
         assert!(off.abs() < 1.0, "fall line at {degrees}°: it slid {off:.2}° off the fall line");
     }
     // Above the friction angle it holds (μ = 0.3 > tan 0.25 = 0.255).
     let [a, _, c] = robot_on_slope(angle, 45f64.to_radians(), 0.3);
     let moved = ((c[0] - a[0]).powi(2) + (c[1] - a[1]).powi(2)).sqrt();
     assert!(moved < 0.002, "μ above tan θ: it moved {moved} m in 1 s");
+}
+
+/// The acceleration of [`robot_on_slope_with`]'s slide (m/s²; from
+/// `s(t) = s₀ + v₀t + ½at²` sampled every 0.5 s, along the slope, not its
+/// ground projection) and how far off the fall line it went (°).
+fn robot_slide(angle: f64, fall: f64, mu: f64, media: &str) -> (f64, f64) {
+    let [a, b, c] = robot_on_slope_with(angle, fall, mu, media);
+    let d2 = |i: usize| (c[i] - 2.0 * b[i] + a[i]) / 0.25;
+    let acceleration = (d2(0).powi(2) + d2(1).powi(2) + d2(2).powi(2)).sqrt();
+    let off = (c[1] - a[1]).atan2(c[0] - a[0]) - fall;
+    (acceleration, off.sin().atan2(off.cos()).to_degrees())
+}
+
+/// A patch of the ground with its own friction: where the robot lies in it,
+/// it slides at `g(sin θ − μ cos θ)` of the patch's μ on a slope whose own
+/// friction holds it; a patch with two coefficients gives the robot's axis
+/// the first and its side the second.
+#[test]
+fn a_friction_patch_sets_the_slide_of_what_lies_in_it() {
+    let (angle, ground) = (0.25_f64, 0.3);
+    let patch = |friction: &str| {
+        format!("(region: Box(min: (-3.0, -3.0, -3.0), max: (3.0, 3.0, 3.0)), medium: Friction({friction}))")
+    };
+    let coulomb = |mu: f64| 9.81 * (angle.sin() - mu * angle.cos());
+    for degrees in [0.0_f64, 45.0] {
+        let (a, off) = robot_slide(angle, degrees.to_radians(), ground, &patch("coefficient: 0.15"));
+        assert!(
+            (a / coulomb(0.15) - 1.0).abs() < 0.01,
+            "at {degrees}°: {a:.4} m/s², Coulomb {:.4}",
+            coulomb(0.15)
+        );
+        assert!(off.abs() < 1.0, "at {degrees}°: {off:.2}° off the fall line");
+    }
+    // A patch elsewhere leaves the slope's friction: it holds.
+    let far =
+        "(region: Box(min: (10.0, 10.0, -1.0), max: (11.0, 11.0, 1.0)), medium: Friction(coefficient: 0.0))";
+    let (a, _) = robot_slide(angle, 0.0, ground, far);
+    assert!(a < 0.01, "a patch elsewhere: {a} m/s²");
+    // Along the robot (it heads +x, the fall line is +x) μ 0.15; across it (fall line +y) μ 0.8: it holds.
+    let scales = patch("coefficient: 0.15, across: 0.8");
+    let (a, _) = robot_slide(angle, 0.0, ground, &scales);
+    assert!((a / coulomb(0.15) - 1.0).abs() < 0.01, "along: {a:.4} m/s², Coulomb {:.4}", coulomb(0.15));
+    let (a, _) = robot_slide(angle, std::f64::consts::FRAC_PI_2, ground, &scales);
+    assert!(a < 0.01, "across: {a} m/s²");
 }

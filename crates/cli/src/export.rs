@@ -2,7 +2,7 @@
 
 use super::*;
 
-/// RK4 steps of `dt` that cover `duration` (at least one).
+/// Write `path`'s robot as MJCF to `output` (see [`mjcf`]); warn of what MJCF cannot hold.
 pub(crate) fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> Result<(), Failure> {
     refuse_overwriting_input("scene", path, &[("-o", output)])?;
     let scene = load(path, false)?;
@@ -21,6 +21,14 @@ pub(crate) fn export_mjcf(path: &std::path::Path, output: &std::path::Path) -> R
         eprintln!(
             "warning: {}: anisotropic friction has no MJCF equivalent; the model uses the isotropic coefficient",
             scene.origin
+        );
+    }
+    for r in mjcf::mujoco_fluid(&scene.terrain().media).1 {
+        let m = &scene.terrain().media[r];
+        eprintln!(
+            "warning: {}: media[{r}] ({}) has no MJCF equivalent (MuJoCo's fluid fills the whole scene, without friction regions): left out",
+            scene.origin,
+            m.medium.kind()
         );
     }
     emit(&format!(

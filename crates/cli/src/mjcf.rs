@@ -20,12 +20,34 @@
 //! Anisotropic friction has no MJCF equivalent and is left out (a comment in
 //! the file says so); so that a replay can rebuild it, every terrain geom
 //! carries its own coefficient in serpens as its user datum (`user`, −1 where
-//! it has none and the links' coefficients decide).
+//! it has none and the links' coefficients decide). Water that fills the
+//! scene becomes MuJoCo's fluid (`density`, `viscosity`, `wind` for its
+//! current): MuJoCo's inertia-box model is serpens' water law with drag
+//! coefficients 1, each link's box its equivalent inertia box; it has no
+//! buoyancy, which each link body gets as its gravity compensation
+//! (`gravcomp = ρV/m`, the lift of the immersed box at its centre). Other media
+//! (water or mud in a region, friction patches) have no MJCF equivalent and
+//! are left out, each with a comment.
 
 use std::fmt::Write;
 
+use serpens_model::media::{Medium, MediumRegion, Region, Water};
 use serpens_model::terrain::{Obstacle, Surface, Terrain};
 use serpens_scene::Scene;
+
+/// What of `media` MuJoCo can take: water that fills the scene (the first
+/// fluid region `Everywhere`, for MuJoCo's inertia-box fluid model, which is
+/// serpens' water law with drag coefficients 1), and the indices of the
+/// regions it cannot (every other fluid region and every friction patch).
+pub fn mujoco_fluid(media: &[MediumRegion]) -> (Option<Water>, Vec<usize>) {
+    let first_fluid = media.iter().position(|m| m.medium.is_fluid());
+    let water = first_fluid.and_then(|r| match (media[r].region, media[r].medium) {
+        (Region::Everywhere, Medium::Water(w)) => Some(w),
+        _ => None,
+    });
+    let exported = water.and(first_fluid);
+    (water, (0..media.len()).filter(|&r| Some(r) != exported).collect())
+}
 
 /// The MJCF document of `scene`'s robot.
 pub fn mjcf(scene: &Scene) -> String {
@@ -51,9 +73,38 @@ pub fn mjcf(scene: &Scene) -> String {
     let _ = writeln!(x, "<mujoco model=\"{}\">", xml_attribute(&scene.name));
     let _ = writeln!(x, "  <compiler angle=\"radian\"/>");
     let _ = writeln!(x, "  <size nuser_geom=\"1\"/>");
+    let (water, left_out) = mujoco_fluid(&scene.terrain().media);
+    for r in &left_out {
+        let m = &scene.terrain().media[*r];
+        let _ = writeln!(
+            x,
+            "<!-- media[{r}] ({} in {:?}) has no MJCF equivalent (MuJoCo's fluid fills the whole scene; it has no friction regions): left out. -->",
+            m.medium.kind(),
+            m.region
+        );
+    }
+    // MuJoCo's fluid model has no buoyancy: the water's lift `ρ V g` on each
+    // (wholly immersed) link is its gravity compensation, `ρ V / m` of its weight.
+    let buoyancy = water.map_or(String::new(), |water| {
+        format!(" gravcomp=\"{}\"", water.density * l * w * h / body.link.mass)
+    });
+    let fluid = match water {
+        Some(w) => {
+            if w.drag != [1.0; 3] {
+                let _ = writeln!(
+                    x,
+                    "<!-- The water's drag coefficients {:?} are 1 in MuJoCo's inertia-box model. -->",
+                    w.drag
+                );
+            }
+            let [u, v, z] = w.current;
+            format!(" density=\"{}\" viscosity=\"{}\" wind=\"{u} {v} {z}\"", w.density, w.viscosity)
+        }
+        None => String::new(),
+    };
     let _ = writeln!(
         x,
-        "  <option timestep=\"{}\" gravity=\"0 0 -9.81\" integrator=\"implicitfast\"/>",
+        "  <option timestep=\"{}\" gravity=\"0 0 -9.81\" integrator=\"implicitfast\"{fluid}/>",
         scene.simulation().dt
     );
     let _ = writeln!(x, "  <default>");
@@ -97,13 +148,13 @@ pub fn mjcf(scene: &Scene) -> String {
         .collect();
     let mut indent = "    ".to_string();
     let lift = serpens_physics::start_clearance(body, serpens_physics::Placement::default(), terrain);
-    let _ = writeln!(x, "{indent}<body name=\"link0\" pos=\"0 0 {}\">", lift + h / 2.0 + 1e-3);
+    let _ = writeln!(x, "{indent}<body name=\"link0\" pos=\"0 0 {}\"{buoyancy}>", lift + h / 2.0 + 1e-3);
     let _ = writeln!(x, "{indent}  <freejoint name=\"root\"/>");
     let _ = writeln!(x, "{indent}  <geom name=\"link0\"/>");
     for (j, joint) in body.joints.iter().enumerate() {
         indent.push_str("  ");
         let [ax, ay, az] = joint.axis;
-        let _ = writeln!(x, "{indent}<body name=\"link{}\" pos=\"{} 0 0\">", j + 1, -l);
+        let _ = writeln!(x, "{indent}<body name=\"link{}\" pos=\"{} 0 0\"{buoyancy}>", j + 1, -l);
         let _ = writeln!(
             x,
             "{indent}  <joint name=\"{}\" type=\"hinge\" axis=\"{ax} {ay} {az}\" pos=\"{} 0 0\" limited=\"true\" range=\"{} {}\"/>",

@@ -21,6 +21,11 @@ pub(crate) struct RunArgs {
     /// and `wx wy wz` (rad/s), world frame, at the step's end.
     #[arg(long, requires = "csv")]
     pub(crate) csv_links: bool,
+    /// Also write the force of the scene's water and mud on every link to
+    /// the CSV (with physics): per link `i`, head first, `link.i.medium.fx
+    /// fy fz` (N, world frame), over the step that ended.
+    #[arg(long, requires = "csv")]
+    pub(crate) csv_media: bool,
     /// Record telemetry to this Rerun `.rrd` file [default: runs/<scene>.rrd,
     /// unless streaming to a viewer].
     #[arg(long, value_name = "FILE")]
@@ -104,6 +109,8 @@ struct Run {
     csv: Option<output::OutputFile>,
     /// Whether the CSV rows carry the links' states (`--csv-links`).
     csv_links: bool,
+    /// Whether they carry the media's force on each link (`--csv-media`).
+    csv_media: bool,
     recording: bool,
     summaries: Vec<summary::Summary>,
     sampler: serpens_cpg::Sampler,
@@ -157,6 +164,9 @@ impl Run {
             if args.csv_links {
                 header.extend(sim.link_columns());
             }
+            if args.csv_media {
+                header.extend(sim.medium_columns());
+            }
             csv.row(header).map_err(run_failure)?;
         }
         Ok(Run {
@@ -165,6 +175,7 @@ impl Run {
             sim,
             csv,
             csv_links: args.csv_links,
+            csv_media: args.csv_media,
             recording: recording_telemetry,
             sampler: serpens_cpg::Sampler::new(args.sample_hz),
             dt,
@@ -186,6 +197,9 @@ impl Run {
             let mut row = self.sim.row(&snapshots);
             if self.csv_links {
                 row.extend(self.sim.link_row());
+            }
+            if self.csv_media {
+                row.extend(self.sim.medium_row());
             }
             csv.row(row).map_err(run_failure)?;
         }
@@ -334,6 +348,10 @@ impl Run {
                 Some(m) if m.window > 0.0 => {
                     report += "\n";
                     report += &summary::render_metrics(&m, &robot.network, &robot.body);
+                    if let Some(work) = self.sim.media_work(i) {
+                        report += &summary::render_media(&work, &self.scene.terrain().media, m.energy);
+                    }
+                    report += &summary::render_triggers(&self.sim.trigger_times(i));
                 }
                 Some(_) => eprintln!(
                     "warning: the run ended at {t_end} s, before its steady window (after {} s): no gait metrics",

@@ -160,12 +160,16 @@ pub fn render_metrics(
         "  cost of transport {:.3} (energy / (m·g·displacement) over the steady window)",
         Num(m.cost_of_transport)
     );
-    let _ = writeln!(
-        out,
-        "  slip              {:.3} (contact points slide at {:.1} mm/s, over the links' mean speed)",
-        Num(m.slip),
-        Num(1e3 * m.slip_speed)
-    );
+    let _ = if m.slip_speed.is_nan() {
+        writeln!(out, "  slip              — (no contact point pressed on the ground)")
+    } else {
+        writeln!(
+            out,
+            "  slip              {:.3} (contact points slide at {:.1} mm/s, over the links' mean speed)",
+            Num(m.slip),
+            Num(1e3 * m.slip_speed)
+        )
+    };
     if let (Some(progress), Some(rate), Some(course)) = (m.progress, m.progress_speed, m.course) {
         let goal = match (course.goal, m.goal_time) {
             (Some(goal), Some(t)) => format!(", goal line at {goal} m crossed at {t:.2} s"),
@@ -209,6 +213,55 @@ impl std::fmt::Display for Num {
         let v = if (self.0 * scale).round() == 0.0 { 0.0 } else { self.0 };
         std::fmt::Display::fmt(&v, f)
     }
+}
+
+/// The work each fluid medium (water, mud) did on a robot's links over the
+/// run, and its size against the motors' energy `motor_energy` (J); empty
+/// without such media.
+pub fn render_media(work: &[f64], media: &[serpens_model::media::MediumRegion], motor_energy: f64) -> String {
+    use serpens_model::media::Region;
+    let mut out = String::new();
+    let fluids: Vec<(usize, &serpens_model::media::MediumRegion)> =
+        media.iter().enumerate().filter(|(_, m)| m.medium.is_fluid()).collect();
+    if fluids.is_empty() {
+        return out;
+    }
+    let _ = writeln!(out, "\nmedia (work on the links over the run; negative: energy taken from the robot)");
+    for (r, m) in fluids {
+        let w = work.get(r).copied().unwrap_or(0.0);
+        let place = match m.region {
+            Region::Everywhere => "everywhere".to_string(),
+            Region::Below { level } => format!("below z = {level} m"),
+            Region::Box { min, max } => format!(
+                "box ({}, {}, {}) … ({}, {}, {}) m",
+                Num(min[0]),
+                Num(min[1]),
+                Num(min[2]),
+                Num(max[0]),
+                Num(max[1]),
+                Num(max[2])
+            ),
+        };
+        let share = if motor_energy > 0.0 {
+            format!(" ({:.1} % of the motors' energy)", 100.0 * w.abs() / motor_energy)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(out, "  media[{r}] {:<6} {place}: {:+.3} J{share}", m.medium.kind(), Num(w));
+    }
+    out
+}
+
+/// When each trigger fired (empty without triggers).
+pub fn render_triggers(fired: &[(String, Option<f64>)]) -> String {
+    let mut out = String::new();
+    for (name, at) in fired {
+        let _ = match at {
+            Some(t) => writeln!(out, "  {name} fired at {t:.3} s (the head entered its region)"),
+            None => writeln!(out, "  {name} did not fire (the head never entered its region)"),
+        };
+    }
+    if out.is_empty() { out } else { format!("\ntriggers\n{out}") }
 }
 
 #[cfg(test)]

@@ -8,7 +8,8 @@
 //! velocity `joint.U.k.velocity`, torque `joint.U.k.torque` (and a series-elastic joint's motor angle
 //! `joint.U.k.motor`), then `com.x`, `com.y`, `com.z` and `heading`. On
 //! request (`serpens run --csv-links`), each link `i`'s state follows, head
-//! first: [`LINK_QUANTITIES`] as `link.i.x` … `link.i.wz`.
+//! first: [`LINK_QUANTITIES`] as `link.i.x` … `link.i.wz`; with
+//! `--csv-media`, the force of water and mud on each link, `link.i.medium.fx` … `fz`.
 //!
 //! ```
 //! use serpens_model::columns::{JointColumn, rhythm_phase, rhythm_unit};
@@ -34,6 +35,11 @@ pub const LINK_QUANTITIES: [&str; 13] =
 /// The columns of link `i` (0 the head): `link.i.x` … `link.i.wz`.
 pub fn link(i: usize) -> [String; 13] {
     LINK_QUANTITIES.map(|q| format!("link.{i}.{q}"))
+}
+
+/// The media's force on link `i` (N, world frame): `link.i.medium.fx` … `fz`.
+pub fn link_medium_force(i: usize) -> [String; 3] {
+    ["fx", "fy", "fz"].map(|q| format!("link.{i}.medium.{q}"))
 }
 
 /// The RGL phase of unit `unit` (rad): `rgl.U.theta`.

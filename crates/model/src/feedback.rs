@@ -59,6 +59,19 @@ pub struct PiLaw {
     pub max_rate: f64,
 }
 
+/// Transitions started when a robot's head enters a region: the amphibious
+/// switch (sidewinding on land, swimming in the water) made where the water
+/// begins rather than at a time fixed in advance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MediumTrigger {
+    /// Name for messages and the summary (`triggers[0]`).
+    pub name: String,
+    /// The region whose entry (of the head link's centre) fires it, once.
+    pub region: crate::media::Region,
+    /// What then moves: each transition's `start` counts from the entry (s).
+    pub changes: Vec<(crate::parameter::NamedParameter, Transition)>,
+}
+
 /// A feedback controller as described in a scene or built in code.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FeedbackSpec {

@@ -29,6 +29,7 @@ pub mod kernel;
 pub mod kuramoto;
 pub mod lanes;
 pub mod mask;
+pub mod media;
 pub mod network;
 pub mod parameter;
 pub mod random;

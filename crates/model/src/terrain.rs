@@ -2,7 +2,8 @@
 //! or a heightfield — and obstacles standing on it, with one friction.
 //!
 //! Plain data (metres, radians, z up): the physics plugin builds colliders
-//! from it, the recording draws it and the MuJoCo export writes it.
+//! from it, the recording draws it and the MuJoCo export writes it. The
+//! media over it (water, mud, friction patches) are [`crate::media`]'s.
 
 /// The ground of a world.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -14,6 +15,9 @@ pub struct Terrain {
     /// The ground's Coulomb friction; `None`: the links' own decides (the
     /// smaller of the two acts).
     pub friction: Option<f64>,
+    /// Water and mud over the ground and friction patches on it, in order
+    /// (the first region holding a point decides there).
+    pub media: Vec<crate::media::MediumRegion>,
 }
 
 /// The shape of the ground.

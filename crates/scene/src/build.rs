@@ -93,22 +93,22 @@ pub(crate) fn build_network(
         builder = builder.rhythm_coupling(&c.between.0, &c.between.1, c.weight, c.phase_bias);
     }
     for t in &file.transitions {
-        let transition = Transition {
-            shape: match t.shape {
-                ShapeSettings::Sigmoid => TransitionShape::Sigmoid { steepness: t.steepness },
-                ShapeSettings::Smootherstep => TransitionShape::Smootherstep,
-                ShapeSettings::Step => TransitionShape::Step,
-            },
-            start: t.start,
-            duration: t.duration,
-            to: t.to,
-        };
+        let transition = transition(t);
         builder = match &t.target {
             NamedParameter::Unit(u, p) => builder.unit_transition(u, *p, transition),
             NamedParameter::Joint(u, k, p) => builder.joint_transition(u, *k, *p, transition),
             NamedParameter::Coupling(a, b, p) => builder.coupling_transition(a, b, *p, transition),
             NamedParameter::Mask(p) => builder.mask_transition(*p, transition),
         };
+    }
+    let media = resolve_media(&file.media);
+    for (i, trigger) in file.triggers.iter().enumerate() {
+        let TriggerCondition::HeadEnters(region) = trigger.when;
+        builder = builder.trigger(MediumTrigger {
+            name: format!("triggers[{i}]"),
+            region: media[region].region,
+            changes: trigger.transitions.iter().map(|t| (t.target.clone(), transition(t))).collect(),
+        });
     }
     let (controllers, phase) = resolve_feedback(file);
     for controller in controllers {
@@ -209,5 +209,19 @@ pub(crate) fn resolve_body(file: &SceneFile) -> BodySpec {
         joint_model: b.joints,
         solver_iterations: b.solver_iterations.unwrap_or(b.joints.default_solver_iterations()),
         pgs_iterations: b.pgs_iterations.unwrap_or(b.joints.default_pgs_iterations()),
+    }
+}
+
+/// A scene's transition as the model's (its `start` as written).
+fn transition(t: &TransitionSettings) -> Transition {
+    Transition {
+        shape: match t.shape {
+            ShapeSettings::Sigmoid => TransitionShape::Sigmoid { steepness: t.steepness },
+            ShapeSettings::Smootherstep => TransitionShape::Smootherstep,
+            ShapeSettings::Step => TransitionShape::Step,
+        },
+        start: t.start,
+        duration: t.duration,
+        to: t.to,
     }
 }

@@ -1,7 +1,8 @@
-//! The scene's ground as a [`Terrain`]: its surface, generated noise or a
-//! heights file (CSV or PNG) read, scaled and checked.
+//! The scene's ground as a [`Terrain`]: its surface (generated noise or a
+//! heights file, CSV or PNG, read, scaled and checked) and its media.
 
 use super::*;
+use serpens_model::media::{GroundFriction, Medium, MediumRegion, Mud, Region, Water};
 
 /// The terrain of `ground` (validated): noise generated, a heights file read.
 pub(crate) fn resolve_terrain(
@@ -41,7 +42,34 @@ pub(crate) fn resolve_terrain(
             }
         })
         .collect();
-    Ok(Terrain { surface, obstacles, friction: ground.friction })
+    Ok(Terrain { surface, obstacles, friction: ground.friction, media: Vec::new() })
+}
+
+/// The scene's media as the model's regions, in order.
+pub(crate) fn resolve_media(media: &[MediumSettings]) -> Vec<MediumRegion> {
+    let array = |(x, y, z): (f64, f64, f64)| [x, y, z];
+    media
+        .iter()
+        .map(|m| MediumRegion {
+            region: match m.region {
+                RegionSettings::Everywhere => Region::Everywhere,
+                RegionSettings::Below { level } => Region::Below { level },
+                RegionSettings::Box { min, max } => Region::Box { min: array(min), max: array(max) },
+            },
+            medium: match m.medium {
+                MediumKindSettings::Water { density, drag, viscosity, current } => {
+                    Medium::Water(Water { density, drag: array(drag), viscosity, current: array(current) })
+                }
+                MediumKindSettings::Mud { resistance, sinkage, creep_speed } => {
+                    Medium::Mud(Mud { resistance: array(resistance), sinkage, creep_speed })
+                }
+                MediumKindSettings::Friction { coefficient, across } => Medium::Friction(GroundFriction {
+                    along: coefficient,
+                    across: across.unwrap_or(coefficient),
+                }),
+            },
+        })
+        .collect()
 }
 
 /// A heights file, centred on the origin, `cell` apart, each height times

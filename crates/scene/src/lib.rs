@@ -33,7 +33,7 @@ use std::path::Path;
 
 use serpens_model::body::{BodyJoint, BodySpec, SeriesElastic};
 use serpens_model::dmp::{DesiredFunction, Harmonic};
-use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, PhaseFeedbackSpec, PiLaw};
+use serpens_model::feedback::{FeedbackSignal, FeedbackSpec, MediumTrigger, PhaseFeedbackSpec, PiLaw};
 pub use serpens_model::network::SpecError;
 use serpens_model::network::{NetworkBuilder, NetworkSpec, TransitionTarget, UnitBuilder};
 use serpens_model::random::SplitMix64;

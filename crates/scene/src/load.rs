@@ -150,7 +150,8 @@ impl Scene {
                 robots
             }
         };
-        let terrain = resolve_terrain(&file.ground, references).map_err(|e| fail(vec![e]))?;
+        let mut terrain = resolve_terrain(&file.ground, references).map_err(|e| fail(vec![e]))?;
+        terrain.media = resolve_media(&file.media);
         let parameters = file.parameters.clone();
         let mut scene = Scene { name, origin: origin.to_string(), file, robots, terrain };
         for (i, p) in parameters.iter().enumerate() {

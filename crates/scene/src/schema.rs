@@ -36,6 +36,10 @@ pub struct SceneFile {
     /// Feedback controllers closing the loop from the robot's sensors (needs physics).
     #[serde(default)]
     pub feedback: Vec<FeedbackSettings>,
+    /// Transitions started where the robot's head enters a region of `media`
+    /// (needs physics). Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub triggers: Vec<TriggerSettings>,
     /// Sensory phase modulation of PGL neurons from joint sensors (needs physics).
     #[serde(default)]
     pub phase_feedback: Vec<PhaseFeedbackSettings>,
@@ -46,6 +50,10 @@ pub struct SceneFile {
     /// The ground: its surface, obstacles and friction. Default: flat.
     #[serde(default)]
     pub ground: GroundSettings,
+    /// Water, mud and friction patches, each in a region (the first region
+    /// holding a point decides there; needs physics). Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub media: Vec<MediumSettings>,
     /// The course the terrain metrics measure progress along. Default: none.
     #[serde(default)]
     pub course: Option<CourseSettings>,
@@ -221,6 +229,121 @@ pub enum ObstacleSettings {
         #[serde(default)]
         friction: Option<f64>,
     },
+}
+
+/// `(region: Below(level: 0.3), medium: Water())`: a medium and where it is.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MediumSettings {
+    /// Where.
+    pub region: RegionSettings,
+    /// What.
+    pub medium: MediumKindSettings,
+}
+
+/// `(when: HeadEnters(0), transitions: [(target: …, to: …, start: 0.0, duration: 2.0)])`:
+/// transitions started, once, when the robot's head link's centre enters a
+/// region of `media`; each transition's `start` counts from then (s).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TriggerSettings {
+    /// What fires it.
+    pub when: TriggerCondition,
+    /// What then moves.
+    pub transitions: Vec<TransitionSettings>,
+}
+
+/// What fires a trigger.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub enum TriggerCondition {
+    /// `HeadEnters(0)`: the head link's centre enters the region of `media[0]`.
+    HeadEnters(usize),
+}
+
+/// A region of space.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum RegionSettings {
+    /// `Everywhere`: all of space (deep water; what MuJoCo's fluid model fills).
+    Everywhere,
+    /// `Below(level: 0.3)`: the half-space under `z = level` (m).
+    Below {
+        /// Its top (m).
+        level: f64,
+    },
+    /// `Box(min: (0.0, -1.0, 0.0), max: (1.0, 1.0, 0.02))`: corners of an axis-aligned box (m).
+    Box {
+        /// Lowest corner (m).
+        min: (f64, f64, f64),
+        /// Highest corner (m).
+        max: (f64, f64, f64),
+    },
+}
+
+/// A medium (see `serpens_model::media` for the force laws).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum MediumKindSettings {
+    /// `Water(density: 1000.0, drag: (1.0, 1.0, 1.0), viscosity: 0.001, current: (0.0, 0.0, 0.0))`,
+    /// every field optional (these are the defaults).
+    Water {
+        /// `ρ` (kg/m³).
+        #[serde(default = "water_density")]
+        density: f64,
+        /// Quadratic drag coefficients along the link's x, y, z.
+        #[serde(default = "unit_drag")]
+        drag: (f64, f64, f64),
+        /// Dynamic viscosity (Pa·s).
+        #[serde(default = "water_viscosity")]
+        viscosity: f64,
+        /// Uniform velocity of the water (m/s, world frame).
+        #[serde(default)]
+        current: (f64, f64, f64),
+    },
+    /// `Mud(resistance: (1e4, 3e4, 3e4), sinkage: 1e4, creep_speed: 0.02)`: resistive
+    /// force theory, every field optional (these are the defaults).
+    Mud {
+        /// Stress per metre of depth for motion along the link's x, y, z (N/m³).
+        #[serde(default = "mud_resistance")]
+        resistance: (f64, f64, f64),
+        /// Sinkage modulus: pressure per metre of depth (N/m³).
+        #[serde(default = "mud_sinkage")]
+        sinkage: f64,
+        /// Below this speed the stress grows linearly from zero (m/s).
+        #[serde(default = "mud_creep_speed")]
+        creep_speed: f64,
+    },
+    /// `Friction(coefficient: 0.05)`: the ground's Coulomb friction in the region;
+    /// `Friction(coefficient: 0.1, across: 0.4)`: along and across each link.
+    Friction {
+        /// Along the link (and across it, unless `across` is given).
+        coefficient: f64,
+        /// Across the link. Default: `coefficient`.
+        #[serde(default)]
+        across: Option<f64>,
+    },
+}
+
+fn water_density() -> f64 {
+    serpens_model::media::Water::default().density
+}
+fn unit_drag() -> (f64, f64, f64) {
+    let [x, y, z] = serpens_model::media::Water::default().drag;
+    (x, y, z)
+}
+fn water_viscosity() -> f64 {
+    serpens_model::media::Water::default().viscosity
+}
+fn mud_resistance() -> (f64, f64, f64) {
+    let [x, y, z] = serpens_model::media::Mud::default().resistance;
+    (x, y, z)
+}
+fn mud_sinkage() -> f64 {
+    serpens_model::media::Mud::default().sinkage
+}
+fn mud_creep_speed() -> f64 {
+    serpens_model::media::Mud::default().creep_speed
 }
 
 /// `robots: [(…)]`: one robot of a world with several.

@@ -142,10 +142,12 @@ pub(crate) fn validate(file: &SceneFile) -> Vec<SceneError> {
     p.finite("mask.midpoint", file.mask.midpoint);
     check_body(p, file, &unit_index);
     check_transitions(p, file, &unit_index, &couplings);
+    check_triggers(p, file, &unit_index, &couplings);
     check_feedback(p, file, &unit_index, &couplings);
     check_phase_feedback(p, file, &unit_index);
     check_names(p, file);
     ground(p, &file.ground);
+    check_media(p, file);
     check_course(p, file);
     problems.0
 }
@@ -417,25 +419,65 @@ fn check_transitions(
         );
     }
     for (i, t) in file.transitions.iter().enumerate() {
-        let at = format!("transitions[{i}]");
-        p.finite(format!("{at}.to"), t.to);
-        p.non_negative(format!("{at}.start"), t.start, " s");
-        p.positive(format!("{at}.duration"), t.duration, " s");
-        if let Some(a) = t.steepness {
-            p.positive(format!("{at}.steepness"), a, " 1/s");
-            if t.shape != ShapeSettings::Sigmoid {
-                p.add(format!("{at}.steepness"), "only a Sigmoid transition has a steepness");
-            }
+        check_transition(p, &format!("transitions[{i}]"), t, file, unit_index, couplings);
+    }
+}
+
+/// Check one transition (of `transitions` or of a trigger) at `at`.
+fn check_transition(
+    p: &mut Problems,
+    at: &str,
+    t: &TransitionSettings,
+    file: &SceneFile,
+    unit_index: &BTreeMap<&str, usize>,
+    couplings: &[CouplingSettings],
+) {
+    p.finite(format!("{at}.to"), t.to);
+    p.non_negative(format!("{at}.start"), t.start, " s");
+    p.positive(format!("{at}.duration"), t.duration, " s");
+    if let Some(a) = t.steepness {
+        p.positive(format!("{at}.steepness"), a, " 1/s");
+        if t.shape != ShapeSettings::Sigmoid {
+            p.add(format!("{at}.steepness"), "only a Sigmoid transition has a steepness");
         }
-        let (positive, non_negative) =
-            check_target(p, &format!("{at}.target"), &t.target, file, unit_index, couplings);
-        if t.to.is_finite() {
-            if positive && t.to <= 0.0 {
-                p.add(format!("{at}.to"), format!("τ and α must stay > 0, got {}", t.to));
-            }
-            if non_negative && t.to < 0.0 {
-                p.add(format!("{at}.to"), format!("must stay ≥ 0, got {}", t.to));
-            }
+    }
+    let (positive, non_negative) =
+        check_target(p, &format!("{at}.target"), &t.target, file, unit_index, couplings);
+    if t.to.is_finite() {
+        if positive && t.to <= 0.0 {
+            p.add(format!("{at}.to"), format!("τ and α must stay > 0, got {}", t.to));
+        }
+        if non_negative && t.to < 0.0 {
+            p.add(format!("{at}.to"), format!("must stay ≥ 0, got {}", t.to));
+        }
+    }
+}
+
+/// Check the triggers: a region that exists, physics, their transitions.
+fn check_triggers(
+    p: &mut Problems,
+    file: &SceneFile,
+    unit_index: &BTreeMap<&str, usize>,
+    couplings: &[CouplingSettings],
+) {
+    for (i, trigger) in file.triggers.iter().enumerate() {
+        let at = format!("triggers[{i}]");
+        if !file.simulation.physics {
+            p.add(&at, "a trigger needs the robot's head: simulation.physics is false");
+        }
+        let TriggerCondition::HeadEnters(region) = trigger.when;
+        if region >= file.media.len() {
+            let n = file.media.len();
+            p.add(
+                format!("{at}.when"),
+                format!("names media[{region}], but the scene has {n} media regions"),
+            );
+        }
+        if trigger.transitions.is_empty() {
+            p.add(format!("{at}.transitions"), "a trigger needs at least one transition");
+        }
+        for (j, t) in trigger.transitions.iter().enumerate() {
+            check_transition(p, &format!("{at}.transitions[{j}]"), t, file, unit_index, couplings);
         }
     }
 }
@@ -819,5 +861,72 @@ fn ground(p: &mut Problems, g: &GroundSettings) {
     }
     if count > MAX_OBSTACLES {
         p.add("ground.obstacles", format!("{count} obstacles; a ground may have at most {MAX_OBSTACLES}"));
+    }
+}
+
+/// Most media regions of a scene (each link tests every region every step).
+pub const MAX_MEDIA: usize = 64;
+
+/// Every medium's values, and a region that holds some volume.
+fn check_media(p: &mut Problems, file: &SceneFile) {
+    if file.media.len() > MAX_MEDIA {
+        let n = file.media.len();
+        p.add("media", format!("{n} media regions; a scene may have at most {MAX_MEDIA}"));
+    }
+    if !file.media.is_empty() && !file.simulation.physics {
+        p.add("media", "media act on the robot's links: simulation.physics is false");
+    }
+    for (i, m) in file.media.iter().enumerate() {
+        let at = format!("media[{i}].region");
+        match m.region {
+            RegionSettings::Everywhere => {}
+            RegionSettings::Below { level } => {
+                p.finite(format!("{at}.level"), level);
+            }
+            RegionSettings::Box { min, max } => {
+                let (lo, hi) = ([min.0, min.1, min.2], [max.0, max.1, max.2]);
+                for k in 0..3 {
+                    let (ok_lo, ok_hi) =
+                        (p.finite(format!("{at}.min.{k}"), lo[k]), p.finite(format!("{at}.max.{k}"), hi[k]));
+                    if ok_lo && ok_hi && hi[k] <= lo[k] {
+                        let r = serpens_model::readable;
+                        p.add(
+                            format!("{at}.max.{k}"),
+                            format!(
+                                "must exceed min.{k} ({} m), got {} m: the region has no volume",
+                                r(lo[k]),
+                                r(hi[k])
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        let at = format!("media[{i}].medium");
+        match m.medium {
+            MediumKindSettings::Water { density, drag, viscosity, current } => {
+                p.positive(format!("{at}.density"), density, " kg/m³");
+                for (k, c) in [drag.0, drag.1, drag.2].into_iter().enumerate() {
+                    p.non_negative(format!("{at}.drag.{k}"), c, "");
+                }
+                p.non_negative(format!("{at}.viscosity"), viscosity, " Pa·s");
+                for (k, v) in [current.0, current.1, current.2].into_iter().enumerate() {
+                    p.within(format!("{at}.current.{k}"), v, -10.0, 10.0, " m/s");
+                }
+            }
+            MediumKindSettings::Mud { resistance, sinkage, creep_speed } => {
+                for (k, xi) in [resistance.0, resistance.1, resistance.2].into_iter().enumerate() {
+                    p.non_negative(format!("{at}.resistance.{k}"), xi, " N/m³");
+                }
+                p.non_negative(format!("{at}.sinkage"), sinkage, " N/m³");
+                p.positive(format!("{at}.creep_speed"), creep_speed, " m/s");
+            }
+            MediumKindSettings::Friction { coefficient, across } => {
+                p.non_negative(format!("{at}.coefficient"), coefficient, "");
+                if let Some(mu) = across {
+                    p.non_negative(format!("{at}.across"), mu, "");
+                }
+            }
+        }
     }
 }

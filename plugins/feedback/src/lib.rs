@@ -5,7 +5,7 @@
 //! | set | after | systems |
 //! |---|---|---|
 //! | [`FeedbackSystems::Sense`] | in `SimSystems::Feedback`, after the physics | [`sense_bodies`], [`sense_contacts`] |
-//! | [`FeedbackSystems::Control`] | [`FeedbackSystems::Sense`] | [`run_controllers`], [`run_phase_feedback`] |
+//! | [`FeedbackSystems::Control`] | [`FeedbackSystems::Sense`] | [`run_controllers`], [`run_phase_feedback`], [`fire_triggers`] |
 //!
 //! The transitions a controller spawns at the end of step `n` start at the
 //! beginning of step `n + 1` (`CpgSystems::Transitions`), from the current value;
@@ -18,7 +18,10 @@
 //!   transitions ([`spawn_controller`]);
 //! - a [`PhaseFeedback`] per joint adds the sensory term `σ·F̄·cos θ` to its
 //!   PGL neuron's `θ̇`, from the joint's torque or its link's ground contact
-//!   ([`spawn_phase_feedback`]).
+//!   ([`spawn_phase_feedback`]);
+//! - a [`Trigger`] starts transitions once, when the robot's head enters a
+//!   region: the switch from a land gait to swimming at the shore
+//!   ([`spawn_trigger`]).
 //!
 //! # Example: a sidewinder that holds its heading and feels its joints
 //!
@@ -79,6 +82,7 @@
 pub mod controller;
 pub mod phase;
 pub mod sensors;
+pub mod trigger;
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
@@ -90,6 +94,7 @@ pub use controller::{
 pub use phase::{PhaseFeedback, PhaseFeedbackState, PhaseSensor, run_phase_feedback, spawn_phase_feedback};
 pub use sensors::{BodySensors, GroundContact, sense_bodies, sense_contacts};
 use serpens_model::network::NetworkSpec;
+pub use trigger::{Trigger, fire_triggers, spawn_trigger};
 
 /// The feedback sets, in this order inside `SimSystems::Feedback`.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -113,7 +118,7 @@ impl FeedbackPlugin {
         );
         schedule.add_systems((
             (sense_bodies, sense_contacts).in_set(FeedbackSystems::Sense),
-            (run_controllers, run_phase_feedback).in_set(FeedbackSystems::Control),
+            (run_controllers, run_phase_feedback, fire_triggers).in_set(FeedbackSystems::Control),
         ));
     }
 }
@@ -124,8 +129,9 @@ impl Plugin for FeedbackPlugin {
     }
 }
 
-/// Spawn every controller and phase feedback of `network` (its
-/// [`NetworkSpec::feedback`] and [`NetworkSpec::phase_feedback`]) for the
+/// Spawn every controller, phase feedback and trigger of `network` (its
+/// [`NetworkSpec::feedback`], [`NetworkSpec::phase_feedback`] and
+/// [`NetworkSpec::triggers`]) for the
 /// network at `root`, spawned from it, reading the sensors of `robot`.
 pub fn spawn_feedback(
     world: &mut World,
@@ -139,6 +145,9 @@ pub fn spawn_feedback(
     }
     for feedback in &network.phase_feedback {
         spawned.extend(spawn_phase_feedback(world, root, robot, feedback)?);
+    }
+    for trigger in &network.triggers {
+        spawned.push(spawn_trigger(world, root, network, robot, trigger)?);
     }
     Ok(spawned)
 }

@@ -2,8 +2,8 @@
 //!
 //! | entity | components |
 //! |---|---|
-//! | robot | [`Robot`], [`RobotMetrics`], [`RobotLinks`], [`RobotJoints`], [`ControlledBy`] (its network) |
-//! | link | [`Link`], [`LinkOf`], [`LinkPose`] |
+//! | robot | [`Robot`], [`RobotMetrics`], [`MediaWork`](crate::MediaWork), [`RobotLinks`], [`RobotJoints`], [`ControlledBy`] (its network) |
+//! | link | [`Link`], [`LinkOf`], [`LinkPose`], [`MediumForce`](crate::MediumForce) |
 //! | joint | [`Joint`], [`JointOf`], [`JointState`] (+ [`SeriesElasticDrive`] if series-elastic) |
 //! | network root (from the CPG) | + [`Controls`] |
 //! | motoneuron (from the CPG) | + [`Actuates`] |
@@ -24,7 +24,7 @@ use crate::metrics::RobotMetrics;
 
 /// A snake robot (its network is [`ControlledBy`]).
 #[derive(Component, Clone, Debug)]
-#[require(RobotMetrics)]
+#[require(RobotMetrics, crate::media::MediaWork)]
 pub struct Robot {
     /// Its body, as built.
     pub body: BodySpec,
@@ -113,6 +113,7 @@ impl ControlledBy {
 /// rapier body, collider and joints from the [`Physics`](crate::Physics) world.
 #[derive(Component, Clone, Copy, Debug)]
 #[component(on_remove = link_removed)]
+#[require(crate::media::MediumForce)]
 pub struct Link {
     /// Index from the head (0).
     pub index: usize,

@@ -62,6 +62,7 @@ pub mod components;
 pub mod contacts;
 pub mod half_space;
 pub mod lookup;
+pub mod media;
 
 /// The `rapier3d` this plugin is built on (and its glam types).
 pub use rapier3d as rapier;
@@ -78,6 +79,7 @@ use serpens_core::{SimSystems, announce_fault, in_sim_schedule, register_message
 pub use components::*;
 pub use contacts::{PressingContact, for_each_pressing_contact};
 pub use lookup::{JointLookup, joint_of};
+pub use media::{GroundFrictionHook, MediaWork, MediumForce, apply_media};
 pub use metrics::{MetricsSummary, RobotMetrics, STEADY_AFTER, SlipSums};
 pub use robot::{Placement, build_robot, link_centre, spawn_robot, spawn_robot_at, start_clearance};
 pub use systems::{
@@ -89,8 +91,13 @@ pub use world::{LinkFailure, Physics, PhysicsError, PhysicsFault, PhysicsFaulted
 /// `SimSystems::Actuate`, where [`drive_joint_motors`] runs).
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PhysicsSystems {
-    /// Forces of an app's own on the links before the step (empty in serpens: its
-    /// friction, isotropic or anisotropic, is rapier's contact friction).
+    /// The terrain's water and mud on the links ([`apply_media`]): their wrench
+    /// replaces the links' rapier forces for the coming step (nothing runs
+    /// without media).
+    Media,
+    /// Forces of an app's own on the links before the step, added to the
+    /// media's (empty in serpens: its friction, isotropic or anisotropic, is
+    /// rapier's contact friction).
     Forces,
     /// The rapier step.
     Step,
@@ -120,6 +127,7 @@ impl PhysicsPlugin {
         register_message::<PhysicsFaulted>(world);
         schedule.configure_sets(
             (
+                PhysicsSystems::Media,
                 PhysicsSystems::Forces,
                 PhysicsSystems::Step,
                 PhysicsSystems::Writeback,
@@ -130,6 +138,7 @@ impl PhysicsPlugin {
         );
         schedule.add_systems((
             drive_joint_motors.in_set(SimSystems::Actuate),
+            apply_media.in_set(PhysicsSystems::Media),
             step_physics.in_set(PhysicsSystems::Step),
             (write_back, announce_fault::<PhysicsFault>.run_if(resource_changed::<PhysicsFault>))
                 .chain()

@@ -110,7 +110,17 @@ pub fn build_robot(world: &mut World, robot: Entity, network: Entity, body: &Bod
         let (l, w, h) = (body.link.length as f32, body.link.width as f32, body.link.height as f32);
         // Coulomb friction in rapier's contact solver: isotropic, or an elliptic cone in
         // each link's frame (`tangential` along its x axis, `normal` across it).
+        // A friction patch with two coefficients needs each link's axis,
+        // which an isotropic link then carries with its one coefficient both ways.
+        let axis_needed =
+            p.terrain().media.iter().any(
+                |m| matches!(m.medium, serpens_model::media::Medium::Friction(f) if f.along != f.across),
+            );
         let friction = |collider: ColliderBuilder| match body.friction.anisotropic {
+            None if axis_needed => {
+                let mu = body.friction.coefficient as f32;
+                collider.friction(mu).friction_anisotropy(Vector::X, mu)
+            }
             None => collider.friction(body.friction.coefficient as f32),
             Some(a) => collider.friction(a.tangential as f32).friction_anisotropy(Vector::X, a.normal as f32),
         };

@@ -3,11 +3,13 @@
 //! | set | system | does |
 //! |---|---|---|
 //! | `CpgSystems::Actuate` | [`drive_joint_motors`] | each joint motor tracks its motoneuron's `u`, `u̇` |
+//! | [`PhysicsSystems::Media`] | [`apply_media`](crate::apply_media) | water's and mud's wrench on each link, from its pose and velocity after the last step |
 //! | [`PhysicsSystems::Forces`] | — | an app's own forces on the links (friction, isotropic or anisotropic, is rapier's contact friction) |
 //! | [`PhysicsSystems::Step`] | [`step_physics`] | one rapier step of `dt` |
 //! | [`PhysicsSystems::Writeback`] | [`write_back`] | link poses; joint angle, rate and torque (motor law, or spring law if series-elastic); divergence guard |
 //! | [`PhysicsSystems::Metrics`] | [`update_metrics`] | COM, heading, tracking, torque, energy, progress, slip |
 //!
+//! [`PhysicsSystems::Media`]: crate::PhysicsSystems::Media
 //! [`PhysicsSystems::Forces`]: crate::PhysicsSystems::Forces
 //! [`PhysicsSystems::Step`]: crate::PhysicsSystems::Step
 //! [`PhysicsSystems::Writeback`]: crate::PhysicsSystems::Writeback
@@ -121,10 +123,15 @@ pub fn drive_joint_motors(
 }
 
 /// One rapier step (skipped once a fault halted the simulation: the
-/// physics', the controller's, any plugin's).
+/// physics', the controller's, any plugin's), with the friction patches'
+/// contact hook where the terrain has patches.
 pub fn step_physics(mut physics: ResMut<Physics>, fault: Res<PhysicsFault>, halted: Res<Halted>) {
     if fault.0.is_none() && !halted.is_halted() {
-        physics.world.step();
+        let Physics { world, friction_hook, .. } = &mut *physics;
+        match friction_hook {
+            Some(hook) => world.step_with_events(hook, &()),
+            None => world.step(),
+        }
     }
 }
 

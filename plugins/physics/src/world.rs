@@ -23,6 +23,8 @@ pub struct Physics {
     pub robot_collisions: bool,
     /// Robots spawned so far (each gets its own collision group).
     pub(crate) robots: u32,
+    /// The friction patches' contact hook, if the terrain has patches.
+    pub(crate) friction_hook: Option<crate::media::GroundFrictionHook>,
 }
 
 impl Physics {
@@ -50,12 +52,14 @@ impl Physics {
             terrain: Terrain::default(),
             robot_collisions: true,
             robots: 0,
+            friction_hook: None,
         };
         physics.set_terrain(Terrain::default());
         physics
     }
 
-    /// Replace the ground by `terrain`'s colliders (see [`crate::terrain`]).
+    /// Replace the ground by `terrain`'s colliders (see [`crate::terrain`])
+    /// and its media (see [`crate::media`]).
     pub fn set_terrain(&mut self, terrain: Terrain) {
         for handle in self.terrain_colliders.drain(..) {
             let w = &mut self.world;
@@ -66,6 +70,17 @@ impl Physics {
             .map(|collider| self.world.colliders.insert(collider))
             .collect();
         self.ground = self.terrain_colliders[0];
+        self.friction_hook = crate::media::has_friction_patch(&terrain.media).then(|| {
+            for &handle in &self.terrain_colliders {
+                if let Some(collider) = self.world.colliders.get_mut(handle) {
+                    collider.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
+                }
+            }
+            crate::media::GroundFrictionHook {
+                media: terrain.media.clone(),
+                terrain: self.terrain_colliders.clone(),
+            }
+        });
         self.terrain = terrain;
     }
 

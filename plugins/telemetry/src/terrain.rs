@@ -1,10 +1,12 @@
 //! The terrain in the recording (static, under `ground/`): a sloped or
 //! heightfield surface as a shaded mesh (a heightfield coloured by height,
 //! low dark blue to high yellow), with a 0.5 m grid on a slope; steps and
-//! box obstacles as boxes; pegs as cylinders. Flat ground (also under steps
-//! and obstacles) is the recording's finite grid, grown with the robots' paths.
+//! box obstacles as boxes; pegs as cylinders; water, mud and friction
+//! patches as translucent boxes (`ground/media`). Flat ground (also under
+//! steps and obstacles) is the recording's finite grid, grown with the robots' paths.
 
 use rerun::RecordingStream;
+use serpens_model::media::{Medium, MediumRegion, Region};
 use serpens_model::terrain::{Heightfield, Obstacle, Surface, Terrain};
 
 use crate::paths;
@@ -93,7 +95,52 @@ pub(crate) fn log_terrain(stream: &RecordingStream, terrain: &Terrain) -> rerun:
             .with_fill_mode(rerun::FillMode::Solid),
         )?;
     }
+    log_media(stream, part("media"), &terrain.media)?;
     Ok(flat)
+}
+
+/// The media regions as translucent boxes in one batch: water blue, mud
+/// brown, friction patches pale (a 2 mm sheet on the ground); sides that
+/// extend without end drawn to [`SLOPE_REACH`] from the origin, a region
+/// reaching down without end drawn from the ground (`z = 0`). Water
+/// everywhere is not drawn.
+fn log_media(
+    stream: &RecordingStream,
+    path: rerun::EntityPath,
+    media: &[MediumRegion],
+) -> rerun::RecordingStreamResult<()> {
+    let drawn: Vec<([f32; 3], [f32; 3], rerun::Color)> = media
+        .iter()
+        .filter(|m| m.region != Region::Everywhere)
+        .map(|m| {
+            let (lo, hi) = m.region.bounds();
+            let reach = f64::from(SLOPE_REACH);
+            let mut lo = lo.map(|v| v.max(-reach));
+            let hi = hi.map(|v| v.min(reach));
+            if !m.region.bounds().0[2].is_finite() {
+                lo[2] = 0.0;
+            }
+            let colour = match m.medium {
+                Medium::Water(_) => rerun::Color::from_unmultiplied_rgba(40, 120, 220, 70),
+                Medium::Mud(_) => rerun::Color::from_unmultiplied_rgba(110, 80, 45, 150),
+                Medium::Friction(_) => rerun::Color::from_unmultiplied_rgba(215, 235, 250, 170),
+            };
+            let top = if m.medium.is_fluid() { hi[2] } else { lo[2].max(0.0) + 0.002 };
+            let bottom = if m.medium.is_fluid() { lo[2] } else { lo[2].max(0.0) };
+            let centre = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (bottom + top) / 2.0];
+            let size = [hi[0] - lo[0], hi[1] - lo[1], (top - bottom).max(0.002)];
+            (centre.map(|v| v as f32), size.map(|v| v as f32), colour)
+        })
+        .collect();
+    if drawn.is_empty() {
+        return Ok(());
+    }
+    stream.log_static(
+        path,
+        &rerun::Boxes3D::from_centers_and_sizes(drawn.iter().map(|d| d.0), drawn.iter().map(|d| d.1))
+            .with_colors(drawn.iter().map(|d| d.2))
+            .with_fill_mode(rerun::FillMode::Solid),
+    )
 }
 
 /// Boxes standing on `z = 0`: `(base centre, size, yaw)`.

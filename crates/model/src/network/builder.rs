@@ -30,6 +30,7 @@ pub struct NetworkBuilder {
     transitions: Vec<(NamedParameter, Transition)>,
     feedback: Vec<FeedbackSpec>,
     phase_feedback: Vec<PhaseFeedbackSpec>,
+    triggers: Vec<crate::feedback::MediumTrigger>,
 }
 
 impl NetworkBuilder {
@@ -43,6 +44,7 @@ impl NetworkBuilder {
             transitions: Vec::new(),
             feedback: Vec::new(),
             phase_feedback: Vec::new(),
+            triggers: Vec::new(),
         }
     }
 
@@ -56,6 +58,12 @@ impl NetworkBuilder {
     /// Add sensory phase modulation of some units' PGL neurons ([`crate::feedback`]).
     pub fn phase_feedback(mut self, feedback: PhaseFeedbackSpec) -> Self {
         self.phase_feedback.push(feedback);
+        self
+    }
+
+    /// Add a trigger: transitions started where the robot's head enters a region.
+    pub fn trigger(mut self, trigger: crate::feedback::MediumTrigger) -> Self {
+        self.triggers.push(trigger);
         self
     }
 
@@ -151,6 +159,7 @@ impl NetworkBuilder {
             transitions,
             feedback: self.feedback,
             phase_feedback: self.phase_feedback,
+            triggers: self.triggers,
         };
         if let Err(SpecErrors(more)) = spec.validate() {
             errors.extend(more);

@@ -26,7 +26,7 @@ pub use graph::{CouplingEdge, MotoneuronNode, NetworkGraph, NeuronNode, NeuronRo
 pub use validate::{SpecError, SpecErrors};
 
 use crate::dmp::{DesiredFunction, DmpGains};
-use crate::feedback::{FeedbackSpec, PhaseFeedbackSpec};
+use crate::feedback::{FeedbackSpec, MediumTrigger, PhaseFeedbackSpec};
 use crate::mask::StartupMask;
 use crate::parameter::parameter_of_unit;
 
@@ -56,6 +56,8 @@ pub struct NetworkSpec {
     pub feedback: Vec<FeedbackSpec>,
     /// Sensory phase modulation of PGL neurons (needs a robot too).
     pub phase_feedback: Vec<PhaseFeedbackSpec>,
+    /// Transitions started where the robot's head enters a region (needs a robot).
+    pub triggers: Vec<MediumTrigger>,
 }
 
 /// One functional unit: an RGL neuron and a chain of joints.
@@ -246,9 +248,9 @@ impl NetworkSpec {
         }
     }
 
-    /// Whether the network closes any loop (controllers or phase feedback).
+    /// Whether the network closes any loop (controllers, phase feedback, triggers).
     pub fn has_feedback(&self) -> bool {
-        !self.feedback.is_empty() || !self.phase_feedback.is_empty()
+        !self.feedback.is_empty() || !self.phase_feedback.is_empty() || !self.triggers.is_empty()
     }
 }
 

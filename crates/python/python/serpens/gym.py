@@ -63,6 +63,8 @@ ENVIRONMENTS = {
     "serpens/TerrainRough-v0": "terrain_rough",
     "serpens/TerrainSlope-v0": "terrain_slope",
     "serpens/TerrainPegs-v0": "terrain_pegs",
+    "serpens/Swimming-v0": "swimming",
+    "serpens/MudPatch-v0": "mud_patch",
 }
 
 DEFAULT_RERUN_URL = "rerun+http://127.0.0.1:9876/proxy"

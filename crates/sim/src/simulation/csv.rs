@@ -7,7 +7,7 @@
 use bevy_ecs::prelude::*;
 use serpens_cpg::NetworkSnapshot;
 use serpens_model::columns::{self, JointColumn};
-use serpens_physics::{JointState, LinkPose, RobotLinks, RobotMetrics, SeriesElasticDrive};
+use serpens_physics::{JointState, LinkPose, MediumForce, RobotLinks, RobotMetrics, SeriesElasticDrive};
 
 use super::{Member, Simulation};
 
@@ -31,26 +31,53 @@ impl Simulation {
     /// `link.i.x` … `link.i.wz` (see [`columns::LINK_QUANTITIES`]), prefixed
     /// `<robot>.` with several robots.
     pub fn link_columns(&self) -> Vec<String> {
-        let several = self.robots.len() > 1;
-        let mut cols = Vec::new();
-        for m in &self.robots {
-            let named = |c: String| if several { columns::of_robot(&m.name, &c) } else { c };
-            cols.extend((0..m.links(&self.world).len()).flat_map(columns::link).map(named));
-        }
-        cols
+        self.per_link_columns(|i| columns::link(i).to_vec())
     }
 
     /// The links' states now, in [`Self::link_columns`] order.
     pub fn link_row(&self) -> Vec<f64> {
+        self.per_link_row(|world, link, row| {
+            let p = world.get::<LinkPose>(link).copied().unwrap_or_default();
+            let [qx, qy, qz, qw] = p.rotation;
+            row.extend(p.translation);
+            row.extend([qw, qx, qy, qz]);
+            row.extend(p.linear_velocity);
+            row.extend(p.angular_velocity);
+        })
+    }
+
+    /// The optional media-force columns (`run --csv-media`): per robot with
+    /// physics, per link head first, the force of water and mud on it
+    /// `link.i.medium.fx` … `fz` (N, world frame), prefixed `<robot>.` with
+    /// several robots.
+    pub fn medium_columns(&self) -> Vec<String> {
+        self.per_link_columns(|i| columns::link_medium_force(i).to_vec())
+    }
+
+    /// The media's force on each link in the last step, in [`Self::medium_columns`] order.
+    pub fn medium_row(&self) -> Vec<f64> {
+        self.per_link_row(|world, link, row| {
+            row.extend(world.get::<MediumForce>(link).map_or([0.0; 3], |f| f.0.force));
+        })
+    }
+
+    /// Columns of every link of every robot, `of(i)` for link `i`.
+    fn per_link_columns(&self, of: impl Fn(usize) -> Vec<String>) -> Vec<String> {
+        let several = self.robots.len() > 1;
+        let mut cols = Vec::new();
+        for m in &self.robots {
+            let named = |c: String| if several { columns::of_robot(&m.name, &c) } else { c };
+            cols.extend((0..m.links(&self.world).len()).flat_map(&of).map(named));
+        }
+        cols
+    }
+
+    /// Values of every link of every robot, `push` writing link `link`'s.
+    fn per_link_row(&self, mut push: impl FnMut(&World, Entity, &mut Vec<f64>)) -> Vec<f64> {
         let mut row = Vec::new();
         for m in &self.robots {
             for &link in m.links(&self.world) {
-                let p = self.world.get::<LinkPose>(link).copied().unwrap_or_default();
-                let [qx, qy, qz, qw] = p.rotation;
-                row.extend(p.translation);
-                row.extend([qw, qx, qy, qz]);
-                row.extend(p.linear_velocity);
-                row.extend(p.angular_velocity);
+                push(&self.world, link, &mut row);
             }
         }
         row

@@ -198,6 +198,24 @@ impl Simulation {
         Some(self.world.get::<RobotMetrics>(*robot)?.summary(body_length, frequency))
     }
 
+    /// Robot `index`'s work done on it by each medium of the terrain so far
+    /// (J, one per `Terrain::media` region; with physics).
+    pub fn media_work(&self, index: usize) -> Option<Vec<f64>> {
+        let (robot, _) = self.robots.get(index)?.robot.as_ref()?;
+        Some(self.world.get::<serpens_physics::MediaWork>(*robot)?.0.clone())
+    }
+
+    /// Robot `index`'s triggers: each one's name and when it fired (s; `None`: not yet).
+    pub fn trigger_times(&self, index: usize) -> Vec<(String, Option<f64>)> {
+        let root = self.robots[index].root;
+        self.world
+            .iter_entities()
+            .filter(|e| e.get::<serpens_cpg::InNetwork>().is_some_and(|n| n.0 == root))
+            .filter_map(|e| e.get::<serpens_feedback::Trigger>())
+            .map(|trigger| (trigger.spec.name.clone(), trigger.fired_at))
+            .collect()
+    }
+
     /// Simulation time (s).
     pub fn time(&self) -> f64 {
         self.world.resource::<SimClock>().time()

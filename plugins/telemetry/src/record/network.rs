@@ -137,7 +137,8 @@ const FORCE_SCALE: f32 = 0.02;
 impl ContactSeries {
     /// Append the contacts of the colliders `links` now: each point that
     /// presses on the link, at its world position, with the force on the
-    /// link there (`n·λ/dt`, `n` pushing the link away).
+    /// link there (`n·λ/dt`, `n` pushing the link away); and where water or
+    /// mud acts on a link, their force at its centre.
     pub(crate) fn sample(&mut self, world: &World, links: &[LinkSeries], dt: f64) {
         let Some(physics) = world.get_resource::<serpens_physics::Physics>() else {
             self.counts.push(0);
@@ -153,6 +154,14 @@ impl ContactSeries {
                 self.origins.push([p.x, p.y, p.z]);
                 self.forces.push([f.x, f.y, f.z]);
             });
+            // Water's or mud's force on the link, at its centre.
+            let medium = world.get::<serpens_physics::MediumForce>(link.entity).map(|m| m.0.force);
+            if let (Some(f), Some(pose)) = (medium, world.get::<serpens_physics::LinkPose>(link.entity))
+                && f != [0.0; 3]
+            {
+                self.origins.push(pose.translation.map(|c| c as f32));
+                self.forces.push(f.map(|c| c as f32 * FORCE_SCALE));
+            }
         }
         self.counts.push(self.origins.len() - before);
     }
