@@ -496,3 +496,33 @@ fn outputs_with_the_longest_names_the_filesystem_accepts_are_written() {
     // Nothing else is left beside them.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
 }
+
+/// `--csv-media`: the media's force on each link; the summary gives each
+/// medium's work and when each trigger fired.
+#[test]
+fn media_forces_work_and_triggers_reach_the_csv_and_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("swim.csv");
+    let (out, _) = expect(
+        serpens().args(["run", "swimming", "--no-rrd", "--duration", "3", "--csv-media", "--csv"]).arg(&csv),
+        0,
+    );
+    assert!(out.contains("media[0] water  everywhere: -"), "{out}");
+    assert!(out.contains("% of the motors' energy"), "{out}");
+    assert!(out.contains("slip              — (no contact point pressed on the ground)"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[header.len() - 3..], ["link.12.medium.fx", "link.12.medium.fy", "link.12.medium.fz"]);
+    let last: Vec<f64> = text.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let lateral =
+        (0..13).map(|i| last[header.iter().position(|c| *c == format!("link.{i}.medium.fy")).unwrap()]);
+    assert!(lateral.map(f64::abs).fold(0.0, f64::max) > 1e-3, "the water pushes on the links");
+    let (out, _) = expect(serpens().args(["run", "shore", "--no-rrd", "--duration", "12"]), 0);
+    assert!(out.contains("triggers[0] fired at 7.021 s (the head entered its region)"), "{out}");
+    let (out, _) = expect(serpens().args(["run", "shore", "--no-rrd", "--duration", "5"]), 0);
+    assert!(out.contains("triggers[0] did not fire"), "{out}");
+    // Without physics the media act on nothing: said once, and the run goes on.
+    let (_, err) =
+        expect(serpens().args(["run", "swimming", "--no-physics", "--no-rrd", "--duration", "1"]), 0);
+    assert!(err.contains("--no-physics: the media have no links to act on and are left out"), "{err}");
+}

@@ -147,6 +147,12 @@ impl Run {
         if !physics && scene.network().has_feedback() && !args.quiet {
             eprintln!("warning: {}: --no-physics: the feedback has no sensors and is left out", scene.origin);
         }
+        if !physics && !scene.terrain().media.is_empty() && !args.quiet {
+            eprintln!(
+                "warning: {}: --no-physics: the media have no links to act on and are left out",
+                scene.origin
+            );
+        }
         let options = if physics { SimulationOptions::default() } else { SimulationOptions::cpg_only() };
         let mut sim = Simulation::with_options(&scene, options).map_err(bad_input)?;
         let recording = open_recording(args, &scene)?;

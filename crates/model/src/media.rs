@@ -7,12 +7,13 @@
 //!
 //! A link is a box of half-extents `h = (h_x, h_y, h_z)`, volume `V = 8 h_x h_y h_z`,
 //! projected areas `A_i = 4 h_j h_k`. The part of it inside a region is found
-//! by [`immersion`]: the box is cut into 6 × 6 columns along its most vertical
-//! axis and each column's centre line is clipped to the region (exact for a
-//! level box under a water surface; a tilted box's error falls with the
-//! column count squared: within 1 % at 30° in a test). A link wholly inside
-//! one region and near no other is simply immersed. Where regions overlap, the first listed holds the
-//! point. With `f = V_in / V` the immersed fraction, `u`, `ω` the link's
+//! by [`immersion`]: wholly inside one region, all of it; cut only by a
+//! region's bottom or top (a surface, a layer), exactly, at any tilt
+//! ([`slab_immersion`]); else (a side wall, overlapping regions) the box is
+//! cut into 6 × 6 columns along its most vertical axis, each column's centre
+//! line clipped to the regions (error falling with the column count squared:
+//! within 1 % at 30° in a test). Where regions overlap, the first listed
+//! holds the point. With `f = V_in / V` the immersed fraction, `u`, `ω` the link's
 //! velocity relative to the medium and angular velocity in its own frame:
 //!
 //! **Water** ([`Water`]; the inertia-box model of MuJoCo's fluid forces, with
@@ -253,11 +254,97 @@ impl Wrench {
     }
 }
 
+/// The part of `link` between the heights `bottom` and `top` (either may be
+/// infinite), exactly: in the link's frame the height is
+/// `z = c_z + Σ w_i x_i` (`w_i = e_i·ẑ`), so with `y_i = w_i x_i` uniform on
+/// `[−a_i, a_i]`, `a_i = |w_i| h_i`, the immersed fraction is the distribution
+/// function of a sum of uniforms, `P(Σy ≤ s) = Φ_k(s) / Π 2a_i` with the
+/// truncated powers `Φ_n(s) = Σ_ε (Πε_i)(s + Σ ε_i a_i)₊ⁿ / n!` over the `k`
+/// axes with `a_i > 0`, and each axis' first moment
+/// `E[y_j; Σy ≤ s] = (Φ'_{k+1}(s+a_j) − Φ'_{k+1}(s−a_j) − a_j(Φ'_k(s+a_j) + Φ'_k(s−a_j))) / Π 2a_i`
+/// (`Φ'` over the other axes: the rest's distribution `Φ'_{k−1}` times `y_j`,
+/// integrated by parts). Axes within 10⁻⁷ of the
+/// level (`a_i` below 10⁻⁷ of the box) count as level.
+pub fn slab_immersion(link: &LinkBody, bottom: f64, top: f64) -> Immersion {
+    let axes = [link.axis(0), link.axis(1), link.axis(2)];
+    let w: [f64; 3] = std::array::from_fn(|i| axes[i][2]);
+    let largest = link.half.iter().copied().fold(0.0, f64::max);
+    let a: [f64; 3] = std::array::from_fn(|i| {
+        let a = (w[i] * link.half[i]).abs();
+        if a < 1e-7 * largest { 0.0 } else { a }
+    });
+    let width: f64 = (0..3).filter(|&i| a[i] > 0.0).map(|i| 2.0 * a[i]).product();
+    // `Φ_n(s)` over the axes with `a_i > 0` but `skip`.
+    let phi = |n: i32, s: f64, skip: usize| -> f64 {
+        let factorial: f64 = (1..=n).map(f64::from).product();
+        let mut sum = 0.0;
+        for signs in 0..8usize {
+            let (mut shift, mut sign) = (0.0, 1.0);
+            let mut counted = true;
+            for (i, &a) in a.iter().enumerate() {
+                let minus = signs >> i & 1 == 1;
+                if a == 0.0 || i == skip {
+                    // An axis that does not count takes each sign pattern once.
+                    counted &= !minus;
+                } else if minus {
+                    shift -= a;
+                    sign = -sign;
+                } else {
+                    shift += a;
+                }
+            }
+            if counted {
+                sum += sign * (s + shift).max(0.0).powi(n);
+            }
+        }
+        sum / factorial
+    };
+    let k = a.iter().filter(|&&a| a > 0.0).count() as i32;
+    // Fraction below height `z`, and each axis' moment `E[x_j; below]`.
+    let below = |z: f64| -> (f64, [f64; 3]) {
+        if z == f64::INFINITY {
+            return (1.0, [0.0; 3]);
+        }
+        if z == f64::NEG_INFINITY {
+            return (0.0, [0.0; 3]);
+        }
+        let s = z - link.position[2];
+        let reach: f64 = a.iter().sum();
+        if s <= -reach {
+            return (0.0, [0.0; 3]);
+        }
+        if s >= reach {
+            return (1.0, [0.0; 3]);
+        }
+        let fraction = phi(k, s, usize::MAX) / width;
+        let moment = std::array::from_fn(|j| {
+            if a[j] == 0.0 {
+                return 0.0;
+            }
+            let (up, down) = (s + a[j], s - a[j]);
+            let m = phi(k + 1, up, j) - phi(k + 1, down, j) - a[j] * (phi(k, up, j) + phi(k, down, j));
+            m / width / w[j]
+        });
+        (fraction, moment)
+    };
+    let ((f1, m1), (f0, m0)) = (below(top), below(bottom));
+    let fraction = (f1 - f0).clamp(0.0, 1.0);
+    if fraction <= 0.0 {
+        return Immersion::default();
+    }
+    let local: [f64; 3] = std::array::from_fn(|j| (m1[j] - m0[j]) / fraction);
+    let offset: [f64; 3] = std::array::from_fn(|c| (0..3).map(|j| local[j] * axes[j][c]).sum());
+    let centroid: [f64; 3] = std::array::from_fn(|c| link.position[c] + offset[c]);
+    let depth = if top.is_finite() { (top - centroid[2]).max(0.0) } else { 0.0 };
+    Immersion { volume: fraction * link.volume(), centroid, depth }
+}
+
 /// Buffers [`immersion`] reuses from one link to the next (no allocation per
 /// link once they have grown).
 #[derive(Clone, Debug, Default)]
 pub struct ImmersionScratch {
     touched: Vec<usize>,
+    bounds: Vec<([f64; 3], [f64; 3])>,
     claimed: Vec<(f64, f64)>,
     pieces: Vec<(f64, f64)>,
     split: Vec<(f64, f64)>,
@@ -297,6 +384,15 @@ pub fn immersion(
         out[r] = Immersion { volume: link.volume(), centroid: link.position, depth };
         return;
     }
+    // One region that only its bottom or top can cut: the exact slab.
+    if let [r] = touched[..] {
+        let (lo, hi) = media[r].region.bounds();
+        let within = |c: usize| link.position[c] - radius >= lo[c] && link.position[c] + radius <= hi[c];
+        if within(0) && within(1) {
+            out[r] = slab_immersion(link, lo[2], hi[2]);
+            return;
+        }
+    }
     // Columns along the most vertical axis `k`, across `a` and `b`.
     let axes = [link.axis(0), link.axis(1), link.axis(2)];
     let k = (0..3).max_by(|&i, &j| axes[i][2].abs().total_cmp(&axes[j][2].abs())).unwrap_or(2);
@@ -304,6 +400,17 @@ pub fn immersion(
     let (hk, ha, hb) = (link.half[k], link.half[a], link.half[b]);
     let area = 4.0 * ha * hb / (COLUMNS * COLUMNS) as f64;
     let inverse = axes[k].map(|d| if d.abs() < 1e-12 { f64::INFINITY } else { 1.0 / d });
+    // Per region, the sides that can cut this link (the others it lies within).
+    scratch.bounds.clear();
+    for &r in touched.iter() {
+        let (mut lo, mut hi) = media[r].region.bounds();
+        for c in 0..3 {
+            if link.position[c] - radius >= lo[c] && link.position[c] + radius <= hi[c] {
+                (lo[c], hi[c]) = (f64::NEG_INFINITY, f64::INFINITY);
+            }
+        }
+        scratch.bounds.push((lo, hi));
+    }
     let sums = &mut scratch.sums; // volume, centroid·volume, depth·volume
     sums.clear();
     sums.resize(media.len(), [0.0; 5]);
@@ -313,22 +420,18 @@ pub fn immersion(
             let ub = hb * (-1.0 + (2 * j + 1) as f64 / COLUMNS as f64);
             let base: [f64; 3] =
                 std::array::from_fn(|c| link.position[c] + ua * axes[a][c] + ub * axes[b][c]);
+            let column = Column { base, axis: axes[k], area };
             scratch.claimed.clear();
-            for &r in touched.iter() {
-                let Some((t0, t1)) = clip(base, inverse, media[r].region.bounds(), hk) else { continue };
+            for (n, &r) in touched.iter().enumerate() {
+                let Some((t0, t1)) = clip(base, inverse, scratch.bounds[n], hk) else { continue };
                 let top = media[r].region.bounds().1[2];
-                unclaimed((t0, t1), &scratch.claimed, &mut scratch.pieces, &mut scratch.split);
-                for &(s0, s1) in &scratch.pieces {
-                    let t = 0.5 * (s0 + s1);
-                    let mid: [f64; 3] = std::array::from_fn(|c| base[c] + t * axes[k][c]);
-                    let volume = (s1 - s0) * area;
-                    let depth = if top.is_finite() { (top - mid[2]).max(0.0) } else { 0.0 };
-                    let s = &mut sums[r];
-                    s[0] += volume;
-                    for c in 0..3 {
-                        s[1 + c] += volume * mid[c];
+                if scratch.claimed.is_empty() {
+                    column.add((t0, t1), top, &mut sums[r]);
+                } else {
+                    unclaimed((t0, t1), &scratch.claimed, &mut scratch.pieces, &mut scratch.split);
+                    for &piece in &scratch.pieces {
+                        column.add(piece, top, &mut sums[r]);
                     }
-                    s[4] += volume * depth;
                 }
                 scratch.claimed.push((t0, t1));
             }
@@ -342,6 +445,29 @@ pub fn immersion(
                 depth: s[4] / s[0],
             };
         }
+    }
+}
+
+/// One column of a link's box: the line `base + t·axis`, its cross-section `area`.
+struct Column {
+    base: [f64; 3],
+    axis: [f64; 3],
+    area: f64,
+}
+
+impl Column {
+    /// Add the piece `[s0, s1]` of the column, in a region whose top is at
+    /// `top`, to `sums` (volume, centroid·volume, depth·volume).
+    fn add(&self, (s0, s1): (f64, f64), top: f64, sums: &mut [f64; 5]) {
+        let t = 0.5 * (s0 + s1);
+        let mid: [f64; 3] = std::array::from_fn(|c| self.base[c] + t * self.axis[c]);
+        let volume = (s1 - s0) * self.area;
+        let depth = if top.is_finite() { (top - mid[2]).max(0.0) } else { 0.0 };
+        sums[0] += volume;
+        for c in 0..3 {
+            sums[1 + c] += volume * mid[c];
+        }
+        sums[4] += volume * depth;
     }
 }
 
@@ -565,6 +691,77 @@ mod tests {
             }
         }
         v / (n * n * n) as f64 * l.volume()
+    }
+
+    #[test]
+    fn the_exact_slab_matches_fine_voxels_at_any_tilt() {
+        for (angle, z, axis) in
+            [(0.5f64, 0.01, 1), (0.9, -0.02, 0), (0.3, 0.0, 2), (1e-9, 0.005, 1), (0.7, 0.03, 1)]
+        {
+            let (s, c) = ((angle / 2.0).sin(), (angle / 2.0).cos());
+            let mut q = [0.0, 0.0, 0.0, c];
+            q[axis] = s;
+            let l = link([0.0, 0.0, z], q);
+            let exact = slab_immersion(&l, f64::NEG_INFINITY, 0.0);
+            let (volume, centroid) = fine_part(&l, 0.0);
+            assert!(
+                (exact.volume - volume).abs() < 2e-3 * l.volume(),
+                "{angle} {z}: {} vs {volume}",
+                exact.volume
+            );
+            for k in 0..3 {
+                assert!(
+                    (exact.centroid[k] - centroid[k]).abs() < 2e-4,
+                    "{angle} {z}: {:?} vs {centroid:?}",
+                    exact.centroid
+                );
+            }
+        }
+        // Turned about every axis at once.
+        let mut rng = crate::random::SplitMix64(7);
+        for _ in 0..6 {
+            let q =
+                [rng.next_unit() - 0.5, rng.next_unit() - 0.5, rng.next_unit() - 0.5, rng.next_unit() - 0.5];
+            let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+            let l = link([0.1, -0.2, 0.03 * (rng.next_unit() - 0.5)], q.map(|c| c / n));
+            let exact = slab_immersion(&l, f64::NEG_INFINITY, 0.0);
+            let (volume, centroid) = fine_part(&l, 0.0);
+            assert!((exact.volume - volume).abs() < 2e-3 * l.volume(), "{q:?}: {} vs {volume}", exact.volume);
+            for k in 0..3 {
+                assert!(
+                    (exact.centroid[k] - centroid[k]).abs() < 2e-4,
+                    "{q:?}: {:?} vs {centroid:?}",
+                    exact.centroid
+                );
+            }
+        }
+        // A slab: what lies below the top minus what lies below the bottom.
+        let l = link([0.0, 0.0, 0.0], [0.0, 0.3f64.sin(), 0.0, 0.3f64.cos()]);
+        let slab = slab_immersion(&l, -0.01, 0.02).volume;
+        let difference = slab_immersion(&l, f64::NEG_INFINITY, 0.02).volume
+            - slab_immersion(&l, f64::NEG_INFINITY, -0.01).volume;
+        assert!((slab - difference).abs() < 1e-15);
+    }
+
+    /// The volume of `l` below `level` and its centroid, by 100³ voxels.
+    fn fine_part(l: &LinkBody, level: f64) -> (f64, [f64; 3]) {
+        let n = 100;
+        let (mut count, mut sum) = (0.0, [0.0; 3]);
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let p = [i, j, k].map(|q| -1.0 + (2 * q + 1) as f64 / n as f64);
+                    let w = rotate(l.rotation, [p[0] * l.half[0], p[1] * l.half[1], p[2] * l.half[2]]);
+                    if l.position[2] + w[2] <= level {
+                        count += 1.0;
+                        for c in 0..3 {
+                            sum[c] += l.position[c] + w[c];
+                        }
+                    }
+                }
+            }
+        }
+        (count / (n * n * n) as f64 * l.volume(), sum.map(|s| s / count))
     }
 
     #[test]
