@@ -214,9 +214,17 @@ impl LinkBody {
 
     /// Its axis `k` in the world.
     pub fn axis(&self, k: usize) -> [f64; 3] {
-        let mut e = [0.0; 3];
-        e[k] = 1.0;
-        rotate(self.rotation, e)
+        self.axes()[k]
+    }
+
+    /// Its three axes in the world: the columns of its rotation matrix.
+    pub fn axes(&self) -> [[f64; 3]; 3] {
+        let [x, y, z, w] = self.rotation;
+        [
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)],
+            [2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)],
+            [2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)],
+        ]
     }
 }
 
@@ -266,7 +274,7 @@ impl Wrench {
 /// integrated by parts). Axes within 10⁻⁷ of the
 /// level (`a_i` below 10⁻⁷ of the box) count as level.
 pub fn slab_immersion(link: &LinkBody, bottom: f64, top: f64) -> Immersion {
-    let axes = [link.axis(0), link.axis(1), link.axis(2)];
+    let axes = link.axes();
     let w: [f64; 3] = std::array::from_fn(|i| axes[i][2]);
     let largest = link.half.iter().copied().fold(0.0, f64::max);
     let a: [f64; 3] = std::array::from_fn(|i| {
@@ -274,30 +282,36 @@ pub fn slab_immersion(link: &LinkBody, bottom: f64, top: f64) -> Immersion {
         if a < 1e-7 * largest { 0.0 } else { a }
     });
     let width: f64 = (0..3).filter(|&i| a[i] > 0.0).map(|i| 2.0 * a[i]).product();
-    // `Φ_n(s)` over the axes with `a_i > 0` but `skip`.
-    let phi = |n: i32, s: f64, skip: usize| -> f64 {
-        let factorial: f64 = (1..=n).map(f64::from).product();
-        let mut sum = 0.0;
-        for signs in 0..8usize {
+    // `(Φ_n(s), Φ_{n+1}(s))` over the axes with `a_i > 0` but `skip`.
+    let phi = |n: i32, s: f64, skip: usize| -> (f64, f64) {
+        const FACTORIAL: [f64; 6] = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0];
+        let mut counted = [0.0; 3];
+        let mut m = 0;
+        for (i, &a) in a.iter().enumerate() {
+            if a > 0.0 && i != skip {
+                counted[m] = a;
+                m += 1;
+            }
+        }
+        let (mut low, mut high) = (0.0, 0.0);
+        for signs in 0..1usize << m {
             let (mut shift, mut sign) = (0.0, 1.0);
-            let mut counted = true;
-            for (i, &a) in a.iter().enumerate() {
-                let minus = signs >> i & 1 == 1;
-                if a == 0.0 || i == skip {
-                    // An axis that does not count takes each sign pattern once.
-                    counted &= !minus;
-                } else if minus {
+            for (bit, &a) in counted[..m].iter().enumerate() {
+                if signs >> bit & 1 == 1 {
                     shift -= a;
                     sign = -sign;
                 } else {
                     shift += a;
                 }
             }
-            if counted {
-                sum += sign * (s + shift).max(0.0).powi(n);
+            let t = s + shift;
+            if t > 0.0 {
+                let power = t.powi(n);
+                low += sign * power;
+                high += sign * power * t;
             }
         }
-        sum / factorial
+        (low / FACTORIAL[n as usize], high / FACTORIAL[n as usize + 1])
     };
     let k = a.iter().filter(|&&a| a > 0.0).count() as i32;
     // Fraction below height `z`, and each axis' moment `E[x_j; below]`.
@@ -316,13 +330,14 @@ pub fn slab_immersion(link: &LinkBody, bottom: f64, top: f64) -> Immersion {
         if s >= reach {
             return (1.0, [0.0; 3]);
         }
-        let fraction = phi(k, s, usize::MAX) / width;
+        let fraction = phi(k, s, usize::MAX).0 / width;
         let moment = std::array::from_fn(|j| {
             if a[j] == 0.0 {
                 return 0.0;
             }
             let (up, down) = (s + a[j], s - a[j]);
-            let m = phi(k + 1, up, j) - phi(k + 1, down, j) - a[j] * (phi(k, up, j) + phi(k, down, j));
+            let ((low_up, high_up), (low_down, high_down)) = (phi(k, up, j), phi(k, down, j));
+            let m = high_up - high_down - a[j] * (low_up + low_down);
             m / width / w[j]
         });
         (fraction, moment)
@@ -394,7 +409,7 @@ pub fn immersion(
         }
     }
     // Columns along the most vertical axis `k`, across `a` and `b`.
-    let axes = [link.axis(0), link.axis(1), link.axis(2)];
+    let axes = link.axes();
     let k = (0..3).max_by(|&i, &j| axes[i][2].abs().total_cmp(&axes[j][2].abs())).unwrap_or(2);
     let (a, b) = ((k + 1) % 3, (k + 2) % 3);
     let (hk, ha, hb) = (link.half[k], link.half[a], link.half[b]);
@@ -523,7 +538,7 @@ pub fn medium_wrench(medium: &Medium, link: &LinkBody, part: &Immersion, dt: f64
     let f = part.volume / link.volume();
     let h = link.half;
     let area = [4.0 * h[1] * h[2], 4.0 * h[0] * h[2], 4.0 * h[0] * h[1]];
-    let axes = [link.axis(0), link.axis(1), link.axis(2)];
+    let axes = link.axes();
     let local = |v: [f64; 3]| [dot(v, axes[0]), dot(v, axes[1]), dot(v, axes[2])];
     let world = |v: [f64; 3]| -> [f64; 3] {
         std::array::from_fn(|c| v[0] * axes[0][c] + v[1] * axes[1][c] + v[2] * axes[2][c])
