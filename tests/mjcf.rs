@@ -222,7 +222,7 @@ fn water_everywhere_is_mujocos_fluid_and_other_media_are_named_as_left_out() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("media[1] (mud) has no MJCF equivalent"), "{err}");
     let text = std::fs::read_to_string(&xml).unwrap();
-    assert!(text.contains("<!-- media[1] (mud in Box"), "{text}");
+    assert!(text.contains("<!-- media[1] (mud box (0, 0, 0) … (1, 1, 0.1) m)"), "{text}");
     let probe = r#"
 import sys
 try:

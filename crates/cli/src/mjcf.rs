@@ -78,7 +78,7 @@ pub fn mjcf(scene: &Scene) -> String {
         let m = &scene.terrain().media[*r];
         let _ = writeln!(
             x,
-            "<!-- media[{r}] ({} in {:?}) has no MJCF equivalent (MuJoCo's fluid fills the whole scene; it has no friction regions): left out. -->",
+            "<!-- media[{r}] ({} {}) has no MJCF equivalent (MuJoCo's fluid fills the whole scene; it has no friction regions): left out. -->",
             m.medium.kind(),
             m.region
         );

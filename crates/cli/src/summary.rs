@@ -219,7 +219,6 @@ impl std::fmt::Display for Num {
 /// run, and its size against the motors' energy `motor_energy` (J); empty
 /// without such media.
 pub fn render_media(work: &[f64], media: &[serpens_model::media::MediumRegion], motor_energy: f64) -> String {
-    use serpens_model::media::Region;
     let mut out = String::new();
     let fluids: Vec<(usize, &serpens_model::media::MediumRegion)> =
         media.iter().enumerate().filter(|(_, m)| m.medium.is_fluid()).collect();
@@ -229,25 +228,12 @@ pub fn render_media(work: &[f64], media: &[serpens_model::media::MediumRegion], 
     let _ = writeln!(out, "\nmedia (work on the links over the run; negative: energy taken from the robot)");
     for (r, m) in fluids {
         let w = work.get(r).copied().unwrap_or(0.0);
-        let place = match m.region {
-            Region::Everywhere => "everywhere".to_string(),
-            Region::Below { level } => format!("below z = {level} m"),
-            Region::Box { min, max } => format!(
-                "box ({}, {}, {}) … ({}, {}, {}) m",
-                Num(min[0]),
-                Num(min[1]),
-                Num(min[2]),
-                Num(max[0]),
-                Num(max[1]),
-                Num(max[2])
-            ),
-        };
         let share = if motor_energy > 0.0 {
             format!(" ({:.1} % of the motors' energy)", 100.0 * w.abs() / motor_energy)
         } else {
             String::new()
         };
-        let _ = writeln!(out, "  media[{r}] {:<6} {place}: {:+.3} J{share}", m.medium.kind(), Num(w));
+        let _ = writeln!(out, "  media[{r}] {:<6} {}: {:+.3} J{share}", m.medium.kind(), m.region, Num(w));
     }
     out
 }

@@ -104,6 +104,27 @@ impl Region {
     }
 }
 
+impl std::fmt::Display for Region {
+    /// `everywhere`, `below z = 0.3 m`, `box (0, 0, -1) … (1, 1, 0.02) m`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let r = crate::readable;
+        match self {
+            Region::Everywhere => f.write_str("everywhere"),
+            Region::Below { level } => write!(f, "below z = {} m", r(*level)),
+            Region::Box { min, max } => write!(
+                f,
+                "box ({}, {}, {}) … ({}, {}, {}) m",
+                r(min[0]),
+                r(min[1]),
+                r(min[2]),
+                r(max[0]),
+                r(max[1]),
+                r(max[2])
+            ),
+        }
+    }
+}
+
 /// What fills a region.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Medium {

@@ -101,12 +101,11 @@ pub(crate) fn build_network(
             NamedParameter::Mask(p) => builder.mask_transition(*p, transition),
         };
     }
-    let media = resolve_media(&file.media);
     for (i, trigger) in file.triggers.iter().enumerate() {
         let TriggerCondition::HeadEnters(region) = trigger.when;
         builder = builder.trigger(MediumTrigger {
             name: format!("triggers[{i}]"),
-            region: media[region].region,
+            region: resolve_region(file.media[region].region),
             changes: trigger.transitions.iter().map(|t| (t.target.clone(), transition(t))).collect(),
         });
     }

@@ -45,17 +45,23 @@ pub(crate) fn resolve_terrain(
     Ok(Terrain { surface, obstacles, friction: ground.friction, media: Vec::new() })
 }
 
+/// A scene's region as the model's.
+pub(crate) fn resolve_region(region: RegionSettings) -> Region {
+    let array = |(x, y, z): (f64, f64, f64)| [x, y, z];
+    match region {
+        RegionSettings::Everywhere => Region::Everywhere,
+        RegionSettings::Below { level } => Region::Below { level },
+        RegionSettings::Box { min, max } => Region::Box { min: array(min), max: array(max) },
+    }
+}
+
 /// The scene's media as the model's regions, in order.
 pub(crate) fn resolve_media(media: &[MediumSettings]) -> Vec<MediumRegion> {
     let array = |(x, y, z): (f64, f64, f64)| [x, y, z];
     media
         .iter()
         .map(|m| MediumRegion {
-            region: match m.region {
-                RegionSettings::Everywhere => Region::Everywhere,
-                RegionSettings::Below { level } => Region::Below { level },
-                RegionSettings::Box { min, max } => Region::Box { min: array(min), max: array(max) },
-            },
+            region: resolve_region(m.region),
             medium: match m.medium {
                 MediumKindSettings::Water { density, drag, viscosity, current } => {
                     Medium::Water(Water { density, drag: array(drag), viscosity, current: array(current) })

@@ -118,7 +118,8 @@ impl FeedbackPlugin {
         );
         schedule.add_systems((
             (sense_bodies, sense_contacts).in_set(FeedbackSystems::Sense),
-            (run_controllers, run_phase_feedback, fire_triggers).in_set(FeedbackSystems::Control),
+            (run_controllers, run_phase_feedback, fire_triggers.run_if(any_with_component::<Trigger>))
+                .in_set(FeedbackSystems::Control),
         ));
     }
 }

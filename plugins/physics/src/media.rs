@@ -104,15 +104,15 @@ pub fn apply_media(
 /// Rapier's contact-modification hook for friction patches: on a contact of
 /// a link with the terrain whose solver points' centre lies in a patch,
 /// friction `min(μ_link, μ_patch)` along the link and across it.
-#[derive(Clone, Debug, Default)]
-pub struct GroundFrictionHook {
+#[derive(Clone, Copy, Debug)]
+pub struct GroundFrictionHook<'a> {
     /// The terrain's media (only the friction patches act here).
-    pub media: Vec<MediumRegion>,
+    pub media: &'a [MediumRegion],
     /// The terrain's colliders.
-    pub terrain: Vec<ColliderHandle>,
+    pub terrain: &'a [ColliderHandle],
 }
 
-impl PhysicsHooks for GroundFrictionHook {
+impl PhysicsHooks for GroundFrictionHook<'_> {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
         let (c1, c2) = (context.collider1, context.collider2);
         let link = if self.terrain.contains(&c1) { c2 } else { c1 };
@@ -128,7 +128,7 @@ impl PhysicsHooks for GroundFrictionHook {
         }
         centre /= contacts.len() as f32;
         let point = [centre.x as f64, centre.y as f64, centre.z as f64];
-        let Some(patch) = ground_friction_at(&self.media, point) else { return };
+        let Some(patch) = ground_friction_at(self.media, point) else { return };
         let along = material.friction;
         let across = material.friction_anisotropy.map_or(along, |a| a.cross_friction);
         *manifold.friction = along.min(patch.along as f32);

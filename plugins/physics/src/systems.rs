@@ -127,10 +127,12 @@ pub fn drive_joint_motors(
 /// contact hook where the terrain has patches.
 pub fn step_physics(mut physics: ResMut<Physics>, fault: Res<PhysicsFault>, halted: Res<Halted>) {
     if fault.0.is_none() && !halted.is_halted() {
-        let Physics { world, friction_hook, .. } = &mut *physics;
-        match friction_hook {
-            Some(hook) => world.step_with_events(hook, &()),
-            None => world.step(),
+        let Physics { world, terrain, terrain_colliders, friction_patches, .. } = &mut *physics;
+        if *friction_patches {
+            let hook = crate::media::GroundFrictionHook { media: &terrain.media, terrain: terrain_colliders };
+            world.step_with_events(&hook, &());
+        } else {
+            world.step();
         }
     }
 }

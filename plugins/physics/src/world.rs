@@ -23,8 +23,9 @@ pub struct Physics {
     pub robot_collisions: bool,
     /// Robots spawned so far (each gets its own collision group).
     pub(crate) robots: u32,
-    /// The friction patches' contact hook, if the terrain has patches.
-    pub(crate) friction_hook: Option<crate::media::GroundFrictionHook>,
+    /// Whether the terrain has friction patches (its colliders then run the
+    /// contact hook, [`GroundFrictionHook`](crate::GroundFrictionHook)).
+    pub(crate) friction_patches: bool,
 }
 
 impl Physics {
@@ -52,7 +53,7 @@ impl Physics {
             terrain: Terrain::default(),
             robot_collisions: true,
             robots: 0,
-            friction_hook: None,
+            friction_patches: false,
         };
         physics.set_terrain(Terrain::default());
         physics
@@ -70,17 +71,14 @@ impl Physics {
             .map(|collider| self.world.colliders.insert(collider))
             .collect();
         self.ground = self.terrain_colliders[0];
-        self.friction_hook = crate::media::has_friction_patch(&terrain.media).then(|| {
+        self.friction_patches = crate::media::has_friction_patch(&terrain.media);
+        if self.friction_patches {
             for &handle in &self.terrain_colliders {
                 if let Some(collider) = self.world.colliders.get_mut(handle) {
                     collider.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
                 }
             }
-            crate::media::GroundFrictionHook {
-                media: terrain.media.clone(),
-                terrain: self.terrain_colliders.clone(),
-            }
-        });
+        }
         self.terrain = terrain;
     }
 
